@@ -1,0 +1,32 @@
+# make demo | make test: each sets up what it needs (venv, colcon build) first.
+SHELL := /bin/bash
+VENV := .venv
+DEPS_STAMP := $(VENV)/.requirements.sha256
+BUILD_STAMP := ros2_ws/install/.whip-build-stamp
+SOURCES := $(shell find ros2_ws/src -type f -not -path '*/__pycache__/*' -not -name '*.pyc')
+RUN := . scripts/env.sh &&
+
+.PHONY: setup build test demo bench clean
+
+setup: $(BUILD_STAMP)
+
+$(DEPS_STAMP): requirements.txt scripts/setup_venv.sh
+	bash scripts/setup_venv.sh
+
+$(BUILD_STAMP): $(DEPS_STAMP) $(SOURCES) scripts/build_workspace.sh
+	bash scripts/build_workspace.sh
+	touch $@
+
+build: $(BUILD_STAMP)
+
+test: setup
+	$(RUN) python -m pytest tests
+
+demo: setup
+	$(RUN) whip reproduce --target 3
+
+bench: setup
+	$(RUN) whip bench episode
+
+clean:
+	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

@@ -1,0 +1,67 @@
+"""Constant joint impedance about a virtual trajectory, with gravity compensation.
+
+tau = Kq (q0 - q) + Bq (dq0 - dq) + tau_G(q), computed from measured joint angles and
+rates only, as a real robot's controller would.
+"""
+from .arm_model import ArmModel
+from .trajectory import Movement, minimum_jerk
+
+# Symmetric part of the measured joint stiffness used by the study (N m / rad).
+STIFFNESS = (
+    (17.4, 6.85, -7.75, 8.40),
+    (6.85, 33.0, 3.70, 0.0),
+    (-7.75, 3.70, 27.7, 0.0),
+    (8.40, 0.0, 0.0, 23.2),
+)
+DAMPING_RATIO = 0.05   # Bq = 0.05 Kq (s)
+
+
+class ImpedanceController:
+    def __init__(self, stiffness=STIFFNESS, damping=None, arm: ArmModel = ArmModel()):
+        self.stiffness = tuple(tuple(float(v) for v in row) for row in stiffness)
+        if damping is None:
+            damping = [[DAMPING_RATIO * v for v in row] for row in self.stiffness]
+        self.damping = tuple(tuple(float(v) for v in row) for row in damping)
+        if any(len(row) != 4 for row in (*self.stiffness, *self.damping)) or \
+                len(self.stiffness) != 4 or len(self.damping) != 4:
+            raise ValueError('stiffness and damping must be 4x4 matrices')
+        self.arm = arm
+        self.movement = None
+
+    def set_movement(self, movement: Movement) -> None:
+        movement.validate()
+        self.movement = movement
+
+    def reference_torque(self, t: float):
+        """The state-independent part Kq q0(t) + Bq dq0(t), which can be precomputed."""
+        q0, dq0 = minimum_jerk(self.movement, t)
+        return [
+            (k[0] * q0[0] + k[1] * q0[1] + k[2] * q0[2] + k[3] * q0[3])
+            + (b[0] * dq0[0] + b[1] * dq0[1] + b[2] * dq0[2] + b[3] * dq0[3])
+            for k, b in zip(self.stiffness, self.damping)
+        ]
+
+    def feedback_torque(self, reference, q, dq):
+        """reference - Kq q - Bq dq + tau_G(q), for the measured q, dq."""
+        # Unrolled: this runs once per control tick, the hot path of every episode.
+        q1, q2, q3, q4 = q
+        w1, w2, w3, w4 = dq
+        r1, r2, r3, r4 = reference
+        (k11, k12, k13, k14), (k21, k22, k23, k24), \
+            (k31, k32, k33, k34), (k41, k42, k43, k44) = self.stiffness
+        (b11, b12, b13, b14), (b21, b22, b23, b24), \
+            (b31, b32, b33, b34), (b41, b42, b43, b44) = self.damping
+        g1, g2, g3, g4 = self.arm.gravity_torque(q)
+        return [
+            r1 - (k11 * q1 + k12 * q2 + k13 * q3 + k14 * q4)
+            - (b11 * w1 + b12 * w2 + b13 * w3 + b14 * w4) + g1,
+            r2 - (k21 * q1 + k22 * q2 + k23 * q3 + k24 * q4)
+            - (b21 * w1 + b22 * w2 + b23 * w3 + b24 * w4) + g2,
+            r3 - (k31 * q1 + k32 * q2 + k33 * q3 + k34 * q4)
+            - (b31 * w1 + b32 * w2 + b33 * w3 + b34 * w4) + g3,
+            r4 - (k41 * q1 + k42 * q2 + k43 * q3 + k44 * q4)
+            - (b41 * w1 + b42 * w2 + b43 * w3 + b44 * w4) + g4,
+        ]
+
+    def torque(self, t: float, q, dq):
+        return self.feedback_torque(self.reference_torque(t), q, dq)

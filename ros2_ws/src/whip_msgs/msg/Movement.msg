@@ -1,0 +1,5 @@
+# One minimum-jerk virtual trajectory: the study's 9 movement parameters.
+# Unbounded arrays so that a receiver can answer a wrong length with a reason.
+float64[] initial     # q0i, 4 joint angles (rad)
+float64[] final       # q0f, 4 joint angles (rad)
+float64 duration      # D (s), > 0

@@ -1,0 +1,40 @@
+"""Benchmarks that print ratios measured side by side in one run (not tests)."""
+import statistics
+import time
+
+import mujoco
+
+from whip_controller.trajectory import Movement
+
+from .episode import EpisodeRunner
+from .table1 import TABLE1
+from .targets import target_position
+
+
+def bare_physics_seconds(runner: EpisodeRunner, movement: Movement, target, steps: int) -> float:
+    """A plain loop of mj_step over `steps` steps from the episode's initial state."""
+    plant = runner.plant
+    plant.reset(movement.initial, target)
+    model, data = plant.model, plant.data
+    start = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+    return time.perf_counter() - start
+
+
+def episode_vs_bare(repeats: int = 5, target: int = 6, report=print) -> float:
+    """Median of (in-process episode wall time / bare mj_step loop) over `repeats` pairs."""
+    runner = EpisodeRunner()
+    movement = Movement.from_params(TABLE1[target])
+    xyz = target_position(target)
+    runner.run(movement, xyz)                  # warm up
+    ratios = []
+    for i in range(repeats):
+        result = runner.run(movement, xyz)
+        bare = bare_physics_seconds(runner, movement, xyz, result.steps)
+        ratios.append(result.wall_s / bare)
+        report(f'  run {i + 1}: episode {result.wall_s:.3f} s, bare mj_step {bare:.3f} s '
+               f'({result.steps} steps), ratio {ratios[-1]:.3f}')
+    median = statistics.median(ratios)
+    report(f'in-process episode / bare physics: median ratio {median:.3f} over {repeats} runs')
+    return median

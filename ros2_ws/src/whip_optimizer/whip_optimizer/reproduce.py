@@ -1,0 +1,46 @@
+"""The in-process reproduction of a Table 1 search: DIRECT-L over in-process episodes."""
+import os
+import time
+from pathlib import Path
+
+from whip_controller.trajectory import Movement
+
+from .episode import EpisodeRunner
+from .search import MAX_EVALUATIONS, EvaluationLog, SearchResult, direct_l
+from .targets import target_position
+
+
+def runs_directory() -> Path:
+    """Where logs and bags go: runs/ at the repository root (or the working directory)."""
+    return Path(os.environ.get('WHIP_ROOT', '.')) / 'runs'
+
+
+def default_log_path(target) -> Path:
+    name = f'target{target}' if isinstance(target, int) else 'target-xyz'
+    return runs_directory() / f'{name}-{time.strftime("%Y%m%d-%H%M%S")}-{os.getpid()}.jsonl'
+
+
+def search_in_process(target, max_evaluations: int = MAX_EVALUATIONS, log_path=None,
+                      on_evaluation=None, control_period: float = None) -> SearchResult:
+    """Search movements for `target` (1-6 or xyz), logging every evaluation as a JSON line."""
+    xyz = target_position(target)
+    runner = EpisodeRunner(control_period=control_period)
+    log_path = Path(log_path or default_log_path(target))
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    log = EvaluationLog(log_path)
+
+    def evaluate(params):
+        result = runner.run(Movement.from_params(params), xyz)
+        return result.l_star, result.hit
+
+    def record(evaluation):
+        log.write({'evaluation': evaluation.number, 'target': list(xyz),
+                   'params': evaluation.params, 'l_star': evaluation.l_star,
+                   'hit': evaluation.hit, 'wall_s': evaluation.wall_s})
+        if on_evaluation:
+            on_evaluation(evaluation)
+
+    try:
+        return direct_l(evaluate, max_evaluations=max_evaluations, on_evaluation=record)
+    finally:
+        log.close()

@@ -1,0 +1,9 @@
+# Source this for a shell with the venv and the built workspace:  . scripts/env.sh
+_whip_root=$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")/.." && pwd)
+export PATH="$_whip_root/.venv/bin:$PATH"
+export AMENT_PREFIX_PATH="$_whip_root/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+if [ -f "$_whip_root/ros2_ws/install/setup.sh" ]; then
+    COLCON_CURRENT_PREFIX="$_whip_root/ros2_ws/install" . "$_whip_root/ros2_ws/install/setup.sh"
+fi
+export WHIP_ROOT="$_whip_root"
+unset _whip_root

@@ -1,0 +1,69 @@
+"""The controller's own arm model against MuJoCo's kinematics of the plant."""
+import mujoco
+import numpy as np
+import pytest
+from whip_controller.arm_model import ArmModel
+from whip_controller.impedance import ImpedanceController
+from whip_controller.trajectory import Movement
+from whip_sim.plant import WhipPlant
+
+POSTURES = [(0.0, 0.0, 0.0, 0.0), (-0.9, 1.0, 0.3, 1.2), (-1.2, -0.5, 0.6, 0.4),
+            (-0.5, 0.2, -1.0, 2.0), (-1.4, 1.5, 1.5, 2.7)]
+
+
+def mujoco_gravity_torque(plant, q):
+    """sum_p J_p^T (-m g), arm joints only: both segment COMs and the whip lumped at the hand."""
+    m, d = plant.model, plant.data
+    d.qpos[:] = 0.0
+    d.qpos[:4] = q
+    mujoco.mj_kinematics(m, d)
+    mujoco.mj_comPos(m, d)
+    torque = np.zeros(4)
+    jac = np.zeros((3, m.nv))
+    points = [(d.xipos[m.body('upper_arm').id], 1.595, m.body('upper_arm').id),
+              (d.xipos[m.body('forearm').id], 0.869, m.body('forearm').id),
+              (d.site_xpos[m.site('hand').id], 0.3, m.body('forearm').id)]
+    for point, mass, body in points:
+        mujoco.mj_jac(m, d, jac, None, point, body)
+        torque += jac[:, :4].T @ (mass * 9.81 * np.array([0.0, 0.0, 1.0]))
+    return torque
+
+
+@pytest.mark.parametrize('q', POSTURES)
+def test_gravity_torque_matches_mujoco_jacobians(q):
+    assert ArmModel().gravity_torque(q) == pytest.approx(mujoco_gravity_torque(WhipPlant(), q), abs=1e-12)
+
+
+@pytest.mark.parametrize('q', POSTURES)
+def test_hand_position_matches_mujoco(q):
+    plant = WhipPlant()
+    plant.reset(q, (1.0, 0.0, 0.0))
+    assert ArmModel().hand_position(q) == pytest.approx(plant.hand_position(), abs=1e-12)
+
+
+@pytest.mark.parametrize('q', POSTURES[1:4])
+def test_compensation_holds_the_arm_still_with_the_whip_hanging(q):
+    """Half a second at a held posture: the whip's weight at the hand is compensated exactly,
+    so the arm does not sag (an uncompensated 0.3 kg would sag it by ~0.05 rad)."""
+    plant, controller = WhipPlant(), ImpedanceController()
+    controller.set_movement(Movement(q, q, 1.0))
+    plant.reset(q, (5.0, 5.0, 5.0))
+    plant.start_sensing(5000)
+    for k in range(5000):
+        angles, rates = plant.joint_state()
+        plant.step(controller.torque(k * 1e-4, angles, rates))
+    drift = np.abs(np.array(plant.joint_state()[0]) - q).max()
+    assert drift < 1e-9
+
+
+def test_without_the_payload_term_the_arm_sags():
+    """The check above can fail: leave out the whip's mass and the arm drifts."""
+    q = POSTURES[1]
+    plant, controller = WhipPlant(), ImpedanceController(arm=ArmModel(payload_mass=0.0))
+    controller.set_movement(Movement(q, q, 1.0))
+    plant.reset(q, (5.0, 5.0, 5.0))
+    plant.start_sensing(5000)
+    for k in range(5000):
+        angles, rates = plant.joint_state()
+        plant.step(controller.torque(k * 1e-4, angles, rates))
+    assert np.abs(np.array(plant.joint_state()[0]) - q).max() > 1e-3

@@ -23,7 +23,7 @@ test: setup
 	$(RUN) python -m pytest tests
 
 demo: setup
-	$(RUN) whip reproduce --target 3
+	$(RUN) whip demo --target 3
 
 bench: setup
 	$(RUN) whip bench episode

@@ -2,7 +2,8 @@
 import math
 
 import pytest
-from whip_optimizer.episode import l_star, step_count
+from whip_optimizer.episode import l_star
+from whip_sim.timing import step_count
 from whip_optimizer.targets import target_position
 from whip_sim.plant import WhipPlant
 

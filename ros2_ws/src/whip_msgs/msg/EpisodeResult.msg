@@ -1,8 +1,9 @@
-# How one episode went. l_star: 0 for a hit, else the closest centre distance (m).
-float64 l_star
-bool hit
-uint32 closest_node   # 1-based whip node that came closest (or hit)
-float64 closest_time  # simulation time of closest approach (s)
-bool unstable         # stopped by the instability guard (|qacc| > 1e6)
-uint32 steps          # physics steps scored
-float64 wall_s        # wall-clock time of the episode (s)
+# What the plant's target sensor saw during one episode; the optimiser scores L* from it
+# (L* = 0 for a hit, else closest_distance).
+float64 closest_distance  # smallest centre distance of a scored node to the target (m)
+bool hit                  # closest_distance <= target radius + node radius; ends the episode
+uint32 closest_node       # 1-based whip node that came closest (or hit)
+float64 closest_time      # simulation time of that sample (s)
+bool unstable             # stopped by the instability guard (|qacc| > 1e6)
+uint32 steps              # physics steps scored
+float64 wall_s            # wall-clock time of the episode (s)

@@ -38,3 +38,36 @@ def episode_vs_bare(repeats: int = 5, target: int = 6, report=print) -> float:
     median = statistics.median(ratios)
     report(f'in-process episode / bare physics: median ratio {median:.3f} over {repeats} runs')
     return median
+
+
+def nodes_vs_inprocess(repeats: int = 3, target: int = 6, report=print) -> dict:
+    """Distributed episode wall time (client side) / in-process, at 0.1 ms and 1 ms periods.
+
+    Starts its own plant and controller nodes; the in-process runs alternate with the
+    distributed ones so that both see the same machine load.
+    """
+    from .launcher import NODES, NodeProcesses
+    from .node_episodes import NodeEpisodes
+    from .ros_client import ros_node
+    movement = Movement.from_params(TABLE1[target])
+    xyz = target_position(target)
+    ratios = {}
+    with NodeProcesses(nodes=NODES[:2]), ros_node('whip_bench') as node:
+        for period in (1e-4, 1e-3):
+            local = EpisodeRunner(control_period=period)
+            remote = NodeEpisodes(node, control_period=period)
+            remote.run(movement, xyz)                      # warm up (discovery, caches)
+            samples = []
+            for i in range(repeats):
+                start = time.perf_counter()
+                far = remote.run(movement, xyz)
+                distributed = time.perf_counter() - start
+                near = local.run(movement, xyz)
+                assert far.l_star == near.l_star, 'distributed and in-process L* differ'
+                samples.append(distributed / near.wall_s)
+                report(f'  period {period * 1e3:.1f} ms, run {i + 1}: nodes {distributed:.3f} s, '
+                       f'in-process {near.wall_s:.3f} s, ratio {samples[-1]:.2f}')
+            ratios[period] = statistics.median(samples)
+            report(f'distributed / in-process at {period * 1e3:.1f} ms: median ratio '
+                   f'{ratios[period]:.2f} over {repeats} runs')
+    return ratios

@@ -1,4 +1,4 @@
-"""`whip`: score a movement, reproduce the study's searches, benchmark.
+"""`whip`: score movements, search strikes in-process or through the ROS 2 nodes, benchmark.
 
 Run `whip --help` or `whip COMMAND --help` for the options.
 """
@@ -40,8 +40,19 @@ def cmd_episode(args) -> int:
     except ValueError as error:
         print(f'whip episode: {error}', file=sys.stderr)
         return 2
-    runner = EpisodeRunner(control_period=args.control_period)
-    result = runner.run(movement, target_position(args.target))
+    if args.backend == 'nodes':
+        from .node_episodes import EpisodeFailed, NodeEpisodes
+        from .ros_client import ros_node
+        with ros_node() as node:
+            try:
+                result = NodeEpisodes(node, control_period=args.control_period or 0.0).run(
+                    movement, target_position(args.target))
+            except EpisodeFailed as error:
+                print(f'whip episode: {error}', file=sys.stderr)
+                return 1
+    else:
+        runner = EpisodeRunner(control_period=args.control_period)
+        result = runner.run(movement, target_position(args.target))
     if args.json:
         print(json.dumps(result.as_dict()))
     else:
@@ -60,8 +71,13 @@ def cmd_reproduce(args) -> int:
                                    on_evaluation=progress)
     finally:
         progress.close()
+    _report_search(args, result)
+    return 0
+
+
+def _report_search(args, result) -> None:
     summary = {'target': args.target, 'evaluations': result.evaluations,
-               'params': result.params, 'l_star': result.l_star, 'hit': result.hit,
+               'params': list(result.params), 'l_star': result.l_star, 'hit': result.hit,
                'wall_s': result.wall_s}
     if args.json:
         print(json.dumps(summary))
@@ -71,13 +87,84 @@ def cmd_reproduce(args) -> int:
               f'{result.wall_s:.1f} s')
         print('params (' + PARAM_NAMES + '):')
         print('  ' + ' '.join(f'{v:.3f}' for v in result.params))
+
+
+def _optimise_request(args):
+    from whip_msgs.srv import Optimise
+    target = args.target
+    request = Optimise.Request(max_evaluations=args.max_evaluations, backend=args.backend,
+                               control_period=args.control_period or 0.0)
+    if isinstance(target, int):
+        request.target = target
+    else:
+        request.target, request.target_xyz = 0, list(target)
+    return request
+
+
+def cmd_optimise(args) -> int:
+    from .node_episodes import EpisodeFailed
+    from .ros_client import optimise, ros_node
+    progress = SearchProgress(args.max_evaluations)
+    try:
+        with ros_node() as node:
+            answer = optimise(node, _optimise_request(args), on_progress=progress)
+    except EpisodeFailed as error:
+        print(f'whip optimise: {error}', file=sys.stderr)
+        return 1
+    finally:
+        progress.close()
+    if not answer.success:
+        print(f'whip optimise: {answer.message}', file=sys.stderr)
+        return 1
+    print(f'evaluation log: {answer.log_path}', file=sys.stderr)
+    _report_search(args, answer)
     return 0
+
+
+def _node_parameters(control_period):
+    return {'whip_plant': {'control_period': control_period}} if control_period else {}
+
+
+def cmd_up(args) -> int:
+    import signal
+    import time
+    from .launcher import NodeProcesses
+    nodes = NodeProcesses(_node_parameters(args.control_period)).start()
+    print('running ' + ', '.join(nodes.processes) + ' (Ctrl-C stops them)', file=sys.stderr)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))   # stop the nodes on SIGTERM too
+    try:
+        while not nodes.dead():
+            time.sleep(0.5)
+        print(f'stopped unexpectedly: {", ".join(nodes.dead())}', file=sys.stderr)
+        return 1
+    except (KeyboardInterrupt, SystemExit):
+        return 0
+    finally:
+        nodes.stop()
+
+
+def cmd_demo(args) -> int:
+    """Start the three nodes, optimise target 3 through them, stop them."""
+    import time
+    from .launcher import NodeProcesses
+    from .reproduce import runs_directory
+    log_dir = runs_directory() / f'nodes-{time.strftime("%Y%m%d-%H%M%S")}'
+    print(f'starting whip_plant, impedance_controller, whip_optimizer (logs in {log_dir})',
+          file=sys.stderr)
+    with NodeProcesses(_node_parameters(args.control_period), log_dir=log_dir) as nodes:
+        pids = ', '.join(f'{name} pid {p.pid}' for name, p in nodes.processes.items())
+        print(f'node processes: {pids}', file=sys.stderr)
+        print(f'calling /optimise for target {args.target} '
+              f'(backend nodes, control period {args.control_period or 1e-4} s)', file=sys.stderr)
+        return cmd_optimise(args)
 
 
 def cmd_bench(args) -> int:
     from . import bench
     if args.what == 'episode':
         bench.episode_vs_bare(repeats=args.repeats)
+    else:
+        bench.nodes_vs_inprocess(repeats=args.repeats)
     return 0
 
 
@@ -98,6 +185,9 @@ def build_parser() -> argparse.ArgumentParser:
     episode.add_argument('--control-period', type=_positive_float, default=None,
                          metavar='SECONDS', help='controller period, a multiple of the '
                          '0.1 ms physics step (default: every physics step)')
+    episode.add_argument('--backend', choices=['inprocess', 'nodes'], default='inprocess',
+                         help='inprocess: plant and controller in this process; nodes: the '
+                         'running plant and controller nodes (start them with `whip up`)')
     episode.add_argument('--json', action='store_true',
                          help='print one JSON object (l_star at full precision)')
     episode.set_defaults(func=cmd_episode)
@@ -117,10 +207,45 @@ def build_parser() -> argparse.ArgumentParser:
                            'l_star, hit, wall_s')
     reproduce.set_defaults(func=cmd_reproduce)
 
+    def search_options(command, default_period_help):
+        command.add_argument('--target', type=_target, default=3,
+                             help='study target 1-6, or x,y,z in metres (default 3)')
+        command.add_argument('--max-evaluations', type=int, default=MAX_EVALUATIONS,
+                             help=f'evaluation budget (default {MAX_EVALUATIONS})')
+        command.add_argument('--backend', choices=['nodes', 'inprocess'], default='nodes',
+                             help='where the optimiser runs episodes (default nodes)')
+        command.add_argument('--control-period', type=_positive_float, default=None,
+                             metavar='SECONDS', help=default_period_help)
+        command.add_argument('--json', action='store_true',
+                             help='end with one JSON line with the keys of `whip reproduce`')
+
+    optimise = sub.add_parser(
+        'optimise', help='call the running optimiser node\'s `optimise` service',
+        description='Ask the whip_optimizer node (started by `whip up`) to search a strike; '
+        'shows its progress topic while it runs.')
+    search_options(optimise, 'control period of the episodes (default: the plant parameter)')
+    optimise.set_defaults(func=cmd_optimise)
+
+    up = sub.add_parser(
+        'up', help='start the plant, controller and optimiser nodes until Ctrl-C',
+        description='Start whip_plant, impedance_controller and whip_optimizer, each in its own '
+        'process with its YAML parameters (the pip-based stand-in for the launch file).')
+    up.add_argument('--control-period', type=_positive_float, default=None, metavar='SECONDS',
+                    help='override the plant\'s control_period parameter')
+    up.set_defaults(func=cmd_up)
+
+    demo = sub.add_parser(
+        'demo', help='start the nodes, optimise target 3 through them, stop them',
+        description='The main job: three node processes, the optimise service for a target at '
+        'the study\'s control period (Table 1 row 3 in 39 evaluations for target 3).')
+    search_options(demo, 'plant control period (default: the study\'s 0.1 ms)')
+    demo.set_defaults(func=cmd_demo)
+
     bench = sub.add_parser('bench', help='benchmarks (ratios measured side by side)')
-    bench.add_argument('what', choices=['episode'],
-                       help='episode: in-process episode vs a bare mj_step loop')
-    bench.add_argument('--repeats', type=int, default=7)
+    bench.add_argument('what', choices=['episode', 'nodes'],
+                       help='episode: in-process episode vs a bare mj_step loop; '
+                       'nodes: distributed episode vs in-process, at 0.1 ms and 1 ms periods')
+    bench.add_argument('--repeats', type=int, default=5)
     bench.set_defaults(func=cmd_bench)
     return parser
 

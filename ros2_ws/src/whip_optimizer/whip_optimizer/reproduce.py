@@ -1,11 +1,10 @@
-"""The in-process reproduction of a Table 1 search: DIRECT-L over in-process episodes."""
+"""A DIRECT-L search of one target over any episode runner, logged evaluation by evaluation."""
 import os
 import time
 from pathlib import Path
 
 from whip_controller.trajectory import Movement
 
-from .episode import EpisodeRunner
 from .search import MAX_EVALUATIONS, EvaluationLog, SearchResult, direct_l
 from .targets import target_position
 
@@ -20,17 +19,17 @@ def default_log_path(target) -> Path:
     return runs_directory() / f'{name}-{time.strftime("%Y%m%d-%H%M%S")}-{os.getpid()}.jsonl'
 
 
-def search_in_process(target, max_evaluations: int = MAX_EVALUATIONS, log_path=None,
-                      on_evaluation=None, control_period: float = None) -> SearchResult:
-    """Search movements for `target` (1-6 or xyz), logging every evaluation as a JSON line."""
+def run_search(run_episode, target, max_evaluations: int = MAX_EVALUATIONS, log_path=None,
+               on_evaluation=None) -> SearchResult:
+    """Search movements for `target` (1-6 or xyz); `run_episode(movement, xyz)` returns an
+    EpisodeResult. Every evaluation is appended to a JSON-lines log."""
     xyz = target_position(target)
-    runner = EpisodeRunner(control_period=control_period)
     log_path = Path(log_path or default_log_path(target))
     log_path.parent.mkdir(parents=True, exist_ok=True)
     log = EvaluationLog(log_path)
 
     def evaluate(params):
-        result = runner.run(Movement.from_params(params), xyz)
+        result = run_episode(Movement.from_params(params), xyz)
         return result.l_star, result.hit
 
     def record(evaluation):
@@ -44,3 +43,10 @@ def search_in_process(target, max_evaluations: int = MAX_EVALUATIONS, log_path=N
         return direct_l(evaluate, max_evaluations=max_evaluations, on_evaluation=record)
     finally:
         log.close()
+
+
+def search_in_process(target, max_evaluations: int = MAX_EVALUATIONS, log_path=None,
+                      on_evaluation=None, control_period: float = None) -> SearchResult:
+    from .episode import EpisodeRunner
+    runner = EpisodeRunner(control_period=control_period)
+    return run_search(runner.run, target, max_evaluations, log_path, on_evaluation)

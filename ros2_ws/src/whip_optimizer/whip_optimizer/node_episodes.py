@@ -1,0 +1,75 @@
+"""Episodes run by the plant and controller nodes, called through their services.
+
+The calling node must be spun by an executor in another thread (the optimiser node's
+multi-threaded executor, or a background thread in the `whip` command): calls wait on an
+event, not by spinning.
+"""
+import threading
+import time
+
+from rclpy.callback_groups import ReentrantCallbackGroup
+from whip_msgs.srv import RunEpisode, SetMovement
+from whip_sim.plant import Approach
+
+from .episode import EpisodeResult
+
+PLANT_SERVICE = '/whip_plant/run_episode'
+CONTROLLER_SERVICE = '/impedance_controller/set_movement'
+
+
+class EpisodeFailed(RuntimeError):
+    pass
+
+
+def call(client, request, timeout_s: float):
+    """Call a service and wait for the answer, at most `timeout_s` in all."""
+    if not client.wait_for_service(timeout_sec=min(timeout_s, 10.0)):
+        raise EpisodeFailed(f'service {client.srv_name} is not available: is its node running?')
+    future = client.call_async(request)
+    done = threading.Event()
+    future.add_done_callback(lambda _: done.set())
+    deadline = time.monotonic() + timeout_s
+    while not done.wait(min(1.0, max(deadline - time.monotonic(), 0.0))):
+        if time.monotonic() >= deadline:
+            problem = f'did not answer within {timeout_s} s'
+        elif not client.service_is_ready():
+            problem = 'went away before answering (its node stopped?)'
+        else:
+            continue
+        client.remove_pending_request(future)
+        raise EpisodeFailed(f'service {client.srv_name} {problem}')
+    return future.result()
+
+
+class NodeEpisodes:
+    """`run(movement, xyz)` like EpisodeRunner.run, over the distributed system."""
+
+    def __init__(self, node, control_period: float = 0.0, duration: float = 0.0,
+                 timeout_s: float = 300.0):
+        group = ReentrantCallbackGroup()
+        self._plant = node.create_client(RunEpisode, PLANT_SERVICE, callback_group=group)
+        self._controller = node.create_client(SetMovement, CONTROLLER_SERVICE, callback_group=group)
+        self.control_period, self.duration, self.timeout_s = control_period, duration, timeout_s
+
+    def run(self, movement, xyz) -> EpisodeResult:
+        set_movement = SetMovement.Request()
+        _fill_movement(set_movement.movement, movement)
+        answer = call(self._controller, set_movement, self.timeout_s)
+        if not answer.success:
+            raise EpisodeFailed(f'controller refused the movement: {answer.message}')
+        request = RunEpisode.Request(target=[float(v) for v in xyz], duration=self.duration,
+                                     control_period=self.control_period)
+        _fill_movement(request.movement, movement)
+        answer = call(self._plant, request, self.timeout_s)
+        if not answer.success:
+            raise EpisodeFailed(f'plant episode failed: {answer.message}')
+        r = answer.result
+        approach = Approach(distance=r.closest_distance, hit=r.hit, node=r.closest_node,
+                            time=r.closest_time, unstable=r.unstable, steps=r.steps)
+        return EpisodeResult.from_approach(approach, r.wall_s)
+
+
+def _fill_movement(message, movement) -> None:
+    message.initial = list(movement.initial)
+    message.final = list(movement.final)
+    message.duration = movement.duration

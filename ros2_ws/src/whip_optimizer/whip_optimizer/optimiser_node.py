@@ -1,0 +1,129 @@
+"""whip_optimizer: the `optimise` service, DIRECT-L over episodes of the plant and controller.
+
+Each evaluation sets the controller's movement, runs one plant episode, and scores L* from
+the plant's report; progress goes out on `optimise/progress` and into a JSON-lines log.
+The "inprocess" backend runs the same search without the other nodes, for comparison.
+"""
+import math
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from whip_msgs.msg import OptimiseProgress
+from whip_msgs.srv import Optimise
+
+from .node_episodes import EpisodeFailed, NodeEpisodes
+from .reproduce import default_log_path, run_search, search_in_process
+from .search import MAX_EVALUATIONS
+
+BACKENDS = ('nodes', 'inprocess')
+MAX_BUDGET = 100_000
+
+
+class OptimiserNode(Node):
+    def __init__(self):
+        super().__init__('whip_optimizer')
+        self.episode_timeout = self.declare_parameter(
+            'episode_timeout', 300.0,
+            ParameterDescriptor(description='wall time (s) one episode may take before the '
+                                'search fails')).value
+        self._progress = self.create_publisher(OptimiseProgress, 'optimise/progress', 10)
+        self.create_service(Optimise, 'optimise', self._optimise,
+                            callback_group=MutuallyExclusiveCallbackGroup())
+        self._episode_clients = {}
+
+    def _episodes(self, control_period: float) -> NodeEpisodes:
+        if control_period not in self._episode_clients:
+            self._episode_clients[control_period] = NodeEpisodes(
+                self, control_period=control_period, timeout_s=self.episode_timeout)
+        return self._episode_clients[control_period]
+
+    def _optimise(self, request, response):
+        try:
+            target, budget, backend, period = _check(request)
+        except ValueError as error:
+            response.success, response.message = False, f'request refused: {error}'
+            return response
+        log_path = default_log_path(target)
+        progress = _ProgressPublisher(self._progress, budget)
+        self.get_logger().info(f'optimising target {target} ({backend}, budget {budget}), '
+                               f'log {log_path}')
+        try:
+            if backend == 'inprocess':
+                result = search_in_process(target, budget, log_path, progress,
+                                           control_period=period or None)
+            else:
+                result = run_search(self._episodes(period).run, target, budget, log_path,
+                                    progress)
+        except EpisodeFailed as error:
+            response.success, response.message = False, f'search stopped: {error}'
+            response.log_path = str(log_path)
+            return response
+        except Exception as error:         # answer the caller whatever went wrong
+            self.get_logger().error(f'search failed: {error!r}')
+            response.success, response.message = False, f'search failed: {error!r}'
+            response.log_path = str(log_path)
+            return response
+        response.success = True
+        response.message = (f'{"hit" if result.hit else "miss"} after {result.evaluations} '
+                            'evaluations')
+        response.params, response.l_star, response.hit = result.params, result.l_star, result.hit
+        response.evaluations, response.wall_s = result.evaluations, result.wall_s
+        response.log_path = str(log_path)
+        self.get_logger().info(response.message)
+        return response
+
+
+def _check(request):
+    """(target, budget, backend, control period) of a request, or ValueError with a reason."""
+    if request.target == 0:
+        xyz = [float(v) for v in request.target_xyz]
+        if len(xyz) != 3 or not all(math.isfinite(v) for v in xyz):
+            raise ValueError('target 0 needs target_xyz: three finite coordinates (m)')
+        target = tuple(xyz)
+    elif 1 <= request.target <= 6:
+        target = int(request.target)
+    else:
+        raise ValueError(f'unknown target {request.target}: use 1-6, or 0 with target_xyz')
+    budget = request.max_evaluations or MAX_EVALUATIONS
+    if budget > MAX_BUDGET:
+        raise ValueError(f'max_evaluations {budget} exceeds {MAX_BUDGET}')
+    backend = request.backend or 'nodes'
+    if backend not in BACKENDS:
+        raise ValueError(f'unknown backend {backend!r}: use one of {", ".join(BACKENDS)}')
+    period = request.control_period
+    if not (math.isfinite(period) and period >= 0):
+        raise ValueError(f'control_period must be positive (or 0 for the default), got {period}')
+    return target, budget, backend, period
+
+
+class _ProgressPublisher:
+    def __init__(self, publisher, budget):
+        self._publisher, self._budget = publisher, budget
+        self._best = None
+
+    def __call__(self, evaluation):
+        if self._best is None or evaluation.l_star < self._best.l_star:
+            self._best = evaluation
+        self._publisher.publish(OptimiseProgress(
+            evaluation=evaluation.number, max_evaluations=self._budget,
+            params=evaluation.params, l_star=evaluation.l_star, hit=evaluation.hit,
+            wall_s=evaluation.wall_s,
+            best_l_star=self._best.l_star, best_params=self._best.params))
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = OptimiserNode()
+    executor = MultiThreadedExecutor(num_threads=2)
+    executor.add_node(node)
+    try:
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()

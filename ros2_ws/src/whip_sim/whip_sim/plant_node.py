@@ -1,0 +1,177 @@
+"""whip_plant: the MuJoCo arm and whip as a ROS 2 node, run in lockstep with a controller.
+
+Per control period it publishes the arm's sensor_msgs/JointState on `joint_states`
+(stamped with simulation time; /clock follows), waits for the whip_msgs/TorqueCommand on
+`torque_command` that carries the same stamp, and applies that torque for the period. It
+never runs ahead of the controller and never waits on the wall clock, so a run is
+deterministic and as fast as the machine allows. Episodes are run by the `~/run_episode`
+service; the whip's node positions go out on `whip_state` at a viewing rate.
+"""
+import math
+import time
+
+import rclpy
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rcl_interfaces.msg import ParameterDescriptor
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from whip_controller.direct_subscription import DirectSubscription
+from whip_controller.trajectory import Movement
+from whip_msgs.msg import TorqueCommand, WhipState
+from whip_msgs.srv import RunEpisode
+
+from .model import ARM_JOINTS
+from .plant import WhipPlant
+from .timing import EPISODE_DURATION, TickSchedule, period_steps, step_count
+
+LOCKSTEP_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class EpisodeFailed(Exception):
+    pass
+
+
+class PlantNode(Node):
+    def __init__(self):
+        super().__init__('whip_plant')
+        p = self._parameter
+        self.control_period = p('control_period', 1e-4, 'controller period (s), a multiple of '
+                                'the 0.1 ms physics step; torque is held between commands')
+        self.duration = p('episode_duration', EPISODE_DURATION, 'default episode length (s)')
+        self.command_timeout = p('command_timeout', 1.0, 'wall time (s) to wait for the '
+                                 'torque answering a joint state before the episode fails')
+        self.viewing_rate = p('viewing_rate', 60.0, 'whip_state rate in simulation time (Hz)')
+        self.clock_rate = p('clock_rate', 1000.0, '/clock rate in simulation time (Hz)')
+        self.frame_id = p('frame_id', 'world', 'frame of the shoulder (origin)')
+        self.plant = WhipPlant(scored_nodes=p('scored_nodes', 15, 'whip nodes (from the tip) '
+                                              'that count for hitting the target'))
+        self.timestep_ns = round(self.plant.timestep * 1e9)
+        self._state = JointState(name=list(ARM_JOINTS))
+        self._state.header.frame_id = self.frame_id
+        self._state_pub = self.create_publisher(JointState, 'joint_states', LOCKSTEP_QOS)
+        self._clock_pub = self.create_publisher(Clock, '/clock', 10)
+        self._whip_pub = self.create_publisher(WhipState, 'whip_state', 10)
+        self._commands = DirectSubscription(self, TorqueCommand, 'torque_command', LOCKSTEP_QOS)
+        self.create_service(RunEpisode, '~/run_episode', self._run_episode)
+
+    def _parameter(self, name, default, description):
+        return self.declare_parameter(name, default,
+                                      ParameterDescriptor(description=description)).value
+
+    # -- the episode service -------------------------------------------------------------
+    def _run_episode(self, request, response):
+        start = time.perf_counter()
+        try:
+            movement, target, schedule = self._episode_request(request)
+            approach = self._run(movement, target, schedule)
+        except (ValueError, EpisodeFailed) as error:
+            response.success, response.message = False, str(error)
+            self.get_logger().error(f'episode failed: {error}')
+            return response
+        except Exception as error:         # answer the caller whatever went wrong
+            response.success, response.message = False, f'episode failed: {error!r}'
+            self.get_logger().error(response.message)
+            return response
+        result = response.result
+        result.closest_distance, result.hit = approach.distance, approach.hit
+        result.closest_node, result.closest_time = approach.node, approach.time
+        result.unstable, result.steps = approach.unstable, approach.steps
+        result.wall_s = time.perf_counter() - start
+        response.success, response.message = True, 'hit' if approach.hit else 'miss'
+        return response
+
+    def _episode_request(self, request):
+        m = request.movement
+        movement = Movement.from_params([*m.initial, *m.final, m.duration])
+        target = [float(v) for v in request.target]
+        if len(target) != 3 or not all(math.isfinite(v) for v in target):
+            raise ValueError('target must be three finite coordinates x, y, z (m)')
+        duration = request.duration or self.duration
+        period = request.control_period or self.control_period
+        if not (math.isfinite(duration) and duration > 0):
+            raise ValueError(f'duration must be positive, got {duration}')
+        if not (math.isfinite(period) and period > 0):
+            raise ValueError(f'control period must be positive, got {period}')
+        dt = self.plant.timestep
+        schedule = TickSchedule(step_count(duration, dt), period_steps(period, dt), self.timestep_ns)
+        return movement, target, schedule
+
+    def _run(self, movement, target, schedule):
+        plant = self.plant
+        plant.reset(movement.initial, target)
+        sensor = plant.start_sensing(schedule.steps)
+        self._commands.drain()
+        view_every = _ticks_per(1.0 / self.viewing_rate, schedule, plant.timestep)
+        clock_every = _ticks_per(1.0 / self.clock_rate, schedule, plant.timestep)
+        effort = [0.0] * 4
+        for i in range(schedule.count):
+            stamp_ns = schedule.stamp_ns(i)
+            self._publish_state(stamp_ns, effort)
+            if i % clock_every == 0:
+                self._clock_pub.publish(Clock(clock=_stamp(stamp_ns)))
+            effort = self._await_command(stamp_ns)
+            plant.step(effort, schedule.hold_steps(i))
+            if i % view_every == 0:
+                self._publish_whip(stamp_ns)
+            if schedule.check_due(i) and sensor.evaluate():
+                break
+        return sensor.approach()
+
+    def _publish_state(self, stamp_ns, effort):
+        state = self._state
+        state.header.stamp.sec, state.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        state.position, state.velocity = self.plant.joint_state()
+        state.effort = effort
+        self._state_pub.publish(state)
+
+    def _await_command(self, stamp_ns):
+        """The effort of the command answering the state stamped `stamp_ns`."""
+        deadline = time.monotonic() + self.command_timeout
+        while True:
+            remaining = deadline - time.monotonic()
+            command = self._commands.take(max(remaining, 0.0)) if remaining > 0 else None
+            if command is None:
+                raise EpisodeFailed(
+                    f'no torque command answered the joint state at t = {stamp_ns / 1e9:.4f} s '
+                    f'within {self.command_timeout} s: is the impedance controller running '
+                    'and following a movement?')
+            stamp = command.header.stamp
+            if stamp.sec * 1_000_000_000 + stamp.nanosec != stamp_ns:
+                continue                     # a late answer to an earlier state
+            effort = list(command.effort)
+            if len(effort) != 4 or not all(math.isfinite(v) for v in effort):
+                raise EpisodeFailed(f'malformed torque command at t = {stamp_ns / 1e9:.4f} s: '
+                                    f'{effort}')
+            return effort
+
+    def _publish_whip(self, stamp_ns):
+        message = WhipState()
+        message.header.stamp = _stamp(stamp_ns)
+        message.header.frame_id = self.frame_id
+        message.nodes = [Point(x=x, y=y, z=z) for x, y, z in self.plant.node_positions().tolist()]
+        self._whip_pub.publish(message)
+
+
+def _stamp(stamp_ns: int) -> Time:
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def _ticks_per(interval: float, schedule: TickSchedule, timestep: float) -> int:
+    return max(1, round(interval / (schedule.hold * timestep)))
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = PlantNode()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()

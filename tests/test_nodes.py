@@ -1,0 +1,135 @@
+"""The real ROS graph: plant, controller and optimiser nodes in separate processes."""
+import signal
+import threading
+import time
+
+import pytest
+from whip_controller.trajectory import Movement
+from whip_msgs.srv import Optimise, RunEpisode, SetMovement
+from whip_optimizer.episode import EpisodeRunner
+from whip_optimizer.launcher import NodeProcesses
+from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes, call
+from whip_optimizer.reproduce import search_in_process
+from whip_optimizer.ros_client import optimise, ros_node
+from whip_optimizer.table1 import TABLE1
+from whip_optimizer.targets import target_position
+
+COMMAND_TIMEOUT = 1.0
+ROW3, ROW6 = Movement.from_params(TABLE1[3]), Movement.from_params(TABLE1[6])
+
+
+@pytest.fixture(scope='module')
+def nodes(isolated_ros_domain, tmp_path_factory):
+    processes = NodeProcesses({'whip_plant': {'command_timeout': COMMAND_TIMEOUT}},
+                              log_dir=tmp_path_factory.mktemp('node-logs'))
+    with processes:
+        yield processes
+
+
+@pytest.fixture(scope='module')
+def client(nodes):
+    with ros_node('whip_test') as node:
+        yield node
+
+
+def wait_for_nodes(client, names, timeout_s=20.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if set(names) <= set(client.get_node_names()):
+            return True
+        time.sleep(0.2)
+    return False
+
+
+def test_discovery_and_one_episode(nodes, client):
+    assert wait_for_nodes(client, ['whip_plant', 'impedance_controller', 'whip_optimizer'])
+    result = NodeEpisodes(client, control_period=1e-3).run(ROW3, target_position(3))
+    assert result.hit and result.l_star == 0.0
+
+
+@pytest.mark.parametrize('period', [1e-4, 1e-3])
+@pytest.mark.parametrize('target, movement', [(6, ROW6), (3, ROW3)])
+def test_distributed_episode_equals_in_process_bit_for_bit(client, period, target, movement):
+    xyz = target_position(target)
+    distributed = NodeEpisodes(client, control_period=period).run(movement, xyz).as_dict()
+    in_process = EpisodeRunner(control_period=period).run(movement, xyz).as_dict()
+    distributed.pop('wall_s'), in_process.pop('wall_s')
+    assert distributed == in_process       # exact floats: L*, time of closest approach, steps
+
+
+def test_optimise_service_matches_the_in_process_search(client, tmp_path):
+    request = Optimise.Request(target=3, max_evaluations=3, backend='nodes', control_period=1e-3)
+    seen = []
+    answer = optimise(client, request, on_progress=seen.append, timeout_s=120.0)
+    assert answer.success, answer.message
+    local = search_in_process(3, 3, tmp_path / 'local.jsonl', control_period=1e-3)
+    assert answer.evaluations == local.evaluations == 3
+    assert list(answer.params) == local.params and answer.l_star == local.l_star
+    assert answer.hit == local.hit
+    time.sleep(0.5)
+    assert [e.number for e in seen] == [1, 2, 3]
+
+
+@pytest.mark.parametrize('fields, reason', [
+    (dict(target=9), 'unknown target'),
+    (dict(target=0, target_xyz=[1.0, 2.0]), 'three finite'),
+    (dict(target=0, target_xyz=[1.0, float('nan'), 0.0]), 'three finite'),
+    (dict(target=3, backend='gpu'), 'unknown backend'),
+    (dict(target=3, control_period=float('nan')), 'control_period'),
+])
+def test_optimise_refuses_malformed_requests_and_keeps_serving(client, fields, reason):
+    answer = optimise(client, Optimise.Request(**fields), timeout_s=30.0)
+    assert not answer.success and reason in answer.message
+
+
+def movement_request(initial, final, duration, target=(2.0, 0.0, 0.0), period=1e-3):
+    request = RunEpisode.Request(target=list(target), control_period=period)
+    request.movement.initial, request.movement.final = initial, final
+    request.movement.duration = duration
+    return request
+
+
+@pytest.mark.parametrize('request_, reason', [
+    (movement_request([0.0] * 4, [0.0] * 4, float('nan')), 'finite'),
+    (movement_request([0.0] * 3, [0.0] * 4, 0.5), '9 parameters'),
+    (movement_request([0.0] * 4, [0.0] * 4, 0.0), 'positive'),
+    (movement_request([0.0] * 4, [0.0] * 4, -1.0), 'positive'),
+    (movement_request([0.0] * 4, [0.0] * 4, 0.5, target=(1.0, 2.0)), 'three finite'),
+    (movement_request([0.0] * 4, [0.0] * 4, 0.5, period=1.5e-4), 'multiple'),
+])
+def test_plant_refuses_malformed_episodes_and_keeps_serving(client, request_, reason):
+    plant = client.create_client(RunEpisode, '/whip_plant/run_episode')
+    answer = call(plant, request_, 30.0)
+    assert not answer.success and reason in answer.message
+    controller = client.create_client(SetMovement, '/impedance_controller/set_movement')
+    refused = call(controller, SetMovement.Request(movement=request_.movement), 30.0)
+    if reason in ('finite', '9 parameters', 'positive'):
+        assert not refused.success and reason in refused.message
+    assert NodeEpisodes(client, control_period=1e-3).run(ROW3, target_position(3)).hit
+
+
+def test_killed_controller_fails_the_episode_within_the_timeout(nodes, client):
+    episodes = NodeEpisodes(client, control_period=1e-4)
+    outcome = {}
+
+    def run():
+        start = time.monotonic()
+        try:
+            episodes.run(ROW6, target_position(6))
+        except EpisodeFailed as error:
+            outcome['error'] = str(error)
+        outcome['seconds'] = time.monotonic() - start
+
+    worker = threading.Thread(target=run)
+    worker.start()
+    time.sleep(1.5)                      # mid-episode (a 0.1 ms episode takes several s)
+    nodes.processes['impedance_controller'].send_signal(signal.SIGKILL)
+    killed_at = time.monotonic()
+    worker.join(timeout=30.0)
+    assert not worker.is_alive()
+    assert 'no torque command' in outcome.get('error', ''), outcome
+    assert time.monotonic() - killed_at < COMMAND_TIMEOUT + 5.0
+    nodes.start_node('impedance_controller')
+    assert wait_for_nodes(client, ['impedance_controller'])
+    time.sleep(1.0)
+    assert NodeEpisodes(client, control_period=1e-3).run(ROW3, target_position(3)).hit

@@ -16,3 +16,4 @@ impedance_controller:
     forearm_com: 0.112
     payload_mass: 0.3         # the whip, lumped at the hand for gravity compensation
     gravity: 9.81
+    poll_window: 0.0          # s to busy-poll for a joint state before sleeping (0: never)

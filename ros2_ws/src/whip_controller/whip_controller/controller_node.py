@@ -43,6 +43,9 @@ class ImpedanceControllerNode(Node):
             for name in ARM_PARAMETERS})
         self.controller = ImpedanceController(
             _matrix(stiffness), None if list(damping) == [0.0] else _matrix(damping), arm)
+        self.poll_window = self.declare_parameter(
+            'poll_window', 0.0, _describe('wall time (s) to poll for the next joint state '
+                                             'before sleeping on it: CPU for latency')).value
         self._order = None
         self._state_names = None
         self._command = TorqueCommand(name=self.joint_names)
@@ -66,7 +69,7 @@ class ImpedanceControllerNode(Node):
 
     def _control_loop(self):
         while not self._stop.is_set() and rclpy.ok(context=self.context):
-            state = self._states.take(0.1)
+            state = self._states.take(0.1, self.poll_window)
             if state is not None:
                 self._answer(state)
 

@@ -4,6 +4,8 @@ Lockstep loops (a plant waiting for the torque that answers its state, a control
 waiting for the next state) cannot afford an executor's per-message overhead; this is the
 pattern of rclpy's own wait_for_message, kept alive for many messages.
 """
+import time
+
 from rclpy.callback_groups import CallbackGroup
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerGuardCondition
@@ -36,11 +38,22 @@ class DirectSubscription:
         taken = self._sub.handle.take_message(self._msg_type, False)
         return None if taken is None else taken[0]
 
-    def take(self, timeout_s: float):
-        """The next message, waiting up to `timeout_s`; None on timeout or interrupt."""
+    def take(self, timeout_s: float, poll_s: float = 0.0):
+        """The next message, waiting up to `timeout_s`; None on timeout or interrupt.
+
+        For the first `poll_s` it polls instead of sleeping in the wait set: in a lockstep
+        loop the answer is usually microseconds away, and waking a sleeping thread costs
+        more than that.
+        """
         message = self.take_now()
         if message is not None:
             return message
+        if poll_s > 0.0:
+            give_up = time.perf_counter() + min(poll_s, timeout_s)
+            while time.perf_counter() < give_up:
+                message = self.take_now()
+                if message is not None:
+                    return message
         wait_set = self._wait_set
         wait_set.clear_entities()
         wait_set.add_subscription(self._sub.handle)

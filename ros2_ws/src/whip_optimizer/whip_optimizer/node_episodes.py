@@ -15,30 +15,46 @@ from .episode import EpisodeResult
 
 PLANT_SERVICE = '/whip_plant/run_episode'
 CONTROLLER_SERVICE = '/impedance_controller/set_movement'
+SET_MOVEMENT_TIMEOUT = 10.0   # s: a trivial call, re-sent every 2 s until answered
 
 
 class EpisodeFailed(RuntimeError):
     pass
 
 
-def call(client, request, timeout_s: float):
-    """Call a service and wait for the answer, at most `timeout_s` in all."""
+def call(client, request, timeout_s: float, resend_every: float = None):
+    """Call a service and wait for the answer, at most `timeout_s` in all.
+
+    An idempotent request may be sent again every `resend_every` s: a server that has just
+    (re)started can lose a request sent before it matched the client, while the graph still
+    shows its dead predecessor as ready.
+    """
     if not client.wait_for_service(timeout_sec=min(timeout_s, 10.0)):
         raise EpisodeFailed(f'service {client.srv_name} is not available: is its node running?')
-    future = client.call_async(request)
     done = threading.Event()
-    future.add_done_callback(lambda _: done.set())
-    deadline = time.monotonic() + timeout_s
-    while not done.wait(min(1.0, max(deadline - time.monotonic(), 0.0))):
-        if time.monotonic() >= deadline:
-            problem = f'did not answer within {timeout_s} s'
-        elif not client.service_is_ready():
-            problem = 'went away before answering (its node stopped?)'
-        else:
-            continue
+    start = time.monotonic()
+    deadline = start + timeout_s
+    while True:
+        done.clear()
+        future = client.call_async(request)
+        future.add_done_callback(lambda _: done.set())
+        resend_at = start + resend_every if resend_every else deadline
+        while not done.wait(min(1.0, max(min(deadline, resend_at) - time.monotonic(), 0.0))):
+            now = time.monotonic()
+            if now >= deadline:
+                problem = f'did not answer within {timeout_s} s'
+            elif not client.service_is_ready():
+                problem = 'went away before answering (its node stopped?)'
+            elif now >= resend_at:
+                break
+            else:
+                continue
+            client.remove_pending_request(future)
+            raise EpisodeFailed(f'service {client.srv_name} {problem}')
+        if future.done():
+            return future.result()
         client.remove_pending_request(future)
-        raise EpisodeFailed(f'service {client.srv_name} {problem}')
-    return future.result()
+        start = time.monotonic()
 
 
 class NodeEpisodes:
@@ -54,7 +70,7 @@ class NodeEpisodes:
     def run(self, movement, xyz) -> EpisodeResult:
         set_movement = SetMovement.Request()
         _fill_movement(set_movement.movement, movement)
-        answer = call(self._controller, set_movement, self.timeout_s)
+        answer = call(self._controller, set_movement, SET_MOVEMENT_TIMEOUT, resend_every=2.0)
         if not answer.success:
             raise EpisodeFailed(f'controller refused the movement: {answer.message}')
         request = RunEpisode.Request(target=[float(v) for v in xyz], duration=self.duration,

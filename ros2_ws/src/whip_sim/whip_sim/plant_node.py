@@ -29,6 +29,7 @@ from .plant import WhipPlant
 from .timing import EPISODE_DURATION, TickSchedule, period_steps, step_count
 
 LOCKSTEP_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+RESEND_AFTER = 0.1   # s of wall time
 
 
 class EpisodeFailed(Exception):
@@ -44,9 +45,13 @@ class PlantNode(Node):
         self.duration = p('episode_duration', EPISODE_DURATION, 'default episode length (s)')
         self.command_timeout = p('command_timeout', 1.0, 'wall time (s) to wait for the '
                                  'torque answering a joint state before the episode fails')
+        self.start_timeout = p('start_timeout', 10.0, 'wall time (s) to wait for the first '
+                               'command of an episode, which may include discovery')
         self.viewing_rate = p('viewing_rate', 60.0, 'whip_state rate in simulation time (Hz)')
         self.clock_rate = p('clock_rate', 1000.0, '/clock rate in simulation time (Hz)')
         self.frame_id = p('frame_id', 'world', 'frame of the shoulder (origin)')
+        self.poll_window = p('poll_window', 0.0, 'wall time (s) to poll for a torque command '
+                             'before sleeping on it: trades CPU for lockstep latency')
         self.plant = WhipPlant(scored_nodes=p('scored_nodes', 15, 'whip nodes (from the tip) '
                                               'that count for hitting the target'))
         self.timestep_ns = round(self.plant.timestep * 1e9)
@@ -113,7 +118,8 @@ class PlantNode(Node):
             self._publish_state(stamp_ns, effort)
             if i % clock_every == 0:
                 self._clock_pub.publish(Clock(clock=_stamp(stamp_ns)))
-            effort = self._await_command(stamp_ns)
+            effort = self._await_command(
+                stamp_ns, effort, self.start_timeout if i == 0 else self.command_timeout)
             plant.step(effort, schedule.hold_steps(i))
             if i % view_every == 0:
                 self._publish_whip(stamp_ns)
@@ -128,20 +134,29 @@ class PlantNode(Node):
         state.effort = effort
         self._state_pub.publish(state)
 
-    def _await_command(self, stamp_ns):
-        """The effort of the command answering the state stamped `stamp_ns`."""
-        deadline = time.monotonic() + self.command_timeout
+    def _await_command(self, stamp_ns, effort, timeout_s):
+        """The effort of the command answering the state stamped `stamp_ns`.
+
+        If no answer comes within RESEND_AFTER the state is published again (a state sent
+        before the controller's subscription matched is lost); answers carry the stamp, so a
+        duplicate answer is recognised and dropped.
+        """
+        deadline = time.monotonic() + timeout_s
         while True:
             remaining = deadline - time.monotonic()
-            command = self._commands.take(max(remaining, 0.0)) if remaining > 0 else None
+            command = self._commands.take(min(remaining, RESEND_AFTER), self.poll_window) \
+                if remaining > 0 else None
             if command is None:
+                if time.monotonic() < deadline:
+                    self._publish_state(stamp_ns, effort)
+                    continue
                 raise EpisodeFailed(
                     f'no torque command answered the joint state at t = {stamp_ns / 1e9:.4f} s '
-                    f'within {self.command_timeout} s: is the impedance controller running '
+                    f'within {timeout_s} s: is the impedance controller running '
                     'and following a movement?')
             stamp = command.header.stamp
             if stamp.sec * 1_000_000_000 + stamp.nanosec != stamp_ns:
-                continue                     # a late answer to an earlier state
+                continue                     # a late or duplicate answer to an earlier state
             effort = list(command.effort)
             if len(effort) != 4 or not all(math.isfinite(v) for v in effort):
                 raise EpisodeFailed(f'malformed torque command at t = {stamp_ns / 1e9:.4f} s: '

@@ -23,6 +23,7 @@ setup(
     entry_points={
         'console_scripts': [
             'optimiser_node = whip_optimizer.optimiser_node:main',
+            'recorder = whip_optimizer.recorder_node:main',
             'whip = whip_optimizer.cli:main',
         ],
     },

@@ -11,7 +11,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerGuardCondition
 
 
-class _NeverExecuted(CallbackGroup):
+class NeverExecuted(CallbackGroup):
     """Keeps the subscription out of the node's executor: only `take` reads it."""
 
     def can_execute(self, entity) -> bool:
@@ -27,7 +27,7 @@ class _NeverExecuted(CallbackGroup):
 class DirectSubscription:
     def __init__(self, node, msg_type, topic: str, qos):
         self._sub = node.create_subscription(msg_type, topic, lambda _: None, qos,
-                                             callback_group=_NeverExecuted())
+                                             callback_group=NeverExecuted())
         self._msg_type = msg_type
         self._interrupt = SignalHandlerGuardCondition(context=node.context)
         self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, node.context.handle)

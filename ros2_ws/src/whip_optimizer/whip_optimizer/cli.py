@@ -93,7 +93,9 @@ def _optimise_request(args):
     from whip_msgs.srv import Optimise
     target = args.target
     request = Optimise.Request(max_evaluations=args.max_evaluations, backend=args.backend,
-                               control_period=args.control_period or 0.0)
+                               control_period=args.control_period or 0.0,
+                               record='' if args.record == 'none' else args.record,
+                               bag_name=args.bag_name or '')
     if isinstance(target, int):
         request.target = target
     else:
@@ -117,7 +119,33 @@ def cmd_optimise(args) -> int:
         print(f'whip optimise: {answer.message}', file=sys.stderr)
         return 1
     print(f'evaluation log: {answer.log_path}', file=sys.stderr)
+    if answer.bag_path:
+        print(f'bag of the {"best episode" if args.record == "best" else "search"}: '
+              f'{answer.bag_path}', file=sys.stderr)
     _report_search(args, answer)
+    return 0
+
+
+def cmd_replay(args) -> int:
+    from .replay import replay
+    from .ros_client import ros_node
+    with ros_node('whip_replay') as node:
+        try:
+            count = replay(node, args.bag, rate=args.rate, topics=args.topics, loop=args.loop,
+                           report=lambda line: print(line, file=sys.stderr))
+        except ValueError as error:
+            print(f'whip replay: {error}', file=sys.stderr)
+            return 2
+    print(f'published {count} messages from {args.bag}', file=sys.stderr)
+    return 0
+
+
+def cmd_report(args) -> int:
+    from pathlib import Path
+    from .report import report
+    out_dir = args.out or Path(args.path).resolve().parent / 'figures'
+    for figure in report(args.path, out_dir, duration=args.duration):
+        print(figure)
     return 0
 
 
@@ -207,7 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
                            'l_star, hit, wall_s')
     reproduce.set_defaults(func=cmd_reproduce)
 
-    def search_options(command, default_period_help):
+    def search_options(command, default_period_help, record='none'):
         command.add_argument('--target', type=_target, default=3,
                              help='study target 1-6, or x,y,z in metres (default 3)')
         command.add_argument('--max-evaluations', type=int, default=MAX_EVALUATIONS,
@@ -216,6 +244,10 @@ def build_parser() -> argparse.ArgumentParser:
                              help='where the optimiser runs episodes (default nodes)')
         command.add_argument('--control-period', type=_positive_float, default=None,
                              metavar='SECONDS', help=default_period_help)
+        command.add_argument('--record', choices=['none', 'best', 'all'], default=record,
+                             help='record a bag in runs/: the best movement\'s episode, '
+                             f'or every episode (default {record})')
+        command.add_argument('--bag-name', help='name of the bag inside runs/ (not a path)')
         command.add_argument('--json', action='store_true',
                              help='end with one JSON line with the keys of `whip reproduce`')
 
@@ -238,8 +270,30 @@ def build_parser() -> argparse.ArgumentParser:
         'demo', help='start the nodes, optimise target 3 through them, stop them',
         description='The main job: three node processes, the optimise service for a target at '
         'the study\'s control period (Table 1 row 3 in 39 evaluations for target 3).')
-    search_options(demo, 'plant control period (default: the study\'s 0.1 ms)')
+    search_options(demo, 'plant control period (default: the study\'s 0.1 ms)', record='best')
     demo.set_defaults(func=cmd_demo)
+
+    replay = sub.add_parser(
+        'replay', help='republish a bag with its recorded timing',
+        description='Publish the messages of a rosbag2 bag (MCAP) to running nodes or viewers '
+        'with their recorded timing; /clock is replayed from the bag.')
+    replay.add_argument('bag', help='bag directory (metadata.yaml + .mcap)')
+    replay.add_argument('--rate', type=_positive_float, default=1.0, help='speed factor')
+    replay.add_argument('--topics', nargs='+', help='only these topics (default: all)')
+    replay.add_argument('--loop', action='store_true', help='start over at the end, until Ctrl-C')
+    replay.set_defaults(func=cmd_replay)
+
+    report = sub.add_parser(
+        'report', help='PNG figures (and a GIF) of a search log or a recorded episode',
+        description='From an evaluation log (.jsonl): L* against evaluation (Figure 2). From a '
+        'bag: arm and whip snapshots (Figure 3), the hand path with its best-fit plane '
+        '(Figure 5) and an animation of the throw.')
+    report.add_argument('path', help='evaluation log (.jsonl) or bag directory')
+    report.add_argument('--out', help='output directory (default: figures/ beside the input)')
+    report.add_argument('--duration', type=_positive_float,
+                        help='movement duration D for the hand path (default: up to the '
+                        'closest approach)')
+    report.set_defaults(func=cmd_report)
 
     bench = sub.add_parser('bench', help='benchmarks (ratios measured side by side)')
     bench.add_argument('what', choices=['episode', 'nodes'],

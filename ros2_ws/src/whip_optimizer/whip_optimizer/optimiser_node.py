@@ -5,6 +5,7 @@ the plant's report; progress goes out on `optimise/progress` and into a JSON-lin
 The "inprocess" backend runs the same search without the other nodes, for comparison.
 """
 import math
+import time
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
@@ -14,11 +15,18 @@ from rclpy.node import Node
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
 
+from whip_controller.trajectory import Movement
+
+from .bag import bag_path
 from .node_episodes import EpisodeFailed, NodeEpisodes
-from .reproduce import default_log_path, run_search, search_in_process
+from .recorder import Recorder
+from .reproduce import default_log_path, run_search, runs_directory, search_in_process
+from .targets import target_position
 from .search import MAX_EVALUATIONS
 
 BACKENDS = ('nodes', 'inprocess')
+RECORD_MODES = ('best', 'all')
+PLANT_AND_CONTROLLER_TOPICS = ('/joint_states', '/torque_command', '/whip_state', '/whip_markers')
 MAX_BUDGET = 100_000
 
 
@@ -29,6 +37,10 @@ class OptimiserNode(Node):
             'episode_timeout', 300.0,
             ParameterDescriptor(description='wall time (s) one episode may take before the '
                                 'search fails')).value
+        self.output_dir = self.declare_parameter(
+            'output_dir', str(runs_directory()),
+            ParameterDescriptor(description='where bags are written (requests name a bag '
+                                'inside it, never a path)')).value
         self._progress = self.create_publisher(OptimiseProgress, 'optimise/progress', 10)
         self.create_service(Optimise, 'optimise', self._optimise,
                             callback_group=MutuallyExclusiveCallbackGroup())
@@ -43,6 +55,7 @@ class OptimiserNode(Node):
     def _optimise(self, request, response):
         try:
             target, budget, backend, period = _check(request)
+            bag = self._bag_request(request, backend)
         except ValueError as error:
             response.success, response.message = False, f'request refused: {error}'
             return response
@@ -55,8 +68,18 @@ class OptimiserNode(Node):
                 result = search_in_process(target, budget, log_path, progress,
                                            control_period=period or None)
             else:
-                result = run_search(self._episodes(period).run, target, budget, log_path,
-                                    progress)
+                episodes = self._episodes(period)
+                recorder = Recorder(self, bag) if request.record == 'all' else None
+                if recorder:
+                    recorder.wait_for_publishers(PLANT_AND_CONTROLLER_TOPICS)
+                try:
+                    result = run_search(episodes.run, target, budget, log_path, progress)
+                finally:
+                    if recorder:
+                        recorder.stop()
+                if request.record == 'best':
+                    self._record_episode(bag, episodes, result.params, target)
+                response.bag_path = str(bag or '')
         except EpisodeFailed as error:
             response.success, response.message = False, f'search stopped: {error}'
             response.log_path = str(log_path)
@@ -74,6 +97,28 @@ class OptimiserNode(Node):
         response.log_path = str(log_path)
         self.get_logger().info(response.message)
         return response
+
+
+    def _bag_request(self, request, backend):
+        """The bag to record into, or None; ValueError for a bad request."""
+        if not request.record:
+            return None
+        if request.record not in RECORD_MODES:
+            raise ValueError(f'record must be one of {", ".join(RECORD_MODES)} or empty')
+        if backend != 'nodes':
+            raise ValueError('recording needs the nodes backend (it records their topics)')
+        return bag_path(self.output_dir, request.bag_name or None)
+
+    def _record_episode(self, bag, episodes, params, target):
+        """Run the best movement once more with the recorder on: episodes are
+        deterministic, so this is the best evaluation's episode again."""
+        recorder = Recorder(self, bag)
+        try:
+            recorder.wait_for_publishers(PLANT_AND_CONTROLLER_TOPICS)
+            episodes.run(Movement.from_params(params), target_position(target))
+            time.sleep(0.2)                      # the last messages in flight
+        finally:
+            recorder.stop()
 
 
 def _check(request):

@@ -78,6 +78,9 @@ class WhipPlant:
     def hand_position(self) -> np.ndarray:
         return self.data.site_xpos[self._hand_site].copy()
 
+    def elbow_position(self) -> np.ndarray:
+        return self.data.xpos[self._forearm].copy()
+
     def start_sensing(self, max_steps: int) -> 'TargetSensor':
         self._sensor = TargetSensor(self, max_steps)
         return self._sensor

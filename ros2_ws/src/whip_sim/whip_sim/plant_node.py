@@ -5,7 +5,8 @@ Per control period it publishes the arm's sensor_msgs/JointState on `joint_state
 `torque_command` that carries the same stamp, and applies that torque for the period. It
 never runs ahead of the controller and never waits on the wall clock, so a run is
 deterministic and as fast as the machine allows. Episodes are run by the `~/run_episode`
-service; the whip's node positions go out on `whip_state` at a viewing rate.
+service; the whip's node positions go out on `whip_state`, and arm, whip and target as a
+visualization_msgs/MarkerArray on `whip_markers`, at a viewing rate.
 """
 import math
 import time
@@ -21,6 +22,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from whip_controller.direct_subscription import DirectSubscription
 from whip_controller.trajectory import Movement
+from visualization_msgs.msg import Marker, MarkerArray
 from whip_msgs.msg import TorqueCommand, WhipState
 from whip_msgs.srv import RunEpisode
 
@@ -60,6 +62,7 @@ class PlantNode(Node):
         self._state_pub = self.create_publisher(JointState, 'joint_states', LOCKSTEP_QOS)
         self._clock_pub = self.create_publisher(Clock, '/clock', 10)
         self._whip_pub = self.create_publisher(WhipState, 'whip_state', 10)
+        self._marker_pub = self.create_publisher(MarkerArray, 'whip_markers', 10)
         self._commands = DirectSubscription(self, TorqueCommand, 'torque_command', LOCKSTEP_QOS)
         self.create_service(RunEpisode, '~/run_episode', self._run_episode)
 
@@ -125,6 +128,7 @@ class PlantNode(Node):
                 self._publish_whip(stamp_ns)
             if schedule.check_due(i) and sensor.evaluate():
                 break
+        self._publish_whip(schedule.stamp_ns(i) + schedule.hold_steps(i) * self.timestep_ns)
         return sensor.approach()
 
     def _publish_state(self, stamp_ns, effort):
@@ -169,6 +173,31 @@ class PlantNode(Node):
         message.header.frame_id = self.frame_id
         message.nodes = [Point(x=x, y=y, z=z) for x, y, z in self.plant.node_positions().tolist()]
         self._whip_pub.publish(message)
+        self._marker_pub.publish(scene_markers(self.plant, message.header, message.nodes))
+
+
+def _marker(header, ident, kind, scale, rgba, points=()):
+    marker = Marker(header=header, ns='whip', id=ident, type=kind, action=Marker.ADD)
+    marker.scale.x = marker.scale.y = marker.scale.z = scale
+    marker.color.r, marker.color.g, marker.color.b, marker.color.a = rgba
+    marker.pose.orientation.w = 1.0
+    marker.points = list(points)
+    return marker
+
+
+def scene_markers(plant, header, nodes) -> MarkerArray:
+    """Arm, whip and target for a 3D view (Foxglove, RViz)."""
+    elbow, hand = plant.elbow_position().tolist(), plant.hand_position().tolist()
+    arm = [Point(), Point(x=elbow[0], y=elbow[1], z=elbow[2]), Point(x=hand[0], y=hand[1], z=hand[2])]
+    target = _marker(header, 3, Marker.SPHERE, 2 * plant.params.target_radius, (0.1, 0.6, 0.9, 1.0))
+    target.pose.position.x, target.pose.position.y, target.pose.position.z = plant.target.tolist()
+    return MarkerArray(markers=[
+        _marker(header, 0, Marker.LINE_STRIP, 0.04, (0.2, 0.2, 0.2, 1.0), arm),
+        _marker(header, 1, Marker.LINE_STRIP, 0.008, (0.4, 0.3, 0.6, 1.0), arm[2:] + nodes),
+        _marker(header, 2, Marker.SPHERE_LIST, 2 * plant.params.whip.node_radius,
+                (0.55, 0.2, 0.8, 1.0), nodes),
+        target,
+    ])
 
 
 def _stamp(stamp_ns: int) -> Time:

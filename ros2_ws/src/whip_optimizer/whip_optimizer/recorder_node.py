@@ -1,0 +1,52 @@
+"""whip_recorder: record the system's topics into a bag until SIGINT or SIGTERM.
+
+Parameters: `topics` (default: all of the system's), `output_dir` (default runs/ at the
+repository root), `bag_name` (default whip-<date>-<time>-<n>; a name, never a path).
+"""
+import signal
+import sys
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from .bag import SYSTEM_TOPICS, bag_path
+from .recorder import Recorder
+from .reproduce import runs_directory
+
+
+class RecorderNode(Node):
+    def __init__(self):
+        super().__init__('whip_recorder')
+        topics = self.declare_parameter(
+            'topics', list(SYSTEM_TOPICS),
+            ParameterDescriptor(description='topics to record (of the system\'s)')).value
+        unknown = [t for t in topics if t not in SYSTEM_TOPICS]
+        if unknown:
+            raise ValueError(f'unknown topics {unknown}: choose from {list(SYSTEM_TOPICS)}')
+        output_dir = self.declare_parameter('output_dir', str(runs_directory())).value
+        name = self.declare_parameter('bag_name', '').value or None
+        path = bag_path(output_dir, name)
+        self.recorder = Recorder(self, path, {t: SYSTEM_TOPICS[t] for t in topics})
+        self.get_logger().info(f'recording {", ".join(topics)} into {path}')
+
+    def stop(self):
+        count = self.recorder.stop()
+        print(f'whip_recorder: wrote {count} messages to {self.recorder.path}', file=sys.stderr)
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())   # SIGTERM = Ctrl-C
+    node = None
+    try:
+        node = RecorderNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.stop()
+            node.destroy_node()
+        rclpy.try_shutdown()

@@ -1,0 +1,41 @@
+"""Republish a bag's messages with their recorded timing (the raw CDR, untouched)."""
+import time
+
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from .bag import read_messages
+from .recorder import message_class
+
+REPLAY_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def replay(node, bag, rate: float = 1.0, topics=None, loop: bool = False,
+           wait_for_subscribers_s: float = 2.0, report=None) -> int:
+    """Publish the bag's messages (of `topics`, default all) at `rate` x recorded speed;
+    /clock is replayed from the bag like any topic. Returns the messages published."""
+    if not rate > 0:
+        raise ValueError('rate must be positive')
+    messages = list(read_messages(bag, topics))
+    if not messages:
+        raise ValueError(f'{bag} has no messages on {topics or "any topic"}')
+    publishers = {}
+    for topic, msgtype, _, _ in messages:
+        if topic not in publishers:
+            publishers[topic] = node.create_publisher(message_class(msgtype), topic, REPLAY_QOS)
+    deadline = time.monotonic() + wait_for_subscribers_s
+    while time.monotonic() < deadline and not all(p.get_subscription_count() for p in publishers.values()):
+        time.sleep(0.05)
+    published = 0
+    while True:
+        first = messages[0][2]
+        start = time.perf_counter()
+        for topic, _, stamp, data in messages:
+            delay = start + (stamp - first) / 1e9 / rate - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            publishers[topic].publish(data)
+            published += 1
+        if report:
+            report(f'replayed {len(messages)} messages of {len(publishers)} topics')
+        if not loop:
+            return published

@@ -2,10 +2,15 @@
 import signal
 import threading
 import time
+from collections import Counter
+from pathlib import Path
 
 import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
 from whip_controller.trajectory import Movement
 from whip_msgs.srv import Optimise, RunEpisode, SetMovement
+from whip_optimizer.bag import decode_messages
 from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.launcher import NodeProcesses
 from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes, call
@@ -19,8 +24,14 @@ ROW3, ROW6 = Movement.from_params(TABLE1[3]), Movement.from_params(TABLE1[6])
 
 
 @pytest.fixture(scope='module')
-def nodes(isolated_ros_domain, tmp_path_factory):
-    processes = NodeProcesses({'whip_plant': {'command_timeout': COMMAND_TIMEOUT}},
+def bag_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp('bags')
+
+
+@pytest.fixture(scope='module')
+def nodes(isolated_ros_domain, tmp_path_factory, bag_dir):
+    processes = NodeProcesses({'whip_plant': {'command_timeout': COMMAND_TIMEOUT},
+                               'whip_optimizer': {'output_dir': bag_dir}},
                               log_dir=tmp_path_factory.mktemp('node-logs'))
     with processes:
         yield processes
@@ -68,6 +79,26 @@ def test_optimise_service_matches_the_in_process_search(client, tmp_path):
     assert answer.hit == local.hit
     time.sleep(0.5)
     assert [e.number for e in seen] == [1, 2, 3]
+
+
+def test_optimise_records_the_best_episode_as_a_readable_bag(client, bag_dir):
+    request = Optimise.Request(target=3, max_evaluations=2, control_period=1e-3,
+                               record='best', bag_name='best-of-two')
+    answer = optimise(client, request, timeout_s=120.0)
+    assert answer.success, answer.message
+    assert answer.bag_path == str(bag_dir / 'best-of-two')
+    counts = Counter(topic for topic, _, _ in decode_messages(answer.bag_path))  # all decode
+    assert counts['/joint_states'] == counts['/torque_command'] >= 2101 // 2
+    assert counts['/whip_state'] == counts['/whip_markers'] > 0 and counts['/clock'] > 0
+    with open(Path(answer.bag_path) / 'best-of-two.mcap', 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        decoded = Counter(c.topic for _, c, _, _ in reader.iter_decoded_messages())
+    assert decoded == counts
+    again = optimise(client, request, timeout_s=30.0)        # never overwrites a bag
+    assert not again.success and 'exists already' in again.message
+    escape = Optimise.Request(target=3, max_evaluations=1, record='best', bag_name='../out')
+    refused = optimise(client, escape, timeout_s=30.0)
+    assert not refused.success and 'not a path' in refused.message
 
 
 @pytest.mark.parametrize('fields, reason', [

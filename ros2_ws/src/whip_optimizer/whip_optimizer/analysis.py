@@ -28,3 +28,63 @@ def resample(times, values, rate_hz: float, start: float = None, stop: float = N
     grid = np.arange(start, stop + 1e-12, 1.0 / rate_hz)
     return grid, np.column_stack([np.interp(grid, times, values[:, j])
                                   for j in range(values.shape[1])])
+
+
+def ascending_eigen(matrix):
+    """Eigenvalues (ascending) and orthonormal eigenvectors (columns) of a symmetric matrix."""
+    values, vectors = np.linalg.eigh(np.asarray(matrix, dtype=float))
+    return values, vectors
+
+
+def contributions(weights) -> np.ndarray:
+    """Root of the summed squared weights per eigenvector (the paper's 'contribution')."""
+    return np.sqrt(np.sum(np.asarray(weights, dtype=float) ** 2, axis=0))
+
+
+def eigenmovement_weights(virtual, actual, stiffness) -> np.ndarray:
+    """Weights w(t) of q0(t) - q(t) on the eigenvectors of Kq (Equation 6), one row a sample."""
+    _, vectors = ascending_eigen(stiffness)
+    return (np.asarray(virtual, dtype=float) - np.asarray(actual, dtype=float)) @ vectors
+
+
+def task_stiffness(jacobian, stiffness) -> np.ndarray:
+    """Kp = (J Kq^-1 J^T)^-1 at the hand (Equation 7; kinematic stiffness neglected)."""
+    jacobian = np.asarray(jacobian, dtype=float)
+    return np.linalg.inv(jacobian @ np.linalg.solve(np.asarray(stiffness, dtype=float), jacobian.T))
+
+
+def task_velocity_weights(jacobians, joint_rates, stiffness) -> np.ndarray:
+    """Weights of the hand velocity J dq on the eigenvectors of Kp, sample by sample."""
+    rows = []
+    for jacobian, rate in zip(jacobians, joint_rates):
+        _, vectors = ascending_eigen(task_stiffness(jacobian, stiffness))
+        rows.append(vectors.T @ (np.asarray(jacobian) @ np.asarray(rate)))
+    return np.array(rows)
+
+
+def miss_deviation(hits, value: float, bound: float, step: float, resolution: float):
+    """Smallest |deviation| from `value` toward `bound` at which `hits(x)` turns False.
+
+    Walks out in doubling steps (step, 2 step, 4 step ...) to the first miss, then bisects
+    between the last hit and it to `resolution`; a miss region narrower than the walk's
+    stride can be stepped over. Returns None if no miss is found up to the bound.
+    """
+    direction = 1.0 if bound >= value else -1.0
+    span = abs(bound - value)
+    inside, trial = 0.0, step
+    while True:
+        trial = min(trial, span)
+        if not hits(value + direction * trial):
+            outside = trial
+            break
+        inside = trial
+        if trial >= span:
+            return None
+        trial *= 2
+    while outside - inside > resolution:
+        middle = (inside + outside) / 2
+        if hits(value + direction * middle):
+            inside = middle
+        else:
+            outside = middle
+    return outside

@@ -71,3 +71,23 @@ def nodes_vs_inprocess(repeats: int = 3, target: int = 6, report=print) -> dict:
             report(f'distributed / in-process at {period * 1e3:.1f} ms: median ratio '
                    f'{ratios[period]:.2f} over {repeats} runs')
     return ratios
+
+
+def workers_speedup(episodes: int = 16, report=print) -> dict:
+    """Wall time of the same batch of episodes on 1, 2 (... cpu_count) workers."""
+    import os
+    from .workers import EpisodePool
+    jobs = [(TABLE1[1 + i % 6], target_position(1 + i % 6)) for i in range(episodes)]
+    times, results = {}, {}
+    for workers in sorted({1, 2, os.cpu_count() or 1}):
+        with EpisodePool(workers) as pool:
+            pool.map(jobs[:workers])                      # warm up every worker
+            start = time.perf_counter()
+            results[workers] = pool.map(jobs)
+            times[workers] = time.perf_counter() - start
+        speedup = times[1] / times[workers]
+        report(f'{workers} worker(s): {episodes} episodes in {times[workers]:.2f} s, '
+               f'speedup {speedup:.2f}')
+    reference = [r.l_star for r in results[1]]
+    assert all([r.l_star for r in rs] == reference for rs in results.values()), 'results differ'
+    return {w: times[1] / t for w, t in times.items()}

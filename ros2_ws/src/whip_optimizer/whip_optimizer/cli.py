@@ -187,10 +187,19 @@ def cmd_demo(args) -> int:
         return cmd_optimise(args)
 
 
+def cmd_paper(args) -> int:
+    from .paper_report import write_report
+    write_report(args.out, workers=args.workers, sensitivity=not args.no_sensitivity,
+                 report=lambda line: print(line, file=sys.stderr))
+    return 0
+
+
 def cmd_bench(args) -> int:
     from . import bench
     if args.what == 'episode':
         bench.episode_vs_bare(repeats=args.repeats)
+    elif args.what == 'workers':
+        bench.workers_speedup()
     else:
         bench.nodes_vs_inprocess(repeats=args.repeats)
     return 0
@@ -295,10 +304,22 @@ def build_parser() -> argparse.ArgumentParser:
                         'closest approach)')
     report.set_defaults(func=cmd_report)
 
+    paper = sub.add_parser(
+        'paper', help='regenerate the study\'s analyses as a report beside the paper\'s numbers',
+        description='Run the six Table 1 searches (or reuse the logs in OUT/logs), then Table 2 '
+        '(hand-path planarity), Figure 8 (impedance eigenvector contributions) and Figure 7 '
+        '(sensitivity), and write OUT/README.md with figures and a verdict per row.')
+    paper.add_argument('--out', default='docs/paper', help='report directory (default docs/paper)')
+    paper.add_argument('--workers', type=int, default=2, help='worker processes (default 2)')
+    paper.add_argument('--no-sensitivity', action='store_true',
+                       help='skip Figure 7 (its ~1,000 episodes are the longest part)')
+    paper.set_defaults(func=cmd_paper)
+
     bench = sub.add_parser('bench', help='benchmarks (ratios measured side by side)')
-    bench.add_argument('what', choices=['episode', 'nodes'],
+    bench.add_argument('what', choices=['episode', 'nodes', 'workers'],
                        help='episode: in-process episode vs a bare mj_step loop; '
-                       'nodes: distributed episode vs in-process, at 0.1 ms and 1 ms periods')
+                       'nodes: distributed episode vs in-process, at 0.1 ms and 1 ms periods; '
+                       'workers: speedup of a pool of episode workers, 1 vs 2 (and more)')
     bench.add_argument('--repeats', type=int, default=5)
     bench.set_defaults(func=cmd_bench)
     return parser

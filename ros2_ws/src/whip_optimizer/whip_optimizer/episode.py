@@ -44,7 +44,8 @@ class EpisodeRunner:
         self.schedule = TickSchedule(step_count(duration, dt), period_steps(control_period or dt, dt),
                                      round(dt * 1e9))
 
-    def run(self, movement: Movement, target) -> EpisodeResult:
+    def run(self, movement: Movement, target, observer=None) -> EpisodeResult:
+        """One episode; `observer(t, q, dq)` if given sees the state at every control tick."""
         start = time.perf_counter()
         plant, controller, schedule = self.plant, self.controller, self.schedule
         controller.set_movement(movement)
@@ -59,6 +60,8 @@ class EpisodeRunner:
         hold, check_every, last = schedule.hold, schedule.check_every, schedule.count - 1
         for i in range(schedule.count):
             q, dq = joint_state()
+            if observer is not None:
+                observer(times[i], q, dq)
             reference = moving[i] if i < len(moving) else holding
             step(feedback(reference, q, dq), hold if i < last else schedule.hold_steps(i))
             if i % check_every == check_every - 1 and sensor.evaluate():

@@ -19,9 +19,13 @@ NODES = (
 )
 
 
-def node_command(package: str, executable: str, node: str, parameters: dict = None) -> list:
-    command = [str(Path(get_package_prefix(package)) / 'lib' / package / executable),
-               '--ros-args', '--params-file',
+def executable(package: str, name: str) -> str:
+    """What `ros2 run package name` runs."""
+    return str(Path(get_package_prefix(package)) / 'lib' / package / name)
+
+
+def node_command(package: str, name: str, node: str, parameters: dict = None) -> list:
+    command = [executable(package, name), '--ros-args', '--params-file',
                str(Path(get_package_share_directory(package)) / 'config' / f'{node}.yaml')]
     for name, value in (parameters or {}).items():
         command += ['-p', f'{name}:={value}']
@@ -44,13 +48,13 @@ class NodeProcesses:
 
     def start_node(self, node: str) -> subprocess.Popen:
         """Start (or restart) one node's process."""
-        package, executable, _ = next(entry for entry in self.nodes if entry[2] == node)
+        package, name, _ = next(entry for entry in self.nodes if entry[2] == node)
         output = None
         if self.log_dir:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             output = open(self.log_dir / f'{node}.log', 'a')
         self.processes[node] = subprocess.Popen(
-            node_command(package, executable, node, self.parameters.get(node)),
+            node_command(package, name, node, self.parameters.get(node)),
             stdout=output, stderr=subprocess.STDOUT if output else None,
             env=os.environ.copy(), start_new_session=True)
         return self.processes[node]

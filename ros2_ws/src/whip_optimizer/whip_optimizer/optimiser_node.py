@@ -39,8 +39,8 @@ class OptimiserNode(Node):
                                 'search fails')).value
         self.output_dir = self.declare_parameter(
             'output_dir', str(runs_directory()),
-            ParameterDescriptor(description='where bags are written (requests name a bag '
-                                'inside it, never a path)')).value
+            ParameterDescriptor(description='where evaluation logs and bags are written '
+                                '(requests name a bag inside it, never a path)')).value
         self._progress = self.create_publisher(OptimiseProgress, 'optimise/progress', 10)
         self.create_service(Optimise, 'optimise', self._optimise,
                             callback_group=MutuallyExclusiveCallbackGroup())
@@ -59,7 +59,7 @@ class OptimiserNode(Node):
         except ValueError as error:
             response.success, response.message = False, f'request refused: {error}'
             return response
-        log_path = default_log_path(target)
+        log_path = default_log_path(target, self.output_dir)
         progress = _ProgressPublisher(self._progress, budget)
         self.get_logger().info(f'optimising target {target} ({backend}, budget {budget}), '
                                f'log {log_path}')

@@ -3,7 +3,6 @@
 Parameters: `topics` (default: all of the system's), `output_dir` (default runs/ at the
 repository root), `bag_name` (default whip-<date>-<time>-<n>; a name, never a path).
 """
-import signal
 import sys
 
 import rclpy
@@ -37,8 +36,7 @@ class RecorderNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())   # SIGTERM = Ctrl-C
+    rclpy.init(args=args)              # rclpy turns SIGINT and SIGTERM into a shutdown
     node = None
     try:
         node = RecorderNode()

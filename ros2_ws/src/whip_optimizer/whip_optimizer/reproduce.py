@@ -14,9 +14,10 @@ def runs_directory() -> Path:
     return Path(os.environ.get('WHIP_ROOT', '.')) / 'runs'
 
 
-def default_log_path(target) -> Path:
+def default_log_path(target, directory=None) -> Path:
     name = f'target{target}' if isinstance(target, int) else 'target-xyz'
-    return runs_directory() / f'{name}-{time.strftime("%Y%m%d-%H%M%S")}-{os.getpid()}.jsonl'
+    stamp = f'{time.strftime("%Y%m%d-%H%M%S")}-{os.getpid()}-{time.time_ns() % 10**6:06d}'
+    return Path(directory or runs_directory()) / f'{name}-{stamp}.jsonl'
 
 
 def run_search(run_episode, target, max_evaluations: int = MAX_EVALUATIONS, log_path=None,

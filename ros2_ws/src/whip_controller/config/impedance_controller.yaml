@@ -1,5 +1,5 @@
 # Parameters of the impedance controller (the study's values).
-impedance_controller:
+/**/impedance_controller:
   ros__parameters:
     # Kq, row-major (N m/rad): the symmetric part of a measured human arm stiffness.
     stiffness: [17.4, 6.85, -7.75, 8.40,

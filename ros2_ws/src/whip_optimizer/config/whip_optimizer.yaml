@@ -1,4 +1,4 @@
 # Parameters of the optimiser node.
-whip_optimizer:
+/**/whip_optimizer:
   ros__parameters:
     episode_timeout: 300.0    # s of wall time one episode may take before a search fails

@@ -41,18 +41,29 @@ def episode_vs_bare(repeats: int = 5, target: int = 6, report=print) -> float:
 
 
 def nodes_vs_inprocess(repeats: int = 3, target: int = 6, report=print) -> dict:
-    """Distributed episode wall time (client side) / in-process, at 0.1 ms and 1 ms periods.
+    """Distributed episode wall time (client side) / in-process, at 0.1 ms and 1 ms periods,
+    with plant and controller free to run on any CPU and pinned to one CPU.
 
     Starts its own plant and controller nodes; the in-process runs alternate with the
-    distributed ones so that both see the same machine load.
+    distributed ones so that both see the same machine load. Also prints the per-tick
+    messaging overhead, to compare with the bare DDS round trip.
     """
+    import os
+    ratios = {}
+    for cpu in (None, (os.cpu_count() or 1) - 1):
+        ratios[cpu] = _nodes_vs_inprocess(repeats, target, report, cpu)
+    return ratios
+
+
+def _nodes_vs_inprocess(repeats, target, report, cpu) -> dict:
     from .launcher import NODES, NodeProcesses
     from .node_episodes import NodeEpisodes
     from .ros_client import ros_node
     movement = Movement.from_params(TABLE1[target])
     xyz = target_position(target)
     ratios = {}
-    with NodeProcesses(nodes=NODES[:2]), ros_node('whip_bench') as node:
+    placement = 'any CPU' if cpu is None else f'both on CPU {cpu}'
+    with NodeProcesses(nodes=NODES[:2], lockstep_cpu=cpu), ros_node('whip_bench') as node:
         for period in (1e-4, 1e-3):
             local = EpisodeRunner(control_period=period)
             remote = NodeEpisodes(node, control_period=period)
@@ -65,11 +76,14 @@ def nodes_vs_inprocess(repeats: int = 3, target: int = 6, report=print) -> dict:
                 near = local.run(movement, xyz)
                 assert far.l_star == near.l_star, 'distributed and in-process L* differ'
                 samples.append(distributed / near.wall_s)
-                report(f'  period {period * 1e3:.1f} ms, run {i + 1}: nodes {distributed:.3f} s, '
-                       f'in-process {near.wall_s:.3f} s, ratio {samples[-1]:.2f}')
+                ticks = -(-near.steps // round(period / 1e-4))
+                overhead = (distributed - near.wall_s) / ticks * 1e6
+                report(f'  {placement}, period {period * 1e3:.1f} ms, run {i + 1}: nodes '
+                       f'{distributed:.3f} s, in-process {near.wall_s:.3f} s, ratio '
+                       f'{samples[-1]:.2f}, {overhead:.0f} us messaging per tick')
             ratios[period] = statistics.median(samples)
-            report(f'distributed / in-process at {period * 1e3:.1f} ms: median ratio '
-                   f'{ratios[period]:.2f} over {repeats} runs')
+            report(f'distributed / in-process at {period * 1e3:.1f} ms ({placement}): median '
+                   f'ratio {ratios[period]:.2f} over {repeats} runs')
     return ratios
 
 
@@ -90,4 +104,34 @@ def workers_speedup(episodes: int = 16, report=print) -> dict:
                f'speedup {speedup:.2f}')
     reference = [r.l_star for r in results[1]]
     assert all([r.l_star for r in rs] == reference for rs in results.values()), 'results differ'
-    return {w: times[1] / t for w, t in times.items()}
+    speedups = {w: times[1] / t for w, t in times.items()}
+    speedups['nodes'] = _node_workers_speedup(jobs[:8], reference[:8], report)
+    return speedups
+
+
+def _node_workers_speedup(jobs, reference, report, period=1e-3) -> float:
+    """The same with plant and controller pairs in namespaces, pair k pinned to CPU k."""
+    import os
+    from contextlib import ExitStack
+    from .launcher import NODES, NodeProcesses
+    from .node_episodes import NodeEpisodePool
+    from .ros_client import ros_node
+    cpus = sorted(os.sched_getaffinity(0))
+    times = {}
+    with ExitStack() as stack:
+        for k in range(2):
+            stack.enter_context(NodeProcesses(nodes=NODES[:2], namespace=f'/worker{k}',
+                                              lockstep_cpu=cpus[k % len(cpus)]))
+        node = stack.enter_context(ros_node('whip_bench_workers'))
+        for pairs in (1, 2):
+            pool = NodeEpisodePool(node, [f'/worker{k}' for k in range(pairs)], period)
+            pool.map(jobs[:pairs])                        # warm up
+            start = time.perf_counter()
+            results = pool.map(jobs)
+            times[pairs] = time.perf_counter() - start
+            inprocess = [r.l_star for r in EpisodeRunner(control_period=period).run(
+                Movement.from_params(p), xyz) for p, xyz in jobs] if pairs == 1 else inprocess
+            assert [r.l_star for r in results] == inprocess, 'node workers differ from in-process'
+            report(f'{pairs} plant/controller pair(s) at {period * 1e3:.0f} ms: {len(jobs)} '
+                   f'episodes in {times[pairs]:.2f} s, speedup {times[1] / times[pairs]:.2f}')
+    return times[1] / times[2]

@@ -157,7 +157,8 @@ def cmd_up(args) -> int:
     import signal
     import time
     from .launcher import NodeProcesses
-    nodes = NodeProcesses(_node_parameters(args.control_period)).start()
+    nodes = NodeProcesses(_node_parameters(args.control_period),
+                          lockstep_cpu=args.lockstep_cpu).start()
     print('running ' + ', '.join(nodes.processes) + ' (Ctrl-C stops them)', file=sys.stderr)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))   # stop the nodes on SIGTERM too
     try:
@@ -179,7 +180,9 @@ def cmd_demo(args) -> int:
     log_dir = runs_directory() / f'nodes-{time.strftime("%Y%m%d-%H%M%S")}'
     print(f'starting whip_plant, impedance_controller, whip_optimizer (logs in {log_dir})',
           file=sys.stderr)
-    with NodeProcesses(_node_parameters(args.control_period), log_dir=log_dir) as nodes:
+    cpu = None if args.lockstep_cpu is None or args.lockstep_cpu < 0 else args.lockstep_cpu
+    with NodeProcesses(_node_parameters(args.control_period), log_dir=log_dir,
+                       lockstep_cpu=cpu) as nodes:
         pids = ', '.join(f'{name} pid {p.pid}' for name, p in nodes.processes.items())
         print(f'node processes: {pids}', file=sys.stderr)
         print(f'calling /optimise for target {args.target} '
@@ -203,6 +206,11 @@ def cmd_bench(args) -> int:
     else:
         bench.nodes_vs_inprocess(repeats=args.repeats)
     return 0
+
+
+def _last_cpu():
+    import os
+    return max(sorted(os.sched_getaffinity(0)))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -273,6 +281,8 @@ def build_parser() -> argparse.ArgumentParser:
         'process with its YAML parameters (the pip-based stand-in for the launch file).')
     up.add_argument('--control-period', type=_positive_float, default=None, metavar='SECONDS',
                     help='override the plant\'s control_period parameter')
+    up.add_argument('--lockstep-cpu', type=int, metavar='CPU',
+                    help='run plant and controller on this one CPU (faster lockstep on VMs)')
     up.set_defaults(func=cmd_up)
 
     demo = sub.add_parser(
@@ -280,6 +290,9 @@ def build_parser() -> argparse.ArgumentParser:
         description='The main job: three node processes, the optimise service for a target at '
         'the study\'s control period (Table 1 row 3 in 39 evaluations for target 3).')
     search_options(demo, 'plant control period (default: the study\'s 0.1 ms)', record='best')
+    demo.add_argument('--lockstep-cpu', type=int, metavar='CPU', default=_last_cpu(),
+                      help='run plant and controller on this one CPU; they alternate, and a '
+                      f'wake-up on one CPU is cheaper (default {_last_cpu()}; -1: any CPU)')
     demo.set_defaults(func=cmd_demo)
 
     replay = sub.add_parser(

@@ -18,15 +18,20 @@ NODES = (
     ('whip_optimizer', 'optimiser_node', 'whip_optimizer'),
 )
 
+LOCKSTEP_NODES = ('whip_plant', 'impedance_controller')
+
 
 def executable(package: str, name: str) -> str:
     """What `ros2 run package name` runs."""
     return str(Path(get_package_prefix(package)) / 'lib' / package / name)
 
 
-def node_command(package: str, name: str, node: str, parameters: dict = None) -> list:
+def node_command(package: str, name: str, node: str, parameters: dict = None,
+                 namespace: str = '') -> list:
     command = [executable(package, name), '--ros-args', '--params-file',
                str(Path(get_package_share_directory(package)) / 'config' / f'{node}.yaml')]
+    if namespace:
+        command += ['-r', f'__ns:={namespace}']
     for name, value in (parameters or {}).items():
         command += ['-p', f'{name}:={value}']
     return command
@@ -35,8 +40,14 @@ def node_command(package: str, name: str, node: str, parameters: dict = None) ->
 class NodeProcesses:
     """The system's nodes, one process each; a context manager that always stops them."""
 
-    def __init__(self, parameters: dict = None, log_dir=None, nodes=NODES):
+    def __init__(self, parameters: dict = None, log_dir=None, nodes=NODES,
+                 lockstep_cpu: int = None, namespace: str = ''):
+        """`lockstep_cpu`: run plant and controller on this one CPU. They alternate
+        strictly, so one CPU is enough, and a wake-up on the same CPU is cheaper than across
+        CPUs (measured: ~185 us instead of ~240 us a round trip on a 2-vCPU VM)."""
         self.parameters = parameters or {}
+        self.lockstep_cpu = lockstep_cpu
+        self.namespace = namespace
         self.log_dir = Path(log_dir) if log_dir else None
         self.nodes = nodes
         self.processes = {}
@@ -52,11 +63,15 @@ class NodeProcesses:
         output = None
         if self.log_dir:
             self.log_dir.mkdir(parents=True, exist_ok=True)
-            output = open(self.log_dir / f'{node}.log', 'a')
+            prefix = self.namespace.strip('/').replace('/', '-')
+            output = open(self.log_dir / f'{prefix + "-" if prefix else ""}{node}.log', 'a')
+        pin = None
+        if self.lockstep_cpu is not None and node in LOCKSTEP_NODES:
+            pin = lambda: os.sched_setaffinity(0, {self.lockstep_cpu})  # noqa: E731
         self.processes[node] = subprocess.Popen(
-            node_command(package, name, node, self.parameters.get(node)),
+            node_command(package, name, node, self.parameters.get(node), self.namespace),
             stdout=output, stderr=subprocess.STDOUT if output else None,
-            env=os.environ.copy(), start_new_session=True)
+            env=os.environ.copy(), start_new_session=True, preexec_fn=pin)
         return self.processes[node]
 
     def stop(self, timeout_s: float = 5.0) -> None:

@@ -61,10 +61,13 @@ class NodeEpisodes:
     """`run(movement, xyz)` like EpisodeRunner.run, over the distributed system."""
 
     def __init__(self, node, control_period: float = 0.0, duration: float = 0.0,
-                 timeout_s: float = 300.0):
+                 timeout_s: float = 300.0, namespace: str = ''):
+        """`namespace`: of a plant and controller pair started in one (e.g. '/worker1')."""
         group = ReentrantCallbackGroup()
-        self._plant = node.create_client(RunEpisode, PLANT_SERVICE, callback_group=group)
-        self._controller = node.create_client(SetMovement, CONTROLLER_SERVICE, callback_group=group)
+        self._plant = node.create_client(RunEpisode, namespace + PLANT_SERVICE,
+                                         callback_group=group)
+        self._controller = node.create_client(SetMovement, namespace + CONTROLLER_SERVICE,
+                                              callback_group=group)
         self.control_period, self.duration, self.timeout_s = control_period, duration, timeout_s
 
     def run(self, movement, xyz) -> EpisodeResult:
@@ -89,3 +92,33 @@ def _fill_movement(message, movement) -> None:
     message.initial = list(movement.initial)
     message.final = list(movement.final)
     message.duration = movement.duration
+
+
+class NodeEpisodePool:
+    """Spread independent episodes over plant and controller pairs in `namespaces`, one
+    thread per pair; `map(jobs)` returns results in job order, as a serial run would."""
+
+    def __init__(self, node, namespaces, control_period: float = 0.0):
+        self._workers = [NodeEpisodes(node, control_period=control_period, namespace=ns)
+                         for ns in namespaces]
+
+    def map(self, jobs):
+        from concurrent.futures import ThreadPoolExecutor
+        from whip_controller.trajectory import Movement
+        jobs = list(jobs)
+        results = [None] * len(jobs)
+        queue = list(enumerate(jobs))
+        lock = threading.Lock()
+
+        def work(episodes):
+            while True:
+                with lock:
+                    if not queue:
+                        return
+                    index, (params, xyz) = queue.pop(0)
+                results[index] = episodes.run(Movement.from_params(params), xyz)
+
+        with ThreadPoolExecutor(len(self._workers)) as threads:
+            for future in [threads.submit(work, w) for w in self._workers]:
+                future.result()
+        return results

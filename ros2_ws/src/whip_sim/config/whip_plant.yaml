@@ -1,5 +1,5 @@
 # Parameters of the MuJoCo plant node (the study's values).
-whip_plant:
+/**/whip_plant:
   ros__parameters:
     control_period: 0.0001    # s: one physics step, as in the study; 0.001 for a robot's 1 kHz
     episode_duration: 2.1     # s

@@ -1,7 +1,7 @@
 """whip_plant: the MuJoCo arm and whip as a ROS 2 node, run in lockstep with a controller.
 
 Per control period it publishes the arm's sensor_msgs/JointState on `joint_states`
-(stamped with simulation time; /clock follows), waits for the whip_msgs/TorqueCommand on
+(stamped with simulation time; `clock` follows, i.e. /clock in the root namespace), waits for the whip_msgs/TorqueCommand on
 `torque_command` that carries the same stamp, and applies that torque for the period. It
 never runs ahead of the controller and never waits on the wall clock, so a run is
 deterministic and as fast as the machine allows. Episodes are run by the `~/run_episode`
@@ -60,7 +60,7 @@ class PlantNode(Node):
         self._state = JointState(name=list(ARM_JOINTS))
         self._state.header.frame_id = self.frame_id
         self._state_pub = self.create_publisher(JointState, 'joint_states', LOCKSTEP_QOS)
-        self._clock_pub = self.create_publisher(Clock, '/clock', 10)
+        self._clock_pub = self.create_publisher(Clock, 'clock', 10)   # /clock, or per namespace
         self._whip_pub = self.create_publisher(WhipState, 'whip_state', 10)
         self._marker_pub = self.create_publisher(MarkerArray, 'whip_markers', 10)
         self._commands = DirectSubscription(self, TorqueCommand, 'torque_command', LOCKSTEP_QOS)

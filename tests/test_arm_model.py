@@ -41,29 +41,26 @@ def test_hand_position_matches_mujoco(q):
     assert ArmModel().hand_position(q) == pytest.approx(plant.hand_position(), abs=1e-12)
 
 
+def held_drift(q, controller, seconds=0.5):
+    """Largest joint drift after holding posture q (whip hanging) under `controller`."""
+    plant = WhipPlant()
+    controller.set_movement(Movement(q, q, 1.0))
+    plant.reset(q, (5.0, 5.0, 5.0))
+    steps = int(seconds / plant.timestep)
+    plant.start_sensing(steps)
+    for k in range(steps):
+        angles, rates = plant.joint_state()
+        plant.step(controller.torque(k * plant.timestep, angles, rates))
+    return np.abs(np.array(plant.joint_state()[0]) - q).max()
+
+
 @pytest.mark.parametrize('q', POSTURES[1:4])
 def test_compensation_holds_the_arm_still_with_the_whip_hanging(q):
     """Half a second at a held posture: the whip's weight at the hand is compensated exactly,
     so the arm does not sag (an uncompensated 0.3 kg would sag it by ~0.05 rad)."""
-    plant, controller = WhipPlant(), ImpedanceController()
-    controller.set_movement(Movement(q, q, 1.0))
-    plant.reset(q, (5.0, 5.0, 5.0))
-    plant.start_sensing(5000)
-    for k in range(5000):
-        angles, rates = plant.joint_state()
-        plant.step(controller.torque(k * 1e-4, angles, rates))
-    drift = np.abs(np.array(plant.joint_state()[0]) - q).max()
-    assert drift < 1e-9
+    assert held_drift(q, ImpedanceController()) < 1e-9
 
 
 def test_without_the_payload_term_the_arm_sags():
     """The check above can fail: leave out the whip's mass and the arm drifts."""
-    q = POSTURES[1]
-    plant, controller = WhipPlant(), ImpedanceController(arm=ArmModel(payload_mass=0.0))
-    controller.set_movement(Movement(q, q, 1.0))
-    plant.reset(q, (5.0, 5.0, 5.0))
-    plant.start_sensing(5000)
-    for k in range(5000):
-        angles, rates = plant.joint_state()
-        plant.step(controller.torque(k * 1e-4, angles, rates))
-    assert np.abs(np.array(plant.joint_state()[0]) - q).max() > 1e-3
+    assert held_drift(POSTURES[1], ImpedanceController(arm=ArmModel(payload_mass=0.0))) > 1e-3

@@ -4,6 +4,7 @@ A target sensor watches the scored whip nodes after every physics step, the way 
 capture system or a contact sensor at the target would, so that an episode can stop at the
 first hit. Nothing here knows about ROS.
 """
+import logging
 import math
 from dataclasses import dataclass
 
@@ -15,6 +16,11 @@ from .model import ModelParams, load_model
 N_ARM = 4
 INSTABILITY_QACC = 1e6   # |qacc| above this means the integration is blowing up
 DEFAULT_SCORED_NODES = 15
+
+# The sensor checks for instability in blocks of steps, so a diverging episode can run a
+# few steps past |qacc| > 1e6 into MuJoCo's own NaN check; the episode is reported as
+# unstable either way, so MuJoCo's warning goes to the log rather than to stderr.
+mujoco.set_mju_user_warning(logging.getLogger('whip_sim.mujoco').debug)
 
 
 @dataclass(frozen=True)

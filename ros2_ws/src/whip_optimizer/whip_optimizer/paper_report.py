@@ -27,7 +27,8 @@ def _fmt(values, digits=3):
 def run_searches(log_dir: Path, pool, report):
     """Each target's DIRECT-L search (or its saved log): {target: (evals, params, L*, hit)}."""
     log_dir.mkdir(parents=True, exist_ok=True)
-    missing = [t for t in TARGETS if not (log_dir / f'target{t}.jsonl').exists()]
+    # The far targets take the most evaluations (target 6 all 600): start them first.
+    missing = [t for t in reversed(TARGETS) if not (log_dir / f'target{t}.jsonl').exists()]
     if missing:
         report(f'searching targets {missing} on {pool.workers} workers (target 6 takes all '
                '600 evaluations) ...')

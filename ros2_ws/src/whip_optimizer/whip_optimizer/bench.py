@@ -105,11 +105,11 @@ def workers_speedup(episodes: int = 16, report=print) -> dict:
     reference = [r.l_star for r in results[1]]
     assert all([r.l_star for r in rs] == reference for rs in results.values()), 'results differ'
     speedups = {w: times[1] / t for w, t in times.items()}
-    speedups['nodes'] = _node_workers_speedup(jobs[:8], reference[:8], report)
+    speedups['nodes'] = _node_workers_speedup(jobs[:8], report)
     return speedups
 
 
-def _node_workers_speedup(jobs, reference, report, period=1e-3) -> float:
+def _node_workers_speedup(jobs, report, period=1e-3) -> float:
     """The same with plant and controller pairs in namespaces, pair k pinned to CPU k."""
     import os
     from contextlib import ExitStack
@@ -117,6 +117,8 @@ def _node_workers_speedup(jobs, reference, report, period=1e-3) -> float:
     from .node_episodes import NodeEpisodePool
     from .ros_client import ros_node
     cpus = sorted(os.sched_getaffinity(0))
+    runner = EpisodeRunner(control_period=period)
+    in_process = [runner.run(Movement.from_params(p), xyz).l_star for p, xyz in jobs]
     times = {}
     with ExitStack() as stack:
         for k in range(2):
@@ -129,9 +131,7 @@ def _node_workers_speedup(jobs, reference, report, period=1e-3) -> float:
             start = time.perf_counter()
             results = pool.map(jobs)
             times[pairs] = time.perf_counter() - start
-            inprocess = [r.l_star for r in EpisodeRunner(control_period=period).run(
-                Movement.from_params(p), xyz) for p, xyz in jobs] if pairs == 1 else inprocess
-            assert [r.l_star for r in results] == inprocess, 'node workers differ from in-process'
+            assert [r.l_star for r in results] == in_process, 'node workers differ from in-process'
             report(f'{pairs} plant/controller pair(s) at {period * 1e3:.0f} ms: {len(jobs)} '
                    f'episodes in {times[pairs]:.2f} s, speedup {times[1] / times[pairs]:.2f}')
     return times[1] / times[2]

@@ -216,7 +216,8 @@ def _last_cpu():
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='whip', description='Whip-targeting with motor primitives (Nah et al. 2023): '
-        'score movements, reproduce the DIRECT-L searches of Table 1, benchmark.')
+        'score movements, search strikes in-process or through the ROS 2 nodes, record, '
+        'replay and picture bags, regenerate the paper\'s analyses, benchmark.')
     sub = parser.add_subparsers(dest='command', required=True)
 
     episode = sub.add_parser(

@@ -63,14 +63,22 @@ def table2_section(traces):
         paper_psd, paper_normal, _ = PAPER_TABLE2[t]
         cosine = abs(np.dot(normal, paper_normal) / np.linalg.norm(paper_normal))
         angle = np.degrees(np.arccos(min(1.0, cosine)))
-        verdict = 'matches' if abs(psd - paper_psd) <= 0.002 else \
-            f'differs by {abs(psd - paper_psd) * 100:.1f} cm'
+        problems = []
+        if abs(psd - paper_psd) > 0.002:
+            problems.append(f'PSD by {abs(psd - paper_psd) * 100:.1f} cm')
+        if angle > 5.0:
+            same_size = np.allclose(np.abs(normal), np.abs(paper_normal), atol=0.005)
+            problems.append(f'normal by {angle:.0f} deg' +
+                            (' (same |components|: one sign flipped)' if same_size else ''))
+        verdict = 'matches' if not problems else 'differs: ' + ', '.join(problems)
         lines.append(f'| {t} | {psd:.3f} / {paper_psd:.3f} | {_fmt(normal)} | '
                      f'{_fmt(paper_normal)} | {angle:.1f} deg | {verdict} |')
-    lines += ['', 'A plane normal has no sign, so normals are compared by the angle between '
-              'the lines. The paper\'s centroids are in a frame it does not state (they lie '
-              'within 0.25 m of the shoulder, the hand path does not), so they are not '
-              'compared.', '']
+    lines += ['', 'Verdict: PSD within 2 mm and normals within 5 deg. A plane normal has no '
+              'sign, so normals are compared by the angle between the lines; where only one '
+              'component\'s sign differs while every magnitude agrees to 5e-3, the paper\'s '
+              'entry most likely carries a sign slip. The paper\'s centroids are in a frame it '
+              'does not state (they lie within 0.25 m of the shoulder, the hand path does not), '
+              'so they are not compared.', '']
     return lines
 
 
@@ -133,10 +141,22 @@ def figure7_section(best_params, deviations, out_dir):
     narrowest = min(range(9), key=lambda i: np.median([
         min(x for x in (deviations[(t, i, False)], deviations[(t, i, True)], 9.0) if x is not None)
         / (UPPER_BOUNDS[i] - LOWER_BOUNDS[i]) for t in best_params]))
-    lines += ['', f'Most sensitive parameter (median smallest miss deviation relative to its '
-              f'search range): **{PARAMETER_NAMES[narrowest]}**. Paper: the duration D, with '
-              '10 ms (targets 4, 5) to 40 ms (target 3) of error missing. Ours, D down / up (ms): '
-              + ', '.join(f'T{t} {_ms(a)}/{_ms(b)}' for t, (a, b) in d_windows.items()) + '.', '']
+    def smallest(t):
+        found = {i: min(d for d in (deviations[(t, i, False)], deviations[(t, i, True)], 9.0)
+                        if d is not None) for i in range(9)}
+        least = min(found.values())
+        return '/'.join(PARAMETER_NAMES[i] for i, d in found.items() if d == least)
+
+    lines += ['', 'Parameter with the smallest deviation to a miss, in the numbers as they stand '
+              '(rad for angles, s for D): '
+              + ', '.join(f'T{t} {smallest(t)}' for t in best_params) + '.']
+    lines += ['', f'Most sensitive parameter by the median (over targets) of the smallest miss '
+              f'deviation relative to its search range: **{PARAMETER_NAMES[narrowest]}**. Paper: '
+              'the duration D, with 10 ms (targets 4, 5) to 40 ms (target 3) of error missing. '
+              'Ours, D down / up (ms): '
+              + ', '.join(f'T{t} {_ms(a)}/{_ms(b)}' for t, (a, b) in d_windows.items()) + '. '
+              'Angles and durations have different units, so "most sensitive" depends on the '
+              'yardstick; the table gives every interval.', '']
     return lines
 
 
@@ -152,18 +172,24 @@ def write_report(out_dir, workers: int = 2, sensitivity: bool = True, report=pri
         searches = run_searches(out_dir / 'logs', pool, report)
         for t in TARGETS:
             plot_log(out_dir / 'logs' / f'target{t}.jsonl', out_dir / f'figure2-target{t}.png')
+        # As in the paper, the analyses use Table 1's printed parameters ("the movements were
+        # generated from the movement parameters of Table 1"); ours differ by < 5e-4.
         runner = EpisodeRunner()
-        traces = {t: trace_episode(runner, searches[t][1], t) for t in TARGETS}
+        traces = {t: trace_episode(runner, TABLE1[t], t) for t in TARGETS}
         lines = ['# The study\'s analyses, regenerated', '',
                  'Made by `whip paper` (MuJoCo 4.0.1, NLopt 2.11); each number beside the '
                  'paper\'s (Nah et al., iScience 2023), with a verdict per row.', '']
         lines += table1_section(searches)
         lines += ['Figure 2 (L* against evaluation): ' + ', '.join(
             f'[target {t}](figure2-target{t}.png)' for t in TARGETS) + '.', '']
+        lines += ['The analyses below use the movements of Table 1 as printed, as the paper '
+                  'did. Whip strikes are sensitive enough that our unrounded search results '
+                  '(within 5e-4) give slightly different paths: target 3\'s PSD is 0.044 m '
+                  'with them against 0.039 m with the printed values.', '']
         lines += table2_section(traces)
         lines += figure8_section(traces, out_dir)
         if sensitivity:
-            best = {t: searches[t][1] for t in TARGETS if searches[t][3]}
+            best = {t: list(TABLE1[t]) for t in TARGETS if searches[t][3]}
             jobs = sensitivity_jobs(best)
             report(f'sensitivity: {len(jobs)} one-sided searches on {pool.workers} workers ...')
             results = pool.starmap_runner(sensitivity_job, jobs)

@@ -122,7 +122,7 @@ def test_replay_delivers_the_recorded_messages(node, tmp_path):
     time.sleep(1.0)
     for subscription in subscriptions:
         node.destroy_subscription(subscription)
-    assert received == sent
+    assert received == sent, (run.stderr, {t: len(v) for t, v in received.items()})
 
 
 # Last in this module: a killed recorder stays "matched" to publishers until its DDS lease

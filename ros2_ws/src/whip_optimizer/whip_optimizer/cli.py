@@ -132,6 +132,7 @@ def cmd_replay(args) -> int:
     with ros_node('whip_replay') as node:
         try:
             count = replay(node, args.bag, rate=args.rate, topics=args.topics, loop=args.loop,
+                           wait_for_subscribers_s=args.wait,
                            report=lambda line: print(line, file=sys.stderr))
         except ValueError as error:
             print(f'whip replay: {error}', file=sys.stderr)
@@ -304,6 +305,9 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument('--rate', type=_positive_float, default=1.0, help='speed factor')
     replay.add_argument('--topics', nargs='+', help='only these topics (default: all)')
     replay.add_argument('--loop', action='store_true', help='start over at the end, until Ctrl-C')
+    replay.add_argument('--wait', type=float, default=5.0, metavar='SECONDS',
+                        help='wait up to this long for a subscriber on every topic before '
+                        'starting (default 5; discovery can take a few seconds)')
     replay.set_defaults(func=cmd_replay)
 
     report = sub.add_parser(

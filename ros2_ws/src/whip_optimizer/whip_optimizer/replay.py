@@ -1,6 +1,7 @@
 """Republish a bag's messages with their recorded timing (the raw CDR, untouched)."""
 import time
 
+from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from .bag import read_messages
@@ -10,7 +11,7 @@ REPLAY_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def replay(node, bag, rate: float = 1.0, topics=None, loop: bool = False,
-           wait_for_subscribers_s: float = 2.0, report=None) -> int:
+           wait_for_subscribers_s: float = 5.0, report=None) -> int:
     """Publish the bag's messages (of `topics`, default all) at `rate` x recorded speed;
     /clock is replayed from the bag like any topic. Returns the messages published."""
     if not rate > 0:
@@ -22,9 +23,14 @@ def replay(node, bag, rate: float = 1.0, topics=None, loop: bool = False,
     for topic, msgtype, _, _ in messages:
         if topic not in publishers:
             publishers[topic] = node.create_publisher(message_class(msgtype), topic, REPLAY_QOS)
-    deadline = time.monotonic() + wait_for_subscribers_s
+    waited = time.monotonic()
+    deadline = waited + wait_for_subscribers_s
     while time.monotonic() < deadline and not all(p.get_subscription_count() for p in publishers.values()):
         time.sleep(0.05)
+    if report:
+        lonely = [t for t, p in publishers.items() if not p.get_subscription_count()]
+        report(f'waited {time.monotonic() - waited:.1f} s for subscribers'
+               + (f'; none on {", ".join(lonely)}' if lonely else ''))
     published = 0
     while True:
         first = messages[0][2]
@@ -38,4 +44,8 @@ def replay(node, bag, rate: float = 1.0, topics=None, loop: bool = False,
         if report:
             report(f'replayed {len(messages)} messages of {len(publishers)} topics')
         if not loop:
+            # Reliable delivery is asynchronous: let the subscribers acknowledge everything
+            # before the caller shuts the node down.
+            for publisher in publishers.values():
+                publisher.wait_for_all_acked(Duration(seconds=5))
             return published

@@ -11,7 +11,7 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from whip_msgs.msg import TorqueCommand, WhipState
@@ -19,7 +19,9 @@ from whip_optimizer.bag import decode_messages, read_messages
 from whip_optimizer.launcher import executable
 from whip_optimizer.ros_client import ros_node
 
-QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+# KEEP_ALL + RELIABLE: the publishers block rather than drop, so the recorder sees every
+# message however loaded the machine is (these tests are about the bag, not DDS history).
+QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
 TOPICS = {'/joint_states': JointState, '/torque_command': TorqueCommand, '/whip_state': WhipState}
 
 
@@ -67,6 +69,15 @@ def publish_samples(node, count, nodes=3, pause=0.001, topics=tuple(TOPICS)):
     return sent
 
 
+def first_difference(got, sent):
+    """Index of the first message that differs (or is missing), None if all are equal; a
+    cheap check where a full diff of hundreds of messages would take pytest minutes."""
+    for i, (a, b) in enumerate(zip(got, sent)):
+        if a != b:
+            return i
+    return None if len(got) == len(sent) else min(len(got), len(sent))
+
+
 def stop(process, sig):
     process.send_signal(sig)
     output, _ = process.communicate(timeout=15)
@@ -83,7 +94,8 @@ def test_recorded_bag_gives_back_exactly_what_was_published(node, tmp_path, sig)
     got = {topic: [] for topic in TOPICS}
     for topic, msgtype, _, data in read_messages(bag):
         got[topic].append(deserialize_message(data, TOPICS[topic]))
-    assert got == sent                     # count, order and content, topic by topic
+    for topic in TOPICS:                   # count, order and content, topic by topic
+        assert first_difference(got[topic], sent[topic]) is None, topic
     decoded = [m for t, _, m in decode_messages(bag, ('/whip_state',))]   # rosbags' decoder
     assert [m.nodes[0].x for m in decoded] == [float(i) for i in range(200)]
     with open(bag / 'exact.mcap', 'rb') as stream:                      # mcap-ros2 decoder
@@ -106,7 +118,7 @@ def test_two_recorders_never_share_a_bag(node, tmp_path):
     stop(first, signal.SIGINT)
     recorded = [deserialize_message(d, WhipState)
                 for t, _, _, d in read_messages(tmp_path / 'shared') if t == '/whip_state']
-    assert recorded == sent['/whip_state']
+    assert first_difference(recorded, sent['/whip_state']) is None
 
 
 def test_replay_delivers_the_recorded_messages(node, tmp_path):
@@ -122,7 +134,8 @@ def test_replay_delivers_the_recorded_messages(node, tmp_path):
     time.sleep(1.0)
     for subscription in subscriptions:
         node.destroy_subscription(subscription)
-    assert received == sent, (run.stderr, {t: len(v) for t, v in received.items()})
+    for topic in TOPICS:
+        assert first_difference(received[topic], sent[topic]) is None, (topic, run.stderr)
 
 
 # Last in this module: a killed recorder stays "matched" to publishers until its DDS lease
@@ -151,5 +164,5 @@ def test_sigkill_leaves_the_written_chunks_readable(node, tmp_path):
         except EndOfFile:                  # the chunk being filled when the recorder died
             pass
     assert len(read) > 100
-    assert read == sent['/whip_state'][:len(read)]
+    assert first_difference(read, sent['/whip_state'][:len(read)]) is None
     assert [m.nodes[1].y for m in decoded] == [1.0] * len(read)

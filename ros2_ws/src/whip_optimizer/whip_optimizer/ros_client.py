@@ -1,6 +1,7 @@
 """The `whip` command's side of the ROS graph: a node spun in a background thread."""
 import os
 import threading
+import time
 from contextlib import contextmanager
 
 import rclpy
@@ -33,8 +34,13 @@ def ros_node(name: str = 'whip_cli'):
 
 def optimise(node, request: Optimise.Request, on_progress=None, timeout_s: float = 24 * 3600.0):
     """Call the optimiser's `optimise` service; `on_progress(Evaluation)` as it runs."""
-    if on_progress:
-        node.create_subscription(OptimiseProgress, 'optimise/progress', lambda m: on_progress(
-            Evaluation(m.evaluation, list(m.params), m.l_star, m.hit, m.wall_s)), 100)
     client = node.create_client(Optimise, 'optimise')
+    if on_progress:
+        progress = node.create_subscription(
+            OptimiseProgress, 'optimise/progress', lambda m: on_progress(
+                Evaluation(m.evaluation, list(m.params), m.l_star, m.hit, m.wall_s)), 100)
+        # Match the optimiser's publisher first, or the first evaluations go unseen.
+        deadline = time.monotonic() + 10.0
+        while progress.get_publisher_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.02)
     return call(client, request, timeout_s)

@@ -4,7 +4,6 @@ import subprocess
 import time
 
 import pytest
-import rclpy
 from geometry_msgs.msg import Point
 from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader

@@ -2,7 +2,6 @@
 import json
 import os
 import subprocess
-import sys
 
 import pytest
 from whip_optimizer.search import LOWER_BOUNDS, UPPER_BOUNDS, direct_l, start_point

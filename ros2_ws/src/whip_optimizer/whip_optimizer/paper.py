@@ -8,7 +8,7 @@ from whip_controller.arm_model import ArmModel
 from whip_controller.impedance import STIFFNESS
 from whip_controller.trajectory import Movement, minimum_jerk
 
-from .analysis import (contributions, eigenmovement_weights, fit_plane, miss_deviation, resample,
+from .analysis import (contributions, eigenmovement_weights, miss_deviation, resample,
                        task_velocity_weights)
 from .reproduce import run_search
 from .search import LOWER_BOUNDS, UPPER_BOUNDS

@@ -1,6 +1,8 @@
 """Analyses of the study's Methods, on plain arrays (no ROS)."""
 import numpy as np
 
+HAND_PATH_RATE = 60.0      # Hz, as the study sampled the hand path
+
 
 def fit_plane(points):
     """Best-fit plane of 3D points: (centroid, unit normal, PSD).
@@ -28,6 +30,13 @@ def resample(times, values, rate_hz: float, start: float = None, stop: float = N
     grid = np.arange(start, stop + 1e-12, 1.0 / rate_hz)
     return grid, np.column_stack([np.interp(grid, times, values[:, j])
                                   for j in range(values.shape[1])])
+
+
+def sampled_hand_path(times, joint_angles, duration: float, hand_position):
+    """Hand positions at HAND_PATH_RATE over 0..duration, from joint angles sampled at
+    `times` (interpolated) and the arm's `hand_position(q)`."""
+    _, q = resample(times, joint_angles, HAND_PATH_RATE, 0.0, duration)
+    return np.array([hand_position(row) for row in q])
 
 
 def ascending_eigen(matrix):

@@ -123,15 +123,8 @@ class OptimiserNode(Node):
 
 def _check(request):
     """(target, budget, backend, control period) of a request, or ValueError with a reason."""
-    if request.target == 0:
-        xyz = [float(v) for v in request.target_xyz]
-        if len(xyz) != 3 or not all(math.isfinite(v) for v in xyz):
-            raise ValueError('target 0 needs target_xyz: three finite coordinates (m)')
-        target = tuple(xyz)
-    elif 1 <= request.target <= 6:
-        target = int(request.target)
-    else:
-        raise ValueError(f'unknown target {request.target}: use 1-6, or 0 with target_xyz')
+    target = tuple(request.target_xyz) if request.target == 0 else int(request.target)
+    target_position(target)                  # ValueError with the reason if it is not one
     budget = request.max_evaluations or MAX_EVALUATIONS
     if budget > MAX_BUDGET:
         raise ValueError(f'max_evaluations {budget} exceeds {MAX_BUDGET}')

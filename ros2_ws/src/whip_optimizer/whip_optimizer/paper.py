@@ -8,13 +8,12 @@ from whip_controller.arm_model import ArmModel
 from whip_controller.impedance import STIFFNESS
 from whip_controller.trajectory import Movement, minimum_jerk
 
-from .analysis import (contributions, eigenmovement_weights, miss_deviation, resample,
-                       task_velocity_weights)
+from .analysis import (contributions, eigenmovement_weights, miss_deviation,
+                       sampled_hand_path, task_velocity_weights)
 from .reproduce import run_search
 from .search import LOWER_BOUNDS, UPPER_BOUNDS
 from .targets import target_position
 
-HAND_RATE = 60.0
 # The paper's Table 2: PSD (m), normal, centroid.
 PAPER_TABLE2 = {
     1: (0.012, (-0.002, -0.976, 0.220), (0.076, -0.050, -0.102)),
@@ -53,8 +52,7 @@ def trace_episode(runner, params, target) -> Trace:
 
 def hand_path(trace: Trace, arm: ArmModel = ArmModel()) -> np.ndarray:
     """Hand positions at 60 Hz over 0..D."""
-    _, q = resample(trace.times, trace.q, HAND_RATE, 0.0, trace.duration)
-    return np.array([arm.hand_position(row) for row in q])
+    return sampled_hand_path(trace.times, trace.q, trace.duration, arm.hand_position)
 
 
 def impedance_contributions(trace: Trace, stiffness=STIFFNESS, arm: ArmModel = ArmModel()):

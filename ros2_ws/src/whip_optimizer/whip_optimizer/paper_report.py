@@ -83,8 +83,9 @@ def table2_section(traces):
 
 
 def figure8_section(traces, out_dir):
-    joint = {t: impedance_contributions(tr)[0] for t, tr in traces.items()}
-    task = {t: impedance_contributions(tr)[1] for t, tr in traces.items()}
+    contributions = {t: impedance_contributions(tr) for t, tr in traces.items()}
+    joint = {t: c[0] for t, c in contributions.items()}
+    task = {t: c[1] for t, c in contributions.items()}
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
     width = 0.13
     for k, t in enumerate(traces):

@@ -11,10 +11,9 @@ import numpy as np  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 from whip_controller.arm_model import ArmModel  # noqa: E402
 
-from .analysis import fit_plane, resample  # noqa: E402
+from .analysis import fit_plane, sampled_hand_path  # noqa: E402
 from .bag import decode_messages  # noqa: E402
 
-HAND_PATH_RATE = 60.0      # Hz, as the study sampled the hand path
 
 
 def _seconds(stamp) -> float:
@@ -62,9 +61,8 @@ class RecordedEpisode:
         q = [np.interp(t, self.joint_times, self.joints[:, j]) for j in range(4)]
         return np.array([np.zeros(3), arm.elbow_position(q), arm.hand_position(q)])
 
-    def hand_path(self, arm: ArmModel = ArmModel()):
-        times, q = resample(self.joint_times, self.joints, HAND_PATH_RATE)
-        return times, np.array([arm.hand_position(row) for row in q])
+    def hand_path(self, duration: float, arm: ArmModel = ArmModel()) -> np.ndarray:
+        return sampled_hand_path(self.joint_times, self.joints, duration, arm.hand_position)
 
 
 def plot_log(log_path, out_png) -> Path:
@@ -118,8 +116,7 @@ def plot_snapshots(episode: RecordedEpisode, out_png) -> Path:
 
 def plot_hand_path(episode: RecordedEpisode, duration: float, out_png) -> Path:
     """The hand path over 0..D at 60 Hz with its best-fit plane (Figure 5 style)."""
-    times, path = episode.hand_path()
-    path = path[times <= duration + 1e-9]
+    path = episode.hand_path(duration)
     centroid, normal, psd = fit_plane(path)
     fig = plt.figure(figsize=(6, 6))
     ax = fig.add_subplot(projection='3d')

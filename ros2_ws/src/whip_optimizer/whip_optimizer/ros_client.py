@@ -35,6 +35,7 @@ def ros_node(name: str = 'whip_cli'):
 def optimise(node, request: Optimise.Request, on_progress=None, timeout_s: float = 24 * 3600.0):
     """Call the optimiser's `optimise` service; `on_progress(Evaluation)` as it runs."""
     client = node.create_client(Optimise, 'optimise')
+    progress = None
     if on_progress:
         progress = node.create_subscription(
             OptimiseProgress, 'optimise/progress', lambda m: on_progress(
@@ -43,4 +44,9 @@ def optimise(node, request: Optimise.Request, on_progress=None, timeout_s: float
         deadline = time.monotonic() + 10.0
         while progress.get_publisher_count() == 0 and time.monotonic() < deadline:
             time.sleep(0.02)
-    return call(client, request, timeout_s)
+    try:
+        return call(client, request, timeout_s)
+    finally:
+        node.destroy_client(client)
+        if progress is not None:
+            node.destroy_subscription(progress)

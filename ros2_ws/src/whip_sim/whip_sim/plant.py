@@ -115,7 +115,6 @@ class TargetSensor:
         self._evaluated = 0        # samples already evaluated
         self._best = (math.inf, 0, 0)   # (distance, step, node index)
         self.finished = None       # None, 'hit' or 'unstable'
-        self.trace = np.full(max_steps, np.nan)   # per-step closest distance
 
     def sample(self) -> None:
         k = self.count
@@ -139,7 +138,6 @@ class TargetSensor:
             end, self.finished = hits[0] + 1, 'hit'
         elif unstable.size:
             end, self.finished = unstable[0] + 1, 'unstable'
-        self.trace[start:start + end] = closest[:end]
         i = int(closest[:end].argmin())
         if closest[i] < self._best[0]:
             self._best = (float(closest[i]), start + i, int(nearest[i]))

@@ -1,15 +1,15 @@
 """The analyses on constructed inputs, the sensitivity search on a stand-in, the workers."""
 import numpy as np
 import pytest
-from whip_optimizer.analysis import (ascending_eigen, contributions, eigenmovement_weights,
+from whip_analysis.analysis import (ascending_eigen, contributions, eigenmovement_weights,
                                      fit_plane, miss_deviation, task_stiffness,
                                      task_velocity_weights)
 from whip_optimizer.episode import EpisodeRunner
-from whip_optimizer.paper import hand_path, impedance_contributions, trace_episode
-from whip_optimizer.table1 import TABLE1
+from whip_analysis.paper import hand_path, impedance_contributions, trace_episode
+from whip_analysis.table1 import TABLE1
 from whip_optimizer.targets import target_position
 from whip_optimizer.workers import EpisodePool
-from whip_controller.trajectory import Movement
+from whip_common.movement import Movement
 
 
 def test_a_planar_path_has_zero_psd_and_the_plane_normal():

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from whip_controller.arm_model import ArmModel
 from whip_controller.impedance import ImpedanceController
-from whip_controller.trajectory import Movement
+from whip_common.movement import Movement
 from whip_sim.plant import WhipPlant
 
 POSTURES = [(0.0, 0.0, 0.0, 0.0), (-0.9, 1.0, 0.3, 1.2), (-1.2, -0.5, 0.6, 0.4),

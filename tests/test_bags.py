@@ -14,9 +14,9 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from whip_msgs.msg import TorqueCommand, WhipState
-from whip_optimizer.bag import decode_messages, read_messages
-from whip_optimizer.launcher import executable
-from whip_optimizer.ros_client import ros_node
+from whip_bag.bag import decode_messages, read_messages
+from whip_tools.launcher import executable
+from whip_tools.ros_client import ros_node
 
 # KEEP_ALL + RELIABLE: the publishers block rather than drop, so the recorder sees every
 # message however loaded the machine is (these tests are about the bag, not DDS history).
@@ -31,7 +31,7 @@ def node(isolated_ros_domain):
 
 
 def start_recorder(directory, name, topics=tuple(TOPICS)):
-    command = [executable('whip_optimizer', 'recorder'), '--ros-args',
+    command = [executable('whip_bag', 'recorder'), '--ros-args',
                '-p', f'output_dir:={directory}', '-p', f'bag_name:={name}',
                '-p', f'topics:=[{",".join(topics)}]']
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

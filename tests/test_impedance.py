@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 from whip_controller.arm_model import ArmModel
 from whip_controller.impedance import DAMPING_RATIO, STIFFNESS, ImpedanceController
-from whip_controller.trajectory import Movement, minimum_jerk
+from whip_common.movement import Movement
+from whip_controller.trajectory import minimum_jerk
 
 MOVE = Movement((-0.9, 1.0, 0.0, 1.4), (1.7, -1.0, 0.0, 1.4), 0.58)
 

@@ -1,7 +1,8 @@
 import mujoco
 import numpy as np
 import pytest
-from whip_sim.model import ARM_JOINTS, ModelParams, WhipParams, load_model
+from whip_common.study import JOINT_NAMES
+from whip_sim.model import ModelParams, WhipParams, load_model
 from whip_sim.plant import WhipPlant
 
 
@@ -12,7 +13,7 @@ def model():
 
 def test_degrees_of_freedom(model):
     assert (model.nq, model.nv, model.nu) == (54, 54, 4)
-    assert [model.joint(i).name for i in range(4)] == list(ARM_JOINTS)
+    assert [model.joint(i).name for i in range(4)] == list(JOINT_NAMES)
 
 
 def test_simulation_settings(model):

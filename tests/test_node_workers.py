@@ -2,12 +2,12 @@
 import time
 
 import pytest
-from whip_controller.trajectory import Movement
+from whip_common.movement import Movement
 from whip_optimizer.episode import EpisodeRunner
-from whip_optimizer.launcher import NODES, NodeProcesses
+from whip_tools.launcher import LOCKSTEP_PAIR, NodeProcesses
 from whip_optimizer.node_episodes import NodeEpisodePool
-from whip_optimizer.ros_client import ros_node
-from whip_optimizer.table1 import TABLE1
+from whip_tools.ros_client import ros_node
+from whip_analysis.table1 import TABLE1
 from whip_optimizer.targets import target_position
 
 NAMESPACES = ('/worker0', '/worker1')
@@ -16,7 +16,7 @@ NAMESPACES = ('/worker0', '/worker1')
 @pytest.fixture(scope='module')
 def pairs(isolated_ros_domain, tmp_path_factory):
     logs = tmp_path_factory.mktemp('worker-logs')
-    started = [NodeProcesses(nodes=NODES[:2], namespace=ns, log_dir=logs).start()
+    started = [NodeProcesses(nodes=LOCKSTEP_PAIR, namespace=ns, log_dir=logs).start()
                for ns in NAMESPACES]
     yield started
     for processes in started:

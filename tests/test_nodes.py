@@ -8,15 +8,15 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
-from whip_controller.trajectory import Movement
+from whip_common.movement import Movement
 from whip_msgs.srv import Optimise, RunEpisode, SetMovement
-from whip_optimizer.bag import decode_messages
+from whip_bag.bag import decode_messages
 from whip_optimizer.episode import EpisodeRunner
-from whip_optimizer.launcher import NodeProcesses
+from whip_tools.launcher import NodeProcesses
 from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes, call
 from whip_optimizer.reproduce import search_in_process
-from whip_optimizer.ros_client import optimise, ros_node
-from whip_optimizer.table1 import TABLE1
+from whip_tools.ros_client import optimise, ros_node
+from whip_analysis.table1 import TABLE1
 from whip_optimizer.targets import target_position
 
 COMMAND_TIMEOUT = 1.0
@@ -122,7 +122,9 @@ def movement_request(initial, final, duration, target=(2.0, 0.0, 0.0), period=1e
 
 @pytest.mark.parametrize('request_, reason', [
     (movement_request([0.0] * 4, [0.0] * 4, float('nan')), 'finite'),
-    (movement_request([0.0] * 3, [0.0] * 4, 0.5), '9 parameters'),
+    (movement_request([0.0] * 3, [0.0] * 4, 0.5), 'initial posture needs 4'),
+    (movement_request([0.0] * 5, [0.0] * 3, 0.5), 'initial posture needs 4'),   # not 5 + 3 = 8
+    (movement_request([0.0] * 4, [0.0] * 3, 0.5), 'final posture needs 4'),
     (movement_request([0.0] * 4, [0.0] * 4, 0.0), 'positive'),
     (movement_request([0.0] * 4, [0.0] * 4, -1.0), 'positive'),
     (movement_request([0.0] * 4, [0.0] * 4, 0.5, target=(1.0, 2.0)), 'three finite'),
@@ -134,7 +136,7 @@ def test_plant_refuses_malformed_episodes_and_keeps_serving(client, request_, re
     assert not answer.success and reason in answer.message
     controller = client.create_client(SetMovement, '/impedance_controller/set_movement')
     refused = call(controller, SetMovement.Request(movement=request_.movement), 30.0)
-    if reason in ('finite', '9 parameters', 'positive'):
+    if reason not in ('three finite', 'multiple'):          # the controller's checks too
         assert not refused.success and reason in refused.message
     assert NodeEpisodes(client, control_period=1e-3).run(ROW3, target_position(3)).hit
 

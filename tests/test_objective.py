@@ -3,7 +3,7 @@ import math
 
 import pytest
 from whip_optimizer.episode import l_star
-from whip_sim.timing import step_count
+from whip_common.timing import step_count
 from whip_optimizer.targets import target_position
 from whip_sim.plant import WhipPlant
 

@@ -5,7 +5,7 @@ import subprocess
 
 import pytest
 from whip_optimizer.search import LOWER_BOUNDS, UPPER_BOUNDS, direct_l, start_point
-from whip_optimizer.table1 import TABLE1
+from whip_analysis.table1 import TABLE1
 
 
 def test_starts_at_the_midpoint_and_respects_the_budget():

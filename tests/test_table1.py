@@ -1,8 +1,8 @@
 """Each row of the paper's Table 1, evaluated as one in-process episode."""
 import pytest
-from whip_controller.trajectory import Movement
+from whip_common.movement import Movement
 from whip_optimizer.episode import EpisodeRunner
-from whip_optimizer.table1 import TABLE1
+from whip_analysis.table1 import TABLE1
 from whip_optimizer.targets import target_position
 
 

@@ -1,7 +1,8 @@
 import math
 
 import pytest
-from whip_controller.trajectory import Movement, minimum_jerk
+from whip_common.movement import Movement
+from whip_controller.trajectory import minimum_jerk
 
 MOVE = Movement((-1.0, 0.5, 0.2, 1.4), (1.7, -1.0, 0.3, 0.4), 0.6)
 

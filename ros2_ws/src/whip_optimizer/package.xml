@@ -3,17 +3,23 @@
 <package format="3">
   <name>whip_optimizer</name>
   <version>0.1.0</version>
-  <description>DIRECT-L search of whip-strike movements (L* objective), episode runners, the whip command and the optimiser node.</description>
+  <description>The search of whip-strike movements (DIRECT-L on L*): targets, objective, episode runners in-process and over the nodes, worker pools, and the optimiser node.</description>
   <maintainer email="maintainers@whip-project.org">Whip project maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>whip_common</exec_depend>
   <exec_depend>whip_msgs</exec_depend>
   <exec_depend>whip_sim</exec_depend>
   <exec_depend>whip_controller</exec_depend>
+  <exec_depend>whip_bag</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
+    <!-- Python libraries with no rosdep key: pip installs them at the versions pinned
+         in the repository's requirements.txt (see README, "Dependencies"). -->
+    <pip_requirement>nlopt</pip_requirement>
   </export>
 </package>

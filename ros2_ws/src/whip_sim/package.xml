@@ -8,13 +8,19 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>whip_common</exec_depend>
+  <exec_depend>whip_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
-  <exec_depend>whip_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
+    <!-- Python libraries with no rosdep key: pip installs them at the versions pinned
+         in the repository's requirements.txt (see README, "Dependencies"). -->
+    <pip_requirement>mujoco</pip_requirement>
   </export>
 </package>

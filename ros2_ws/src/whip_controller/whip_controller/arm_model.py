@@ -8,18 +8,21 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from whip_common import study
 
 
 @dataclass(frozen=True)
 class ArmModel:
-    upper_arm_length: float = 0.294
-    forearm_length: float = 0.291
-    upper_arm_mass: float = 1.595
-    forearm_mass: float = 0.869
-    upper_arm_com: float = 0.129
-    forearm_com: float = 0.112
-    payload_mass: float = 0.3      # the whip's mass, lumped at the hand
-    gravity: float = 9.81
+    """What the controller believes of the arm: segments, masses and the payload at the hand."""
+
+    upper_arm_length: float = study.UPPER_ARM_LENGTH
+    forearm_length: float = study.FOREARM_LENGTH
+    upper_arm_mass: float = study.UPPER_ARM_MASS
+    forearm_mass: float = study.FOREARM_MASS
+    upper_arm_com: float = study.UPPER_ARM_COM
+    forearm_com: float = study.FOREARM_COM
+    payload_mass: float = study.WHIP_MASS      # the whip's mass, lumped at the hand
+    gravity: float = study.GRAVITY
 
     def gravity_torque(self, q):
         """Joint torques that cancel gravity on the arm and the payload: dU/dq.
@@ -46,12 +49,15 @@ class ArmModel:
         ]
 
     def shoulder_rotation(self, q) -> np.ndarray:
+        """Rotation of the upper arm for joint angles q."""
         return _rot_y(-q[0]) @ _rot_x(-q[1]) @ _rot_z(q[2])
 
     def elbow_position(self, q) -> np.ndarray:
+        """The elbow's position for joint angles q."""
         return self.shoulder_rotation(q) @ np.array([0.0, 0.0, -self.upper_arm_length])
 
     def hand_position(self, q) -> np.ndarray:
+        """The hand's position for joint angles q."""
         forearm = _rot_y(-q[3]) @ np.array([0.0, 0.0, -self.forearm_length])
         return self.shoulder_rotation(q) @ (np.array([0.0, 0.0, -self.upper_arm_length]) + forearm)
 
@@ -59,8 +65,8 @@ class ArmModel:
         """3x4 translational Jacobian of the hand, by central differences."""
         q = np.asarray(q, dtype=float)
         columns = []
-        for j in range(4):
-            dq = np.zeros(4)
+        for j in range(study.N_JOINTS):
+            dq = np.zeros(study.N_JOINTS)
             dq[j] = eps
             columns.append((self.hand_position(q + dq) - self.hand_position(q - dq)) / (2 * eps))
         return np.column_stack(columns)

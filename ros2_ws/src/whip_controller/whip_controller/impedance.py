@@ -3,8 +3,11 @@
 tau = Kq (q0 - q) + Bq (dq0 - dq) + tau_G(q), computed from measured joint angles and
 rates only, as a real robot's controller would.
 """
+from whip_common.movement import Movement
+from whip_common.study import N_JOINTS
+
 from .arm_model import ArmModel
-from .trajectory import Movement, minimum_jerk
+from .trajectory import minimum_jerk
 
 # Symmetric part of the measured joint stiffness used by the study (N m / rad).
 STIFFNESS = (
@@ -17,18 +20,22 @@ DAMPING_RATIO = 0.05   # Bq = 0.05 Kq (s)
 
 
 class ImpedanceController:
+    """The impedance law about a movement's virtual trajectory."""
+
     def __init__(self, stiffness=STIFFNESS, damping=None, arm: ArmModel = ArmModel()):
+        """Kq and Bq as 4x4 nested sequences (Bq defaults to DAMPING_RATIO Kq)."""
         self.stiffness = tuple(tuple(float(v) for v in row) for row in stiffness)
         if damping is None:
             damping = [[DAMPING_RATIO * v for v in row] for row in self.stiffness]
         self.damping = tuple(tuple(float(v) for v in row) for row in damping)
-        if any(len(row) != 4 for row in (*self.stiffness, *self.damping)) or \
-                len(self.stiffness) != 4 or len(self.damping) != 4:
+        if any(len(row) != N_JOINTS for row in (*self.stiffness, *self.damping)) or \
+                len(self.stiffness) != N_JOINTS or len(self.damping) != N_JOINTS:
             raise ValueError('stiffness and damping must be 4x4 matrices')
         self.arm = arm
         self.movement = None
 
     def set_movement(self, movement: Movement) -> None:
+        """Follow `movement` from now on."""
         movement.validate()
         self.movement = movement
 
@@ -64,4 +71,5 @@ class ImpedanceController:
         ]
 
     def torque(self, t: float, q, dq):
+        """The full law at time t for the measured q, dq."""
         return self.feedback_torque(self.reference_torque(t), q, dq)

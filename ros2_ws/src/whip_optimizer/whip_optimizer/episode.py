@@ -1,11 +1,13 @@
-"""One episode in-process: the plant and the impedance controller in one loop."""
+"""One episode in-process: the plant and the impedance law in the shared tick loop."""
 import time
 from dataclasses import asdict, dataclass
 
+from whip_common.movement import Movement
+from whip_common.study import EPISODE_DURATION
+from whip_common.tick_loop import run_ticks
+from whip_common.timing import TickSchedule
 from whip_controller.impedance import ImpedanceController
-from whip_controller.trajectory import Movement
 from whip_sim.plant import Approach, WhipPlant
-from whip_sim.timing import EPISODE_DURATION, TickSchedule, period_steps, step_count
 
 
 def l_star(approach: Approach) -> float:
@@ -15,6 +17,8 @@ def l_star(approach: Approach) -> float:
 
 @dataclass(frozen=True)
 class EpisodeResult:
+    """What one episode scored, with its wall time."""
+
     l_star: float
     hit: bool
     closest_node: int
@@ -25,11 +29,13 @@ class EpisodeResult:
 
     @classmethod
     def from_approach(cls, approach: Approach, wall_s: float) -> 'EpisodeResult':
+        """Score a sensor's Approach."""
         return cls(l_star=l_star(approach), hit=approach.hit, closest_node=approach.node,
                    closest_time=approach.time, unstable=approach.unstable,
                    steps=approach.steps, wall_s=wall_s)
 
     def as_dict(self) -> dict:
+        """The fields as a dict (the `--json` keys of `whip episode`)."""
         return asdict(self)
 
 
@@ -38,32 +44,33 @@ class EpisodeRunner:
 
     def __init__(self, plant: WhipPlant = None, controller: ImpedanceController = None,
                  duration: float = EPISODE_DURATION, control_period: float = None):
+        """A runner of `duration` s episodes; the control period defaults to the step."""
         self.plant = plant or WhipPlant()
         self.controller = controller or ImpedanceController()
         dt = self.plant.timestep
-        self.schedule = TickSchedule(step_count(duration, dt), period_steps(control_period or dt, dt),
-                                     round(dt * 1e9))
+        self.schedule = TickSchedule.for_episode(duration, control_period or dt, dt)
 
     def run(self, movement: Movement, target, observer=None) -> EpisodeResult:
         """One episode; `observer(t, q, dq)` if given sees the state at every control tick."""
         start = time.perf_counter()
-        plant, controller, schedule = self.plant, self.controller, self.schedule
+        controller, schedule = self.controller, self.schedule
         controller.set_movement(movement)
-        plant.reset(movement.initial, target)
-        sensor = plant.start_sensing(schedule.steps)
+        self.plant.reset(movement.initial, target)
         # The reference torque depends on time only: precomputed while the virtual
         # trajectory moves, one constant value once it holds q0f.
         times = [schedule.time(i) for i in range(schedule.count)]
         moving = [controller.reference_torque(t) for t in times if t < movement.duration]
         holding = controller.reference_torque(movement.duration)
-        feedback, joint_state, step = controller.feedback_torque, plant.joint_state, plant.step
-        hold, check_every, last = schedule.hold, schedule.check_every, schedule.count - 1
-        for i in range(schedule.count):
-            q, dq = joint_state()
-            if observer is not None:
-                observer(times[i], q, dq)
-            reference = moving[i] if i < len(moving) else holding
-            step(feedback(reference, q, dq), hold if i < last else schedule.hold_steps(i))
-            if i % check_every == check_every - 1 and sensor.evaluate():
-                break
-        return EpisodeResult.from_approach(sensor.approach(), time.perf_counter() - start)
+        references = moving + [holding] * (schedule.count - len(moving))
+        feedback = controller.feedback_torque
+
+        if observer is None:
+            def command(tick, q, dq):
+                return feedback(references[tick], q, dq)
+        else:
+            def command(tick, q, dq):
+                observer(times[tick], q, dq)
+                return feedback(references[tick], q, dq)
+
+        approach, _ = run_ticks(self.plant, schedule, command)
+        return EpisodeResult.from_approach(approach, time.perf_counter() - start)

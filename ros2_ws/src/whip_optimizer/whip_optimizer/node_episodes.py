@@ -104,7 +104,7 @@ class NodeEpisodePool:
 
     def map(self, jobs):
         from concurrent.futures import ThreadPoolExecutor
-        from whip_controller.trajectory import Movement
+        from whip_common.movement import Movement
         jobs = list(jobs)
         results = [None] * len(jobs)
         queue = list(enumerate(jobs))

@@ -8,19 +8,21 @@ import math
 import time
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
 
-from whip_controller.trajectory import Movement
+from whip_common.movement import Movement
 
-from .bag import bag_path
+from whip_bag.bag import bag_path
 from .node_episodes import EpisodeFailed, NodeEpisodes
-from .recorder import Recorder
-from .reproduce import default_log_path, run_search, runs_directory, search_in_process
+from whip_bag.recorder import Recorder
+from whip_common.output import runs_directory
+from whip_common.parameters import declare
+
+from .reproduce import default_log_path, run_search, search_in_process
 from .targets import target_position
 from .search import MAX_EVALUATIONS
 
@@ -33,14 +35,11 @@ MAX_BUDGET = 100_000
 class OptimiserNode(Node):
     def __init__(self):
         super().__init__('whip_optimizer')
-        self.episode_timeout = self.declare_parameter(
-            'episode_timeout', 300.0,
-            ParameterDescriptor(description='wall time (s) one episode may take before the '
-                                'search fails')).value
-        self.output_dir = self.declare_parameter(
-            'output_dir', str(runs_directory()),
-            ParameterDescriptor(description='where evaluation logs and bags are written '
-                                '(requests name a bag inside it, never a path)')).value
+        self.episode_timeout = declare(self, 'episode_timeout', 300.0, 'wall time (s) one '
+                                       'episode may take before the search fails')
+        self.output_dir = declare(self, 'output_dir', str(runs_directory()), 'where '
+                                  'evaluation logs and bags are written (requests name a bag '
+                                  'inside it, never a path)')
         self._progress = self.create_publisher(OptimiseProgress, 'optimise/progress', 10)
         self.create_service(Optimise, 'optimise', self._optimise,
                             callback_group=MutuallyExclusiveCallbackGroup())

@@ -3,18 +3,15 @@ import os
 import time
 from pathlib import Path
 
-from whip_controller.trajectory import Movement
+from whip_common.movement import Movement
+from whip_common.output import runs_directory
 
 from .search import MAX_EVALUATIONS, EvaluationLog, SearchResult, direct_l
 from .targets import target_position
 
 
-def runs_directory() -> Path:
-    """Where logs and bags go: runs/ at the repository root (or the working directory)."""
-    return Path(os.environ.get('WHIP_ROOT', '.')) / 'runs'
-
-
 def default_log_path(target, directory=None) -> Path:
+    """A new log's path: target, date, time, pid and a counter, in `directory` or runs/."""
     name = f'target{target}' if isinstance(target, int) else 'target-xyz'
     stamp = f'{time.strftime("%Y%m%d-%H%M%S")}-{os.getpid()}-{time.time_ns() % 10**6:06d}'
     return Path(directory or runs_directory()) / f'{name}-{stamp}.jsonl'
@@ -48,6 +45,7 @@ def run_search(run_episode, target, max_evaluations: int = MAX_EVALUATIONS, log_
 
 def search_in_process(target, max_evaluations: int = MAX_EVALUATIONS, log_path=None,
                       on_evaluation=None, control_period: float = None) -> SearchResult:
+    """run_search over an in-process EpisodeRunner."""
     from .episode import EpisodeRunner
     runner = EpisodeRunner(control_period=control_period)
     return run_search(runner.run, target, max_evaluations, log_path, on_evaluation)

@@ -6,7 +6,7 @@ run, in order; only the wall time changes.
 import multiprocessing
 import os
 
-from whip_controller.trajectory import Movement
+from whip_common.movement import Movement
 
 _runner = None
 

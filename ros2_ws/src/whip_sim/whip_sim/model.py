@@ -6,43 +6,51 @@ shoulder at the origin, z up, everything hanging along -z at zero joint angles.
 from dataclasses import dataclass, field
 
 import mujoco
-
-ARM_JOINTS = ('shoulder_flexion', 'shoulder_abduction', 'shoulder_rotation', 'elbow')
+from whip_common import study
+from whip_common.study import JOINT_NAMES
 
 
 @dataclass(frozen=True)
 class ArmParams:
-    upper_arm_length: float = 0.294
-    forearm_length: float = 0.291
-    upper_arm_mass: float = 1.595
-    forearm_mass: float = 0.869
-    upper_arm_com: float = 0.129          # distance from the shoulder along the segment
-    forearm_com: float = 0.112            # distance from the elbow along the segment
-    upper_arm_inertia: tuple = (0.011917, 0.011937, 0.001325)
-    forearm_inertia: tuple = (0.004765, 0.004855, 0.000472)
+    """The arm's segments (m, kg); centres of mass as distances from each segment's joint."""
+
+    upper_arm_length: float = study.UPPER_ARM_LENGTH
+    forearm_length: float = study.FOREARM_LENGTH
+    upper_arm_mass: float = study.UPPER_ARM_MASS
+    forearm_mass: float = study.FOREARM_MASS
+    upper_arm_com: float = study.UPPER_ARM_COM
+    forearm_com: float = study.FOREARM_COM
+    upper_arm_inertia: tuple = study.UPPER_ARM_INERTIA
+    forearm_inertia: tuple = study.FOREARM_INERTIA
 
 
 @dataclass(frozen=True)
 class WhipParams:
-    nodes: int = 25
-    link_length: float = 0.072
-    node_mass: float = 0.012
-    node_radius: float = 0.02
-    stiffness: float = 0.242              # N m / rad, nodes 2..N (node 1 is a free hinge)
-    damping: float = 0.092                # N m s / rad, nodes 2..N
+    """The whip's nodes and the spring and damper of each hinge after the first."""
 
-    @property
-    def mass(self) -> float:
-        return self.nodes * self.node_mass
+    nodes: int = study.WHIP_NODES
+    link_length: float = study.WHIP_LINK_LENGTH
+    node_mass: float = study.WHIP_NODE_MASS
+    node_radius: float = study.WHIP_NODE_RADIUS
+    stiffness: float = study.WHIP_STIFFNESS
+    damping: float = study.WHIP_DAMPING
 
 
 @dataclass(frozen=True)
 class ModelParams:
+    """Everything the MJCF is built from."""
+
     arm: ArmParams = field(default_factory=ArmParams)
     whip: WhipParams = field(default_factory=WhipParams)
-    timestep: float = 1e-4
-    gravity: float = 9.81
-    target_radius: float = 0.03
+    timestep: float = study.TIMESTEP
+    gravity: float = study.GRAVITY
+    target_radius: float = study.TARGET_RADIUS
+
+
+# The three shoulder hinges at one point, composed in this order (J1, J2, J3).
+_JOINT_AXES = '\n'.join(
+    f'      <joint name="{name}" axis="{axis}"/>'
+    for name, axis in zip(JOINT_NAMES[:3], ('0 -1 0', '-1 0 0', '0 0 1')))
 
 
 def _whip_node_xml(params: WhipParams, index: int, pos: float, indent: str) -> str:
@@ -73,6 +81,8 @@ def build_mjcf(params: ModelParams = ModelParams()) -> str:
     ui = ' '.join(repr(v) for v in arm.upper_arm_inertia)
     fi = ' '.join(repr(v) for v in arm.forearm_inertia)
     whip = _whip_node_xml(params.whip, 1, arm.forearm_length, '        ')
+    shoulder = _JOINT_AXES
+    motors = '\n'.join(f'    <motor name="{j}" joint="{j}" gear="1"/>' for j in JOINT_NAMES)
     return f'''<mujoco model="whip_arm">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{params.timestep!r}" integrator="Euler" gravity="0 0 {-params.gravity!r}">
@@ -87,14 +97,12 @@ def build_mjcf(params: ModelParams = ModelParams()) -> str:
           mass="0" rgba="0.1 0.6 0.9 1"/>
     <body name="upper_arm" pos="0 0 0">
       <inertial pos="0 0 {-arm.upper_arm_com!r}" mass="{arm.upper_arm_mass!r}" diaginertia="{ui}"/>
-      <joint name="shoulder_flexion" axis="0 -1 0"/>
-      <joint name="shoulder_abduction" axis="-1 0 0"/>
-      <joint name="shoulder_rotation" axis="0 0 1"/>
+{shoulder}
       <geom name="upper_arm" type="capsule" size="0.03" mass="0"
             fromto="0 0 0 0 0 {-arm.upper_arm_length!r}" rgba="0.2 0.2 0.2 1"/>
       <body name="forearm" pos="0 0 {-arm.upper_arm_length!r}">
         <inertial pos="0 0 {-arm.forearm_com!r}" mass="{arm.forearm_mass!r}" diaginertia="{fi}"/>
-        <joint name="elbow" axis="0 -1 0"/>
+        <joint name="{JOINT_NAMES[3]}" axis="0 -1 0"/>
         <geom name="forearm" type="capsule" size="0.025" mass="0"
               fromto="0 0 0 0 0 {-arm.forearm_length!r}" rgba="0.2 0.2 0.2 1"/>
         <site name="hand" pos="0 0 {-arm.forearm_length!r}"/>
@@ -102,14 +110,12 @@ def build_mjcf(params: ModelParams = ModelParams()) -> str:
     </body>
   </worldbody>
   <actuator>
-    <motor name="shoulder_flexion" joint="shoulder_flexion" gear="1"/>
-    <motor name="shoulder_abduction" joint="shoulder_abduction" gear="1"/>
-    <motor name="shoulder_rotation" joint="shoulder_rotation" gear="1"/>
-    <motor name="elbow" joint="elbow" gear="1"/>
+{motors}
   </actuator>
 </mujoco>
 '''
 
 
 def load_model(params: ModelParams = ModelParams()) -> mujoco.MjModel:
+    """The compiled MuJoCo model of `params`."""
     return mujoco.MjModel.from_xml_string(build_mjcf(params))

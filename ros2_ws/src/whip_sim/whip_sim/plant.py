@@ -10,12 +10,11 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from whip_common.study import N_JOINTS, SCORED_NODES
 
 from .model import ModelParams, load_model
 
-N_ARM = 4
 INSTABILITY_QACC = 1e6   # |qacc| above this means the integration is blowing up
-DEFAULT_SCORED_NODES = 15
 
 # The sensor checks for instability in blocks of steps, so a diverging episode can run a
 # few steps past |qacc| > 1e6 into MuJoCo's own NaN check; the episode is reported as
@@ -36,7 +35,9 @@ class Approach:
 
 
 class WhipPlant:
-    def __init__(self, params: ModelParams = ModelParams(), scored_nodes: int = DEFAULT_SCORED_NODES):
+    """The arm and whip in MuJoCo, with a target sensor on the scored whip nodes."""
+
+    def __init__(self, params: ModelParams = ModelParams(), scored_nodes: int = SCORED_NODES):
         self.params = params
         self.model = load_model(params)
         self.data = mujoco.MjData(self.model)
@@ -55,12 +56,13 @@ class WhipPlant:
         self.target = np.zeros(3)
         self._sensor = None
         # Views into MjData, made once: the per-step path only copies through them.
-        self._arm_q = self.data.qpos[:N_ARM]
-        self._arm_dq = self.data.qvel[:N_ARM]
+        self._arm_q = self.data.qpos[:N_JOINTS]
+        self._arm_dq = self.data.qvel[:N_JOINTS]
         self._ctrl = self.data.ctrl
 
     @property
     def timestep(self) -> float:
+        """The physics step (s)."""
         return self.model.opt.timestep
 
     def reset(self, arm_angles, target) -> None:
@@ -68,9 +70,9 @@ class WhipPlant:
         mujoco.mj_resetData(self.model, self.data)
         self.target = np.array(target, dtype=float)
         self.model.geom_pos[self._target_geom] = self.target
-        self.data.qpos[:N_ARM] = arm_angles
+        self.data.qpos[:N_JOINTS] = arm_angles
         mujoco.mj_kinematics(self.model, self.data)
-        self.data.qpos[N_ARM:N_ARM + 2] = _hanging_whip_angles(self.data.xmat[self._forearm])
+        self.data.qpos[N_JOINTS:N_JOINTS + 2] = _hanging_whip_angles(self.data.xmat[self._forearm])
         mujoco.mj_forward(self.model, self.data)
 
     def joint_state(self):
@@ -82,12 +84,15 @@ class WhipPlant:
         return self._node_view.copy()
 
     def hand_position(self) -> np.ndarray:
+        """The hand's position (m)."""
         return self.data.site_xpos[self._hand_site].copy()
 
     def elbow_position(self) -> np.ndarray:
+        """The elbow's position (m)."""
         return self.data.xpos[self._forearm].copy()
 
     def start_sensing(self, max_steps: int) -> 'TargetSensor':
+        """A new target sensor for an episode of at most `max_steps` steps."""
         self._sensor = TargetSensor(self, max_steps)
         return self._sensor
 
@@ -106,6 +111,7 @@ class TargetSensor:
     per-step cost to two array copies."""
 
     def __init__(self, plant: WhipPlant, max_steps: int):
+        """Room for `max_steps` samples of `plant`'s scored nodes."""
         self._plant = plant
         self._positions = np.empty((max_steps, len(plant._scored_view), 3))
         self._qacc = np.empty((max_steps, plant.model.nv))
@@ -117,6 +123,7 @@ class TargetSensor:
         self.finished = None       # None, 'hit' or 'unstable'
 
     def sample(self) -> None:
+        """Copy the scored nodes' centres and the accelerations of this step."""
         k = self.count
         self._positions[k] = self._scored
         self._qacc[k] = self._acc_view
@@ -149,6 +156,7 @@ class TargetSensor:
         return self.finished is not None
 
     def approach(self) -> Approach:
+        """The closest approach so far (or the hit)."""
         self.evaluate()
         distance, step, node = self._best
         return Approach(distance=distance, hit=self.finished == 'hit',

@@ -1,0 +1,26 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>whip_bag</name>
+  <version>0.1.0</version>
+  <description>rosbag2 bags (MCAP) of the system's topics: writer, reader, the recorder and its node.</description>
+  <maintainer email="maintainers@whip-project.org">Whip project maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>whip_common</exec_depend>
+  <exec_depend>whip_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+    <!-- Python libraries with no rosdep key: pip installs them at the versions pinned
+         in the repository's requirements.txt (see README, "Dependencies"). -->
+    <pip_requirement>rosbags</pip_requirement>
+  </export>
+</package>

@@ -1,0 +1,24 @@
+from setuptools import find_packages, setup
+
+package_name = 'whip_bag'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Whip project maintainers',
+    maintainer_email='maintainers@whip-project.org',
+    description="rosbag2 bags (MCAP) of the system's topics: writer, reader, the recorder and its node.",
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'recorder = whip_bag.recorder_node:main',
+        ],
+    },
+)

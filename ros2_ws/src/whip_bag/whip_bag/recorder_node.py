@@ -1,0 +1,49 @@
+"""whip_recorder: record the system's topics into a bag until SIGINT or SIGTERM.
+
+Parameters: `topics` (default: all of the system's), `output_dir` (default runs/ at the
+repository root), `bag_name` (default whip-<date>-<time>-<n>; a name, never a path).
+"""
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from .bag import SYSTEM_TOPICS, bag_path
+from .recorder import Recorder
+from whip_common.output import runs_directory
+from whip_common.parameters import declare
+
+
+class RecorderNode(Node):
+    def __init__(self):
+        super().__init__('whip_recorder')
+        topics = declare(self, 'topics', list(SYSTEM_TOPICS), 'topics to record (of the '
+                         'system\'s)', read_only=True)
+        unknown = [t for t in topics if t not in SYSTEM_TOPICS]
+        if unknown:
+            raise ValueError(f'unknown topics {unknown}: choose from {list(SYSTEM_TOPICS)}')
+        output_dir = declare(self, 'output_dir', str(runs_directory()), 'directory of the '
+                             'new bag', read_only=True)
+        name = declare(self, 'bag_name', '', 'name of the new bag inside output_dir (a name, '
+                       'not a path; empty: whip-<date>-<time>-<n>)', read_only=True) or None
+        path = bag_path(output_dir, name)
+        self.recorder = Recorder(self, path, {t: SYSTEM_TOPICS[t] for t in topics})
+        self.get_logger().info(f'recording {", ".join(topics)} into {path}')
+
+    def stop(self):
+        count = self.recorder.stop()
+        self.get_logger().info(f'wrote {count} messages to {self.recorder.path}')
+
+
+def main(args=None):
+    rclpy.init(args=args)              # rclpy turns SIGINT and SIGTERM into a shutdown
+    node = None
+    try:
+        node = RecorderNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.stop()
+            node.destroy_node()
+        rclpy.try_shutdown()

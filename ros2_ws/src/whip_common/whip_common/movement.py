@@ -1,0 +1,50 @@
+"""The movement primitive's parameters: two postures and a duration (the study's 9 numbers)."""
+import math
+from dataclasses import dataclass
+
+from .study import N_JOINTS
+
+
+@dataclass(frozen=True)
+class Movement:
+    """Nine numbers: initial posture q0i, final posture q0f (rad) and duration D (s)."""
+
+    initial: tuple
+    final: tuple
+    duration: float
+
+    @classmethod
+    def from_params(cls, params) -> 'Movement':
+        """Build from the study's 9-vector [q0i(4), q0f(4), D]; raise ValueError if malformed."""
+        values = [float(v) for v in params]
+        if len(values) != 2 * N_JOINTS + 1:
+            raise ValueError(f'a movement has {2 * N_JOINTS + 1} parameters, got {len(values)}')
+        movement = cls(tuple(values[:N_JOINTS]), tuple(values[N_JOINTS:-1]), values[-1])
+        movement.validate()
+        return movement
+
+    @classmethod
+    def from_parts(cls, initial, final, duration) -> 'Movement':
+        """Build from the two postures and D, each checked on its own; ValueError if malformed."""
+        initial, final = tuple(float(v) for v in initial), tuple(float(v) for v in final)
+        for name, posture in (('initial', initial), ('final', final)):
+            if len(posture) != N_JOINTS:
+                raise ValueError(f'{name} posture needs {N_JOINTS} joint angles, '
+                                 f'got {len(posture)}')
+        movement = cls(initial, final, float(duration))
+        movement.validate()
+        return movement
+
+    @property
+    def params(self) -> list:
+        """The 9-vector [q0i(4), q0f(4), D]."""
+        return [*self.initial, *self.final, self.duration]
+
+    def validate(self) -> None:
+        """Raise ValueError unless both postures have 4 finite angles and D is positive."""
+        if len(self.initial) != N_JOINTS or len(self.final) != N_JOINTS:
+            raise ValueError(f'postures need {N_JOINTS} joint angles each')
+        if not all(math.isfinite(v) for v in self.params):
+            raise ValueError('movement parameters must be finite numbers')
+        if self.duration <= 0.0:
+            raise ValueError(f'duration must be positive, got {self.duration}')

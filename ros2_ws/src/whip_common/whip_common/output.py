@@ -1,0 +1,8 @@
+"""Where runs write their evaluation logs and bags."""
+import os
+from pathlib import Path
+
+
+def runs_directory() -> Path:
+    """runs/ at the repository root (WHIP_ROOT, set by scripts/env.sh) or the working dir."""
+    return Path(os.environ.get('WHIP_ROOT', '.')) / 'runs'

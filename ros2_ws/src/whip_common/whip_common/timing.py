@@ -1,0 +1,69 @@
+"""Episode timing shared by every runner: steps, control ticks, integer-nanosecond stamps.
+
+Times are derived from integer nanoseconds, exactly as a stamped message carries them,
+so that in-process and distributed runs feed the controller the same floats.
+"""
+import math
+
+EVALUATE_EVERY = 200         # physics steps between checks for a hit or an instability
+
+
+def step_count(duration: float, timestep: float) -> int:
+    """Steps taken by `while t <= duration`, t = 0, dt, 2 dt, ..."""
+    return int(duration / timestep + 1e-7) + 1
+
+
+def period_steps(control_period: float, timestep: float) -> int:
+    """Physics steps per control period; the period must be a whole number of steps."""
+    if not (math.isfinite(control_period) and control_period > 0):
+        raise ValueError(f'control period must be a positive number of seconds, '
+                         f'got {control_period}')
+    steps = round(control_period / timestep)
+    if steps < 1 or abs(steps * timestep - control_period) > 1e-12:
+        raise ValueError(f'control period {control_period} s is not a multiple of the '
+                         f'physics step {timestep} s')
+    return steps
+
+
+def to_nanoseconds(stamp) -> int:
+    """A stamp (builtin_interfaces/Time, or any object with sec and nanosec) in integer ns."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def seconds(stamp_ns: int) -> float:
+    """Nanoseconds to seconds, the one conversion every runner uses."""
+    return stamp_ns / 1e9
+
+
+class TickSchedule:
+    """The control ticks of one episode: tick i starts at step i * hold and holds its
+    torque for `hold` physics steps (the last tick for what remains)."""
+
+    def __init__(self, steps: int, hold: int, timestep_ns: int):
+        """`steps` physics steps of `timestep_ns` each, `hold` steps per control tick."""
+        self.steps, self.hold, self.timestep_ns = steps, hold, timestep_ns
+        self.count = (steps + hold - 1) // hold
+        self.check_every = max(1, EVALUATE_EVERY // hold)
+
+    @classmethod
+    def for_episode(cls, duration: float, control_period: float, timestep: float):
+        """The schedule of an episode of `duration` s; ValueError for a period that is not a
+        whole number of physics steps."""
+        return cls(step_count(duration, timestep), period_steps(control_period, timestep),
+                   round(timestep * 1e9))
+
+    def stamp_ns(self, tick: int) -> int:
+        """Simulation time of tick `tick` in integer nanoseconds."""
+        return tick * self.hold * self.timestep_ns
+
+    def time(self, tick: int) -> float:
+        """Simulation time of tick `tick` in seconds, as a stamped message gives it."""
+        return seconds(self.stamp_ns(tick))
+
+    def hold_steps(self, tick: int) -> int:
+        """Physics steps tick `tick` holds its torque for."""
+        return min(self.hold, self.steps - tick * self.hold)
+
+    def check_due(self, tick: int) -> bool:
+        """Whether to look for a hit after this tick (every ~EVALUATE_EVERY steps)."""
+        return tick % self.check_every == self.check_every - 1

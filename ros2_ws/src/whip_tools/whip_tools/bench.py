@@ -1,0 +1,148 @@
+"""Benchmarks that print ratios measured side by side in one run (not tests)."""
+import statistics
+import time
+
+import mujoco
+
+from whip_common.movement import Movement
+
+from whip_optimizer.episode import EpisodeRunner
+from whip_analysis.table1 import TABLE1
+from whip_optimizer.targets import target_position
+
+
+class BenchmarkError(RuntimeError):
+    """Paths that must agree gave different results: the timing would compare apples and pears."""
+
+
+def _check(condition: bool, problem: str) -> None:
+    if not condition:
+        raise BenchmarkError(problem)
+
+
+def bare_physics_seconds(runner: EpisodeRunner, movement: Movement, target, steps: int) -> float:
+    """A plain loop of mj_step over `steps` steps from the episode's initial state."""
+    plant = runner.plant
+    plant.reset(movement.initial, target)
+    model, data = plant.model, plant.data
+    start = time.perf_counter()
+    for _ in range(steps):
+        mujoco.mj_step(model, data)
+    return time.perf_counter() - start
+
+
+def episode_vs_bare(repeats: int = 5, target: int = 6, report=print) -> float:
+    """Median of (in-process episode wall time / bare mj_step loop) over `repeats` pairs."""
+    runner = EpisodeRunner()
+    movement = Movement.from_params(TABLE1[target])
+    xyz = target_position(target)
+    runner.run(movement, xyz)                  # warm up
+    ratios = []
+    for i in range(repeats):
+        result = runner.run(movement, xyz)
+        bare = bare_physics_seconds(runner, movement, xyz, result.steps)
+        ratios.append(result.wall_s / bare)
+        report(f'  run {i + 1}: episode {result.wall_s:.3f} s, bare mj_step {bare:.3f} s '
+               f'({result.steps} steps), ratio {ratios[-1]:.3f}')
+    median = statistics.median(ratios)
+    report(f'in-process episode / bare physics: median ratio {median:.3f} over {repeats} runs')
+    return median
+
+
+def nodes_vs_inprocess(repeats: int = 3, target: int = 6, report=print) -> dict:
+    """Distributed episode wall time (client side) / in-process, at 0.1 ms and 1 ms periods,
+    with plant and controller free to run on any CPU and pinned to one CPU.
+
+    Starts its own plant and controller nodes; the in-process runs alternate with the
+    distributed ones so that both see the same machine load. Also prints the per-tick
+    messaging overhead, to compare with the bare DDS round trip.
+    """
+    import os
+    ratios = {}
+    for cpu in (None, (os.cpu_count() or 1) - 1):
+        ratios[cpu] = _nodes_vs_inprocess(repeats, target, report, cpu)
+    return ratios
+
+
+def _nodes_vs_inprocess(repeats, target, report, cpu) -> dict:
+    from .launcher import LOCKSTEP_PAIR, NodeProcesses
+    from whip_optimizer.node_episodes import NodeEpisodes
+    from .ros_client import ros_node
+    movement = Movement.from_params(TABLE1[target])
+    xyz = target_position(target)
+    ratios = {}
+    placement = 'any CPU' if cpu is None else f'both on CPU {cpu}'
+    with NodeProcesses(nodes=LOCKSTEP_PAIR, lockstep_cpu=cpu), ros_node('whip_bench') as node:
+        for period in (1e-4, 1e-3):
+            local = EpisodeRunner(control_period=period)
+            remote = NodeEpisodes(node, control_period=period)
+            remote.run(movement, xyz)                      # warm up (discovery, caches)
+            samples = []
+            for i in range(repeats):
+                start = time.perf_counter()
+                far = remote.run(movement, xyz)
+                distributed = time.perf_counter() - start
+                near = local.run(movement, xyz)
+                _check(far.l_star == near.l_star, 'distributed and in-process L* differ')
+                samples.append(distributed / near.wall_s)
+                ticks = -(-near.steps // round(period / 1e-4))
+                overhead = (distributed - near.wall_s) / ticks * 1e6
+                report(f'  {placement}, period {period * 1e3:.1f} ms, run {i + 1}: nodes '
+                       f'{distributed:.3f} s, in-process {near.wall_s:.3f} s, ratio '
+                       f'{samples[-1]:.2f}, {overhead:.0f} us messaging per tick')
+            ratios[period] = statistics.median(samples)
+            report(f'distributed / in-process at {period * 1e3:.1f} ms ({placement}): median '
+                   f'ratio {ratios[period]:.2f} over {repeats} runs')
+    return ratios
+
+
+def workers_speedup(episodes: int = 16, report=print) -> dict:
+    """Wall time of the same batch of episodes on 1, 2 (... cpu_count) workers."""
+    import os
+    from whip_optimizer.workers import EpisodePool
+    jobs = [(TABLE1[1 + i % 6], target_position(1 + i % 6)) for i in range(episodes)]
+    times, results = {}, {}
+    for workers in sorted({1, 2, os.cpu_count() or 1}):
+        with EpisodePool(workers) as pool:
+            pool.map(jobs[:workers])                      # warm up every worker
+            start = time.perf_counter()
+            results[workers] = pool.map(jobs)
+            times[workers] = time.perf_counter() - start
+        speedup = times[1] / times[workers]
+        report(f'{workers} worker(s): {episodes} episodes in {times[workers]:.2f} s, '
+               f'speedup {speedup:.2f}')
+    reference = [r.l_star for r in results[1]]
+    _check(all([r.l_star for r in rs] == reference for rs in results.values()),
+           'pool results differ between worker counts')
+    speedups = {w: times[1] / t for w, t in times.items()}
+    speedups['nodes'] = _node_workers_speedup(jobs[:8], report)
+    return speedups
+
+
+def _node_workers_speedup(jobs, report, period=1e-3) -> float:
+    """The same with plant and controller pairs in namespaces, pair k pinned to CPU k."""
+    import os
+    from contextlib import ExitStack
+    from .launcher import LOCKSTEP_PAIR, NodeProcesses
+    from whip_optimizer.node_episodes import NodeEpisodePool
+    from .ros_client import ros_node
+    cpus = sorted(os.sched_getaffinity(0))
+    runner = EpisodeRunner(control_period=period)
+    in_process = [runner.run(Movement.from_params(p), xyz).l_star for p, xyz in jobs]
+    times = {}
+    with ExitStack() as stack:
+        for k in range(2):
+            stack.enter_context(NodeProcesses(nodes=LOCKSTEP_PAIR, namespace=f'/worker{k}',
+                                              lockstep_cpu=cpus[k % len(cpus)]))
+        node = stack.enter_context(ros_node('whip_bench_workers'))
+        for pairs in (1, 2):
+            pool = NodeEpisodePool(node, [f'/worker{k}' for k in range(pairs)], period)
+            pool.map(jobs[:pairs])                        # warm up
+            start = time.perf_counter()
+            results = pool.map(jobs)
+            times[pairs] = time.perf_counter() - start
+            _check([r.l_star for r in results] == in_process,
+                   'node workers differ from in-process')
+            report(f'{pairs} plant/controller pair(s) at {period * 1e3:.0f} ms: {len(jobs)} '
+                   f'episodes in {times[pairs]:.2f} s, speedup {times[1] / times[pairs]:.2f}')
+    return times[1] / times[2]

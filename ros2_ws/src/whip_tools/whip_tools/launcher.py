@@ -1,0 +1,122 @@
+"""Start the plant, controller and optimiser nodes as separate processes, and stop them.
+
+The pip-based stand-in for `ros2 launch whip_bringup whip.launch.py`: it reads the same
+system table (whip_bringup/config/system.yaml) and runs the executables `ros2 run` would
+(install/<pkg>/lib/<pkg>/<exe>) with each node's YAML.
+"""
+import os
+import signal
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+from ament_index_python.packages import get_package_prefix, get_package_share_directory
+
+
+@dataclass(frozen=True)
+class SystemNode:
+    """One entry of the system table."""
+
+    name: str
+    package: str
+    executable: str
+    parameters: str          # file name in whip_bringup/config
+    lockstep: bool           # the plant/controller pair that alternates tick by tick
+
+
+def bringup_config() -> Path:
+    """The installed config directory of whip_bringup."""
+    return Path(get_package_share_directory('whip_bringup')) / 'config'
+
+
+def system_nodes() -> tuple:
+    """The system's nodes, from whip_bringup's system.yaml (what the launch file starts)."""
+    table = yaml.safe_load((bringup_config() / 'system.yaml').read_text())['nodes']
+    return tuple(SystemNode(**entry) for entry in table)
+
+
+NODES = system_nodes()
+LOCKSTEP_PAIR = tuple(node for node in NODES if node.lockstep)
+
+
+def executable(package: str, name: str) -> str:
+    """What `ros2 run package name` runs."""
+    return str(Path(get_package_prefix(package)) / 'lib' / package / name)
+
+
+def node_command(node: SystemNode, parameters: dict = None, namespace: str = '') -> list:
+    """The command line of one node, with its YAML, namespace and parameter overrides."""
+    command = [executable(node.package, node.executable), '--ros-args',
+               '--params-file', str(bringup_config() / node.parameters)]
+    if namespace:
+        command += ['-r', f'__ns:={namespace}']
+    for name, value in (parameters or {}).items():
+        command += ['-p', f'{name}:={value}']
+    return command
+
+
+class NodeProcesses:
+    """The system's nodes, one process each; a context manager that always stops them."""
+
+    def __init__(self, parameters: dict = None, log_dir=None, nodes=NODES,
+                 lockstep_cpu: int = None, namespace: str = ''):
+        """`lockstep_cpu`: run plant and controller on this one CPU. They alternate
+        strictly, so one CPU is enough, and a wake-up on the same CPU is cheaper than across
+        CPUs (measured: ~185 us instead of ~240 us a round trip on a 2-vCPU VM)."""
+        self.parameters = parameters or {}
+        self.lockstep_cpu = lockstep_cpu
+        self.namespace = namespace
+        self.log_dir = Path(log_dir) if log_dir else None
+        self.nodes = nodes
+        self.processes = {}
+
+    def start(self) -> 'NodeProcesses':
+        """Start every node; returns self."""
+        for node in self.nodes:
+            self.start_node(node.name)
+        return self
+
+    def start_node(self, name: str) -> subprocess.Popen:
+        """Start (or restart) one node's process."""
+        node = next(entry for entry in self.nodes if entry.name == name)
+        output = None
+        if self.log_dir:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+            prefix = self.namespace.strip('/').replace('/', '-')
+            output = open(self.log_dir / f'{prefix + "-" if prefix else ""}{name}.log', 'a')
+        pin = None
+        if self.lockstep_cpu is not None and node.lockstep:
+            cpu = self.lockstep_cpu
+
+            def pin():
+                os.sched_setaffinity(0, {cpu})
+        self.processes[name] = subprocess.Popen(
+            node_command(node, self.parameters.get(name), self.namespace),
+            stdout=output, stderr=subprocess.STDOUT if output else None,
+            env=os.environ.copy(), start_new_session=True, preexec_fn=pin)
+        return self.processes[name]
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        """SIGINT (a node's normal Ctrl-C stop), then SIGKILL whatever did not stop."""
+        for process in self.processes.values():
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + timeout_s
+        for process in self.processes.values():
+            try:
+                process.wait(max(deadline - time.monotonic(), 0.1))
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+
+    def dead(self) -> list:
+        """Names of the nodes whose process has ended."""
+        return [name for name, p in self.processes.items() if p.poll() is not None]
+
+    def __enter__(self):
+        return self.start()
+
+    def __exit__(self, *exc):
+        self.stop()

@@ -31,7 +31,8 @@ def mujoco_gravity_torque(plant, q):
 
 @pytest.mark.parametrize('q', POSTURES)
 def test_gravity_torque_matches_mujoco_jacobians(q):
-    assert ArmModel().gravity_torque(q) == pytest.approx(mujoco_gravity_torque(WhipPlant(), q), abs=1e-12)
+    expected = mujoco_gravity_torque(WhipPlant(), q)
+    assert ArmModel().gravity_torque(q) == pytest.approx(expected, abs=1e-12)
 
 
 @pytest.mark.parametrize('q', POSTURES)
@@ -56,8 +57,11 @@ def held_drift(q, controller, seconds=0.5):
 
 @pytest.mark.parametrize('q', POSTURES[1:4])
 def test_compensation_holds_the_arm_still_with_the_whip_hanging(q):
-    """Half a second at a held posture: the whip's weight at the hand is compensated exactly,
-    so the arm does not sag (an uncompensated 0.3 kg would sag it by ~0.05 rad)."""
+    """Half a second at a held posture: the arm does not sag.
+
+    The whip's weight at the hand is compensated exactly (an uncompensated 0.3 kg would sag
+    it by ~0.05 rad).
+    """
     assert held_drift(q, ImpedanceController()) < 1e-9
 
 

@@ -44,7 +44,8 @@ def sample(topic, i, nodes=3):
     elif topic == '/torque_command':
         message = TorqueCommand(name=['a', 'b', 'c', 'd'], effort=[i * 0.5, -1.0, 0.0, 2.5])
     else:
-        message = WhipState(nodes=[Point(x=float(i), y=float(k), z=-0.072 * k) for k in range(nodes)])
+        message = WhipState(nodes=[Point(x=float(i), y=float(k), z=-0.072 * k)
+                                   for k in range(nodes)])
     message.header.stamp.sec, message.header.stamp.nanosec = i, 1000 * i
     return message
 
@@ -69,8 +70,10 @@ def publish_samples(node, count, nodes=3, pause=0.001, topics=tuple(TOPICS)):
 
 
 def first_difference(got, sent):
-    """Index of the first message that differs (or is missing), None if all are equal; a
-    cheap check where a full diff of hundreds of messages would take pytest minutes."""
+    """Index of the first message that differs (or is missing), None if all are equal.
+
+    A cheap check where a full diff of hundreds of messages would take pytest minutes.
+    """
     for i, (a, b) in enumerate(zip(got, sent)):
         if a != b:
             return i
@@ -125,7 +128,8 @@ def test_replay_delivers_the_recorded_messages(node, tmp_path):
     sent = publish_samples(node, 50)
     stop(recorder, signal.SIGINT)
     received = {topic: [] for topic in TOPICS}
-    subscriptions = [node.create_subscription(kind, topic, lambda m, t=topic: received[t].append(m),
+    subscriptions = [node.create_subscription(kind, topic,
+                                              lambda m, t=topic: received[t].append(m),
                                               QOS) for topic, kind in TOPICS.items()]
     run = subprocess.run(['whip', 'replay', str(tmp_path / 'to-replay'), '--rate', '5'],
                          capture_output=True, text=True, timeout=60)

@@ -29,12 +29,14 @@ def test_masses(model):
     whip = [body[f'whip_node_{i}'] for i in range(1, 26)]
     assert whip == [0.012] * 25 and sum(whip) == pytest.approx(0.3, abs=1e-12)
     # Sphere inertia 2/5 m r^2 from the geom, cylinders massless.
-    assert model.body_inertia[model.body('whip_node_7').id] == pytest.approx([0.4 * 0.012 * 0.02 ** 2] * 3)
+    sphere = [0.4 * 0.012 * 0.02 ** 2] * 3
+    assert model.body_inertia[model.body('whip_node_7').id] == pytest.approx(sphere)
 
 
 def test_whip_joints(model):
     stiffness = {model.joint(i).name: model.jnt_stiffness[i] for i in range(model.njnt)}
-    damping = {model.joint(i).name: model.dof_damping[model.jnt_dofadr[i]] for i in range(model.njnt)}
+    damping = {model.joint(i).name: model.dof_damping[model.jnt_dofadr[i]]
+               for i in range(model.njnt)}
     assert stiffness['whip_node_1_x'] == stiffness['whip_node_1_y'] == 0.0
     assert damping['whip_node_1_x'] == damping['whip_node_1_y'] == 0.0
     for i in range(2, 26):

@@ -27,7 +27,8 @@ def test_episodes_spread_over_namespaced_pairs_equal_a_serial_run(pairs):
     jobs = [(TABLE1[t], target_position(t)) for t in (6, 3, 1, 4)]
     with ros_node('whip_workers_test') as node:
         deadline = time.monotonic() + 20.0
-        wanted = {(name, ns) for ns in NAMESPACES for name in ('whip_plant', 'impedance_controller')}
+        wanted = {(name, ns) for ns in NAMESPACES
+                  for name in ('whip_plant', 'impedance_controller')}
         while not wanted <= set(node.get_node_names_and_namespaces()):
             assert time.monotonic() < deadline, 'namespaced pairs not discovered'
             time.sleep(0.2)

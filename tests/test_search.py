@@ -18,7 +18,8 @@ def test_starts_at_the_midpoint_and_respects_the_budget():
     result = direct_l(bowl, max_evaluations=50)
     assert result.evaluations == 50 == len(seen)
     assert seen[0] == pytest.approx(start_point())
-    assert all(lo <= p <= hi for params in seen for p, lo, hi in zip(params, LOWER_BOUNDS, UPPER_BOUNDS))
+    assert all(lo <= p <= hi
+               for params in seen for p, lo, hi in zip(params, LOWER_BOUNDS, UPPER_BOUNDS))
     assert result.l_star == min(sum((p - 0.1) ** 2 for p in s) + 1.0 for s in seen)
 
 

@@ -14,6 +14,9 @@ setup(
     zip_safe=True,
     maintainer='Whip project maintainers',
     maintainer_email='maintainers@whip-project.org',
-    description="The paper's analyses, reports and figures, without ROS: Tables 1-2, Figures 2, 7, 8, pictures of bags and search logs.",
+    description=(
+        "The paper's analyses, reports and figures, without ROS: Tables 1-2, Figures 2, "
+        '7, 8, pictures of bags and search logs.'
+    ),
     license='Apache-2.0',
 )

@@ -14,7 +14,10 @@ setup(
     zip_safe=True,
     maintainer='Whip project maintainers',
     maintainer_email='maintainers@whip-project.org',
-    description="rosbag2 bags (MCAP) of the system's topics: writer, reader, the recorder and its node.",
+    description=(
+        "rosbag2 bags (MCAP) of the system's topics: writer, reader, the recorder and its"
+        ' node.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

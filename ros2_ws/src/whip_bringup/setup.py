@@ -18,6 +18,6 @@ setup(
     zip_safe=True,
     maintainer='Whip project maintainers',
     maintainer_email='maintainers@whip-project.org',
-    description='Launch files, the system table and every node\'s parameters.',
+    description="Launch files, the system table and every node's parameters.",
     license='Apache-2.0',
 )

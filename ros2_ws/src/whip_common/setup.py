@@ -14,6 +14,10 @@ setup(
     zip_safe=True,
     maintainer='Whip project maintainers',
     maintainer_email='maintainers@whip-project.org',
-    description="What the plant, controller and optimiser share, without nodes: the study's constants, the movement type, tick timing, the lockstep transport and the physics/control tick loop.",
+    description=(
+        "What the plant, controller and optimiser share, without nodes: the study's "
+        'constants, the movement type, tick timing, the lockstep transport and the '
+        'physics/control tick loop.'
+    ),
     license='Apache-2.0',
 )

@@ -14,7 +14,10 @@ setup(
     zip_safe=True,
     maintainer='Whip project maintainers',
     maintainer_email='maintainers@whip-project.org',
-    description='Joint impedance controller following a minimum-jerk virtual trajectory, and its ROS 2 node.',
+    description=(
+        'Joint impedance controller following a minimum-jerk virtual trajectory, and its '
+        'ROS 2 node.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -14,7 +14,11 @@ setup(
     zip_safe=True,
     maintainer='Whip project maintainers',
     maintainer_email='maintainers@whip-project.org',
-    description='The search of whip-strike movements (DIRECT-L on L*): targets, objective, episode runners in-process and over the nodes, worker pools, and the optimiser node.',
+    description=(
+        'The search of whip-strike movements (DIRECT-L on L*): targets, objective, '
+        'episode runners in-process and over the nodes, worker pools, and the optimiser '
+        'node.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

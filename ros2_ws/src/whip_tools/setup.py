@@ -14,7 +14,10 @@ setup(
     zip_safe=True,
     maintainer='Whip project maintainers',
     maintainer_email='maintainers@whip-project.org',
-    description='The whip command: episodes, searches, the node launcher (whip up), replay, reports, benchmarks.',
+    description=(
+        'The whip command: episodes, searches, the node launcher (whip up), replay, '
+        'reports, benchmarks.'
+    ),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

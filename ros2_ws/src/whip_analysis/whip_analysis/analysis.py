@@ -33,8 +33,10 @@ def resample(times, values, rate_hz: float, start: float = None, stop: float = N
 
 
 def sampled_hand_path(times, joint_angles, duration: float, hand_position):
-    """Hand positions at HAND_PATH_RATE over 0..duration, from joint angles sampled at
-    `times` (interpolated) and the arm's `hand_position(q)`."""
+    """Hand positions at HAND_PATH_RATE over 0..duration.
+
+    From joint angles sampled at `times` (interpolated) and the arm's `hand_position(q)`.
+    """
     _, q = resample(times, joint_angles, HAND_PATH_RATE, 0.0, duration)
     return np.array([hand_position(row) for row in q])
 
@@ -59,7 +61,8 @@ def eigenmovement_weights(virtual, actual, stiffness) -> np.ndarray:
 def task_stiffness(jacobian, stiffness) -> np.ndarray:
     """Kp = (J Kq^-1 J^T)^-1 at the hand (Equation 7; kinematic stiffness neglected)."""
     jacobian = np.asarray(jacobian, dtype=float)
-    return np.linalg.inv(jacobian @ np.linalg.solve(np.asarray(stiffness, dtype=float), jacobian.T))
+    compliance = np.linalg.solve(np.asarray(stiffness, dtype=float), jacobian.T)
+    return np.linalg.inv(jacobian @ compliance)
 
 
 def task_velocity_weights(jacobians, joint_rates, stiffness) -> np.ndarray:

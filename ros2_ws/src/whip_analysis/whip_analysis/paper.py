@@ -7,6 +7,7 @@ import numpy as np
 from whip_controller.arm_model import ArmModel
 from whip_controller.impedance import STIFFNESS
 from whip_common.movement import Movement
+from whip_common.study import N_JOINTS
 from whip_controller.trajectory import minimum_jerk
 
 from .analysis import (contributions, eigenmovement_weights, miss_deviation,
@@ -48,7 +49,8 @@ def trace_episode(runner, params, target) -> Trace:
                observer=lambda t, q, dq: samples.append((t, *q, *dq)))
     data = np.array(samples)
     q0 = np.array([minimum_jerk(movement, t)[0] for t in data[:, 0]])
-    return Trace(data[:, 0], data[:, 1:5], data[:, 5:9], q0, movement.duration)
+    n = N_JOINTS
+    return Trace(data[:, 0], data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n], q0, movement.duration)
 
 
 def hand_path(trace: Trace, arm: ArmModel = ArmModel()) -> np.ndarray:
@@ -57,8 +59,11 @@ def hand_path(trace: Trace, arm: ArmModel = ArmModel()) -> np.ndarray:
 
 
 def impedance_contributions(trace: Trace, stiffness=STIFFNESS, arm: ArmModel = ArmModel()):
-    """(joint-space contributions of 4 eigenmovements, task-space contributions of 3
-    eigenvectors of Kp), each ascending by eigenvalue, over 0..D (Figure 8)."""
+    """Contributions of the impedance eigenvectors over 0..D (Figure 8).
+
+    Returns (joint-space contributions of 4 eigenmovements, task-space contributions of 3
+    eigenvectors of Kp), each ascending by eigenvalue.
+    """
     inside = trace.times <= trace.duration + 1e-12
     joint = contributions(eigenmovement_weights(trace.q0[inside], trace.q[inside], stiffness))
     jacobians = [arm.hand_jacobian(q) for q in trace.q[inside]]

@@ -7,6 +7,7 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from whip_common.study import N_JOINTS  # noqa: E402
 
 from whip_optimizer.episode import EpisodeRunner  # noqa: E402
 from .paper import (PAPER_TABLE2, PARAMETER_NAMES, hand_path, impedance_contributions,  # noqa: E402
@@ -56,7 +57,8 @@ def table1_section(searches):
 
 def table2_section(traces):
     lines = ['## Table 2: planarity of the optimal hand paths (60 Hz, 0..D)', '',
-             '| target | PSD ours / paper (m) | normal ours | normal paper | angle between normals '
+             '| target | PSD ours / paper (m) | normal ours | normal paper '
+             '| angle between normals '
              '| verdict |', '|---|---|---|---|---|---|']
     for t, trace in traces.items():
         _, normal, psd = fit_plane(hand_path(trace))
@@ -75,8 +77,8 @@ def table2_section(traces):
                      f'{_fmt(paper_normal)} | {angle:.1f} deg | {verdict} |')
     lines += ['', 'Verdict: PSD within 2 mm and normals within 5 deg. A plane normal has no '
               'sign, so normals are compared by the angle between the lines; where only one '
-              'component\'s sign differs while every magnitude agrees to 5e-3, the paper\'s '
-              'entry most likely carries a sign slip. The paper\'s centroids are in a frame it '
+              "component's sign differs while every magnitude agrees to 5e-3, the paper's "
+              "entry most likely carries a sign slip. The paper's centroids are in a frame it "
               'does not state (they lie within 0.25 m of the shoulder, the hand path does not), '
               'so they are not compared.', '']
     return lines
@@ -89,9 +91,10 @@ def figure8_section(traces, out_dir):
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
     width = 0.13
     for k, t in enumerate(traces):
-        axes[0].bar(np.arange(4) + k * width, joint[t], width, label=f'T{t}')
+        axes[0].bar(np.arange(N_JOINTS) + k * width, joint[t], width, label=f'T{t}')
         axes[1].bar(np.arange(3) + k * width, task[t], width, label=f'T{t}')
-    axes[0].set(xticks=np.arange(4) + 2.5 * width, xticklabels=[f'v{i}' for i in range(1, 5)],
+    axes[0].set(xticks=np.arange(N_JOINTS) + 2.5 * width,
+                xticklabels=[f'v{i}' for i in range(1, N_JOINTS + 1)],
                 title='joint space: eigenmovements of Kq (ascending)', ylabel='contribution')
     axes[1].set(xticks=np.arange(3) + 2.5 * width, xticklabels=[f'v{i}' for i in range(1, 4)],
                 title='task space: eigenvectors of Kp (ascending)')
@@ -101,12 +104,14 @@ def figure8_section(traces, out_dir):
     plt.close(fig)
     lines = ['## Figure 8: contributions of the impedance eigenvectors', '',
              '![contributions](figure8-contributions.png)', '',
-             '| target | joint space (v1..v4) | largest | task space (v1..v3) | largest | verdict |',
+             '| target | joint space (v1..v4) | largest | task space (v1..v3) | largest '
+             '| verdict |',
              '|---|---|---|---|---|---|']
     for t in traces:
         j, k = int(np.argmax(joint[t])) + 1, int(np.argmax(task[t])) + 1
         verdict = 'matches' if j == 1 and k == 1 else 'differs'
-        lines.append(f'| {t} | {_fmt(joint[t], 2)} | v{j} | {_fmt(task[t], 2)} | v{k} | {verdict} |')
+        lines.append(f'| {t} | {_fmt(joint[t], 2)} | v{j} | {_fmt(task[t], 2)} | v{k} '
+                     f'| {verdict} |')
     lines += ['', 'Paper: for every target the most compliant direction (v1, smallest '
               'eigenvalue) contributes most, in joint space (weights of q0 - q) and in task '
               'space (hand velocity). Task-space weights are in m/s summed over samples at the '
@@ -177,15 +182,15 @@ def write_report(out_dir, workers: int = 2, sensitivity: bool = True, report=pri
         # generated from the movement parameters of Table 1"); ours differ by < 5e-4.
         runner = EpisodeRunner()
         traces = {t: trace_episode(runner, TABLE1[t], t) for t in TARGETS}
-        lines = ['# The study\'s analyses, regenerated', '',
+        lines = ["# The study's analyses, regenerated", '',
                  'Made by `whip paper` (MuJoCo 4.0.1, NLopt 2.11); each number beside the '
-                 'paper\'s (Nah et al., iScience 2023), with a verdict per row.', '']
+                 "paper's (Nah et al., iScience 2023), with a verdict per row.", '']
         lines += table1_section(searches)
         lines += ['Figure 2 (L* against evaluation): ' + ', '.join(
             f'[target {t}](figure2-target{t}.png)' for t in TARGETS) + '.', '']
         lines += ['The analyses below use the movements of Table 1 as printed, as the paper '
                   'did. Whip strikes are sensitive enough that our unrounded search results '
-                  '(within 5e-4) give slightly different paths: target 3\'s PSD is 0.044 m '
+                  "(within 5e-4) give slightly different paths: target 3's PSD is 0.044 m "
                   'with them against 0.039 m with the printed values.', '']
         lines += table2_section(traces)
         lines += figure8_section(traces, out_dir)

@@ -9,11 +9,12 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
+from whip_common.study import N_JOINTS  # noqa: E402
 from whip_common.timing import seconds, to_nanoseconds  # noqa: E402
 from whip_controller.arm_model import ArmModel  # noqa: E402
 
 from .analysis import fit_plane, sampled_hand_path  # noqa: E402
-from whip_bag.bag import decode_messages  # noqa: E402
+from whip_bag.bag import decode_messages, typestore  # noqa: E402
 
 
 
@@ -34,16 +35,18 @@ class RecordedEpisode:
     @classmethod
     def from_bag(cls, bag) -> 'RecordedEpisode':
         frames, joints, target = [], [], None
+        sphere = typestore().types['visualization_msgs/msg/Marker'].SPHERE
         for topic, _, message in decode_messages(bag, ('/whip_state', '/joint_states',
                                                        '/whip_markers')):
             if topic == '/whip_state':
                 frames.append((_seconds(message.header.stamp),
                                [(p.x, p.y, p.z) for p in message.nodes]))
             elif topic == '/joint_states':
-                joints.append((_seconds(message.header.stamp), list(message.position[:4])))
+                joints.append((_seconds(message.header.stamp),
+                               list(message.position[:N_JOINTS])))
             elif target is None:
                 for marker in message.markers:
-                    if marker.type == 2:                  # SPHERE: the target
+                    if marker.type == sphere:             # the target
                         p = marker.pose.position
                         target = np.array([p.x, p.y, p.z])
         if not frames or not joints:
@@ -59,7 +62,7 @@ class RecordedEpisode:
         return int(np.nanargmin(distances)) if np.isfinite(distances).any() else len(distances) - 1
 
     def arm_points(self, t: float, arm: ArmModel = ArmModel()) -> np.ndarray:
-        q = [np.interp(t, self.joint_times, self.joints[:, j]) for j in range(4)]
+        q = [np.interp(t, self.joint_times, self.joints[:, j]) for j in range(N_JOINTS)]
         return np.array([np.zeros(3), arm.elbow_position(q), arm.hand_position(q)])
 
     def hand_path(self, duration: float, arm: ArmModel = ArmModel()) -> np.ndarray:
@@ -110,7 +113,8 @@ def plot_snapshots(episode: RecordedEpisode, out_png) -> Path:
     ax.scatter(*episode.target, color='tab:blue', s=80, label='target')
     times = ', '.join(f'{episode.frame_times[i]:.3f}' for i in frames)
     ax.set_title(f'start, between, closest approach (t = {times} s)')
-    _set_equal_3d(ax, np.vstack([episode.nodes[frames].reshape(-1, 3), episode.target[None], [[0, 0, 0]]]))
+    _set_equal_3d(ax, np.vstack([episode.nodes[frames].reshape(-1, 3), episode.target[None],
+                                 [[0, 0, 0]]]))
     ax.legend()
     return _save(fig, out_png)
 
@@ -126,7 +130,8 @@ def plot_hand_path(episode: RecordedEpisode, duration: float, out_png) -> Path:
     u /= np.linalg.norm(u)
     v = np.cross(normal, u)
     extent = np.abs((path - centroid) @ np.column_stack([u, v])).max(axis=0) + 0.05
-    a, b = np.meshgrid(np.linspace(-extent[0], extent[0], 2), np.linspace(-extent[1], extent[1], 2))
+    a, b = np.meshgrid(np.linspace(-extent[0], extent[0], 2),
+                       np.linspace(-extent[1], extent[1], 2))
     plane = centroid + a[..., None] * u + b[..., None] * v
     ax.plot_surface(plane[..., 0], plane[..., 1], plane[..., 2], alpha=0.25, color='tab:orange')
     ax.scatter(*centroid, marker='D', color='tab:red', label='centroid')
@@ -143,7 +148,8 @@ def animate(episode: RecordedEpisode, out_gif, fps: int = 20) -> Path:
     last = episode.closest_frame()
     fig = plt.figure(figsize=(5, 5))
     ax = fig.add_subplot(projection='3d')
-    bounds = np.vstack([episode.nodes[:last + 1].reshape(-1, 3), episode.target[None], [[0, 0, 0]]])
+    bounds = np.vstack([episode.nodes[:last + 1].reshape(-1, 3), episode.target[None],
+                        [[0, 0, 0]]])
 
     def draw(index):
         ax.cla()
@@ -176,7 +182,8 @@ def report(path, out_dir, duration: float = None) -> list:
         return [plot_log(path, out_dir / f'{path.stem}-search.png')]
     episode = RecordedEpisode.from_bag(path)
     figures = [plot_snapshots(episode, out_dir / f'{path.name}-snapshots.png')]
-    figures.append(plot_hand_path(episode, duration or episode.frame_times[episode.closest_frame()],
+    closest_time = episode.frame_times[episode.closest_frame()]
+    figures.append(plot_hand_path(episode, duration or closest_time,
                                   out_dir / f'{path.name}-hand-path.png'))
     figures.append(animate(episode, out_dir / f'{path.name}-throw.gif'))
     return figures

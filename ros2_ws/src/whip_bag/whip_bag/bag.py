@@ -9,7 +9,8 @@ import time
 from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
-from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
+                                QosTime)
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
@@ -52,8 +53,11 @@ def bag_path(directory, name: str = None) -> Path:
 
 
 class BagWriter:
-    """Writes raw CDR messages into a new rosbag2 bag; a finished MCAP chunk is flushed to
-    the file at once, so a crash loses only the chunk being filled."""
+    """Writes raw CDR messages into a new rosbag2 bag.
+
+    A finished MCAP chunk is flushed to the file at once, so a crash loses only the chunk
+    being filled.
+    """
 
     def __init__(self, path, topics: dict, store=None):
         store = store or typestore()

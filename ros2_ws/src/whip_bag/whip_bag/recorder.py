@@ -42,8 +42,10 @@ class Recorder:
         self._thread.start()
 
     def wait_for_publishers(self, topics, timeout_s: float = 5.0) -> bool:
-        """Wait until the subscriptions of `topics` have matched a publisher each, so that a
-        recording started just before a run misses none of its first messages."""
+        """Wait until the subscriptions of `topics` have matched a publisher each.
+
+        Then a recording started just before a run misses none of its first messages.
+        """
         wanted = [sub for topic, sub in self._subscriptions if topic in topics]
         return wait_until(lambda: all(sub.get_publisher_count() > 0 for sub in wanted),
                           timeout_s)

@@ -17,7 +17,7 @@ class RecorderNode(Node):
     def __init__(self):
         super().__init__('whip_recorder')
         topics = declare(self, 'topics', list(SYSTEM_TOPICS), 'topics to record (of the '
-                         'system\'s)', read_only=True)
+                         "system's)", read_only=True)
         unknown = [t for t in topics if t not in SYSTEM_TOPICS]
         if unknown:
             raise ValueError(f'unknown topics {unknown}: choose from {list(SYSTEM_TOPICS)}')

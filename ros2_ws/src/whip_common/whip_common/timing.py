@@ -36,8 +36,11 @@ def seconds(stamp_ns: int) -> float:
 
 
 class TickSchedule:
-    """The control ticks of one episode: tick i starts at step i * hold and holds its
-    torque for `hold` physics steps (the last tick for what remains)."""
+    """The control ticks of one episode.
+
+    Tick i starts at step i * hold and holds its torque for `hold` physics steps (the last
+    tick for what remains).
+    """
 
     def __init__(self, steps: int, hold: int, timestep_ns: int):
         """`steps` physics steps of `timestep_ns` each, `hold` steps per control tick."""
@@ -47,8 +50,10 @@ class TickSchedule:
 
     @classmethod
     def for_episode(cls, duration: float, control_period: float, timestep: float):
-        """The schedule of an episode of `duration` s; ValueError for a period that is not a
-        whole number of physics steps."""
+        """The schedule of an episode of `duration` s.
+
+        ValueError for a period that is not a whole number of physics steps.
+        """
         return cls(step_count(duration, timestep), period_steps(control_period, timestep),
                    round(timestep * 1e9))
 

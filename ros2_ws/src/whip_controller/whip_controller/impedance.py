@@ -49,7 +49,7 @@ class ImpedanceController:
         ]
 
     def feedback_torque(self, reference, q, dq):
-        """reference - Kq q - Bq dq + tau_G(q), for the measured q, dq."""
+        """Reference - Kq q - Bq dq + tau_G(q), for the measured q, dq."""
         # Unrolled: this runs once per control tick, the hot path of every episode.
         q1, q2, q3, q4 = q
         w1, w2, w3, w4 = dq

@@ -95,8 +95,10 @@ def _fill_movement(message, movement) -> None:
 
 
 class NodeEpisodePool:
-    """Spread independent episodes over plant and controller pairs in `namespaces`, one
-    thread per pair; `map(jobs)` returns results in job order, as a serial run would."""
+    """Spread independent episodes over plant and controller pairs in `namespaces`.
+
+    One thread per pair; `map(jobs)` returns results in job order, as a serial run would.
+    """
 
     def __init__(self, node, namespaces, control_period: float = 0.0):
         self._workers = [NodeEpisodes(node, control_period=control_period, namespace=ns)

@@ -109,8 +109,10 @@ class OptimiserNode(Node):
         return bag_path(self.output_dir, request.bag_name or None)
 
     def _record_episode(self, bag, episodes, params, target):
-        """Run the best movement once more with the recorder on: episodes are
-        deterministic, so this is the best evaluation's episode again."""
+        """Run the best movement once more with the recorder on.
+
+        Episodes are deterministic, so this is the best evaluation's episode again.
+        """
         recorder = Recorder(self, bag)
         try:
             recorder.wait_for_publishers(PLANT_AND_CONTROLLER_TOPICS)

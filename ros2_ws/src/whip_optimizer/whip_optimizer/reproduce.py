@@ -19,8 +19,11 @@ def default_log_path(target, directory=None) -> Path:
 
 def run_search(run_episode, target, max_evaluations: int = MAX_EVALUATIONS, log_path=None,
                on_evaluation=None) -> SearchResult:
-    """Search movements for `target` (1-6 or xyz); `run_episode(movement, xyz)` returns an
-    EpisodeResult. Every evaluation is appended to a JSON-lines log."""
+    """Search movements for `target` (1-6 or xyz).
+
+    `run_episode(movement, xyz)` returns an EpisodeResult. Every evaluation is appended to
+    a JSON-lines log.
+    """
     xyz = target_position(target)
     log_path = Path(log_path or default_log_path(target))
     log_path.parent.mkdir(parents=True, exist_ok=True)

@@ -83,7 +83,7 @@ def build_mjcf(params: ModelParams = ModelParams()) -> str:
     whip = _whip_node_xml(params.whip, 1, arm.forearm_length, '        ')
     shoulder = _JOINT_AXES
     motors = '\n'.join(f'    <motor name="{j}" joint="{j}" gear="1"/>' for j in JOINT_NAMES)
-    return f'''<mujoco model="whip_arm">
+    return f"""<mujoco model="whip_arm">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{params.timestep!r}" integrator="Euler" gravity="0 0 {-params.gravity!r}">
     <flag contact="disable"/>
@@ -113,7 +113,7 @@ def build_mjcf(params: ModelParams = ModelParams()) -> str:
 {motors}
   </actuator>
 </mujoco>
-'''
+"""
 
 
 def load_model(params: ModelParams = ModelParams()) -> mujoco.MjModel:

@@ -106,9 +106,11 @@ class WhipPlant:
 
 
 class TargetSensor:
-    """Per-step samples of the scored nodes (taken after mj_step, so at the step's start
-    state, as the study did) and the arm's peak |qacc|; evaluated in blocks to keep the
-    per-step cost to two array copies."""
+    """Per-step samples of the scored nodes and the arm's peak |qacc|.
+
+    Samples are taken after mj_step, so at the step's start state, as the study did; they
+    are evaluated in blocks to keep the per-step cost to two array copies.
+    """
 
     def __init__(self, plant: WhipPlant, max_steps: int):
         """Room for `max_steps` samples of `plant`'s scored nodes."""

@@ -192,8 +192,10 @@ def _marker(header, ident, kind, scale, rgba, points=()):
 def scene_markers(plant, header, nodes) -> MarkerArray:
     """Arm, whip and target for a 3D view (Foxglove, RViz)."""
     elbow, hand = plant.elbow_position().tolist(), plant.hand_position().tolist()
-    arm = [Point(), Point(x=elbow[0], y=elbow[1], z=elbow[2]), Point(x=hand[0], y=hand[1], z=hand[2])]
-    target = _marker(header, 3, Marker.SPHERE, 2 * plant.params.target_radius, (0.1, 0.6, 0.9, 1.0))
+    arm = [Point(), Point(x=elbow[0], y=elbow[1], z=elbow[2]),
+           Point(x=hand[0], y=hand[1], z=hand[2])]
+    target = _marker(header, 3, Marker.SPHERE, 2 * plant.params.target_radius,
+                     (0.1, 0.6, 0.9, 1.0))
     target.pose.position.x, target.pose.position.y, target.pose.position.z = plant.target.tolist()
     return MarkerArray(markers=[
         _marker(header, 0, Marker.LINE_STRIP, 0.04, (0.2, 0.2, 0.2, 1.0), arm),

@@ -50,8 +50,9 @@ def episode_vs_bare(repeats: int = 5, target: int = 6, report=print) -> float:
 
 
 def nodes_vs_inprocess(repeats: int = 3, target: int = 6, report=print) -> dict:
-    """Distributed episode wall time (client side) / in-process, at 0.1 ms and 1 ms periods,
-    with plant and controller free to run on any CPU and pinned to one CPU.
+    """Distributed episode wall time (client side) / in-process, at 0.1 ms and 1 ms.
+
+    With plant and controller free to run on any CPU, and pinned to one CPU.
 
     Starts its own plant and controller nodes; the in-process runs alternate with the
     distributed ones so that both see the same machine load. Also prints the per-tick

@@ -218,7 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='whip', description='Whip-targeting with motor primitives (Nah et al. 2023): '
         'score movements, search strikes in-process or through the ROS 2 nodes, record, '
-        'replay and picture bags, regenerate the paper\'s analyses, benchmark.')
+        "replay and picture bags, regenerate the paper's analyses, benchmark.")
     sub = parser.add_subparsers(dest='command', required=True)
 
     episode = sub.add_parser(
@@ -241,7 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     reproduce = sub.add_parser(
         'reproduce', help='run the DIRECT-L search in-process',
-        description='Search the 9 movement parameters with NLopt DIRECT-L and the study\'s '
+        description="Search the 9 movement parameters with NLopt DIRECT-L and the study's "
         'bounds, start point, stopval and budget. Every evaluation is appended to a JSON-lines '
         'log (default runs/). Progress goes to stderr.')
     reproduce.add_argument('--target', type=_target, required=True,
@@ -264,14 +264,14 @@ def build_parser() -> argparse.ArgumentParser:
         command.add_argument('--control-period', type=_positive_float, default=None,
                              metavar='SECONDS', help=default_period_help)
         command.add_argument('--record', choices=['none', 'best', 'all'], default=record,
-                             help='record a bag in runs/: the best movement\'s episode, '
+                             help="record a bag in runs/: the best movement's episode, "
                              f'or every episode (default {record})')
         command.add_argument('--bag-name', help='name of the bag inside runs/ (not a path)')
         command.add_argument('--json', action='store_true',
                              help='end with one JSON line with the keys of `whip reproduce`')
 
     optimise = sub.add_parser(
-        'optimise', help='call the running optimiser node\'s `optimise` service',
+        'optimise', help="call the running optimiser node's `optimise` service",
         description='Ask the whip_optimizer node (started by `whip up`) to search a strike; '
         'shows its progress topic while it runs.')
     search_options(optimise, 'control period of the episodes (default: the plant parameter)')
@@ -282,7 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
         description='Start whip_plant, impedance_controller and whip_optimizer, each in its own '
         'process with its YAML parameters (the pip-based stand-in for the launch file).')
     up.add_argument('--control-period', type=_positive_float, default=None, metavar='SECONDS',
-                    help='override the plant\'s control_period parameter')
+                    help="override the plant's control_period parameter")
     up.add_argument('--lockstep-cpu', type=int, metavar='CPU',
                     help='run plant and controller on this one CPU (faster lockstep on VMs)')
     up.set_defaults(func=cmd_up)
@@ -290,8 +290,8 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser(
         'demo', help='start the nodes, optimise target 3 through them, stop them',
         description='The main job: three node processes, the optimise service for a target at '
-        'the study\'s control period (Table 1 row 3 in 39 evaluations for target 3).')
-    search_options(demo, 'plant control period (default: the study\'s 0.1 ms)', record='best')
+        "the study's control period (Table 1 row 3 in 39 evaluations for target 3).")
+    search_options(demo, "plant control period (default: the study's 0.1 ms)", record='best')
     demo.add_argument('--lockstep-cpu', type=int, metavar='CPU', default=_last_cpu(),
                       help='run plant and controller on this one CPU; they alternate, and a '
                       f'wake-up on one CPU is cheaper (default {_last_cpu()}; -1: any CPU)')
@@ -323,7 +323,7 @@ def build_parser() -> argparse.ArgumentParser:
     report.set_defaults(func=cmd_report)
 
     paper = sub.add_parser(
-        'paper', help='regenerate the study\'s analyses as a report beside the paper\'s numbers',
+        'paper', help="regenerate the study's analyses as a report beside the paper's numbers",
         description='Run the six Table 1 searches (or reuse the logs in OUT/logs), then Table 2 '
         '(hand-path planarity), Figure 8 (impedance eigenvector contributions) and Figure 7 '
         '(sensitivity), and write OUT/README.md with figures and a verdict per row.')

@@ -62,9 +62,12 @@ class NodeProcesses:
 
     def __init__(self, parameters: dict = None, log_dir=None, nodes=NODES,
                  lockstep_cpu: int = None, namespace: str = ''):
-        """`lockstep_cpu`: run plant and controller on this one CPU. They alternate
-        strictly, so one CPU is enough, and a wake-up on the same CPU is cheaper than across
-        CPUs (measured: ~185 us instead of ~240 us a round trip on a 2-vCPU VM)."""
+        """Nodes of the system table, not yet started.
+
+        `lockstep_cpu`: run plant and controller on this one CPU. They alternate strictly,
+        so one CPU is enough, and a wake-up on the same CPU is cheaper than across CPUs
+        (measured: ~185 us instead of ~240 us a round trip on a 2-vCPU VM).
+        """
         self.parameters = parameters or {}
         self.lockstep_cpu = lockstep_cpu
         self.namespace = namespace

@@ -13,8 +13,10 @@ REPLAY_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 def replay(node, bag, rate: float = 1.0, topics=None, loop: bool = False,
            wait_for_subscribers_s: float = 5.0, report=None) -> int:
-    """Publish the bag's messages (of `topics`, default all) at `rate` x recorded speed;
-    /clock is replayed from the bag like any topic. Returns the messages published."""
+    """Publish the bag's messages (of `topics`, default all) at `rate` x recorded speed.
+
+    /clock is replayed from the bag like any topic. Returns the messages published.
+    """
     if not rate > 0:
         raise ValueError('rate must be positive')
     messages = list(read_messages(bag, topics))

@@ -1,16 +1,21 @@
 import numpy as np
 import pytest
 from whip_controller.arm_model import ArmModel
-from whip_controller.impedance import DAMPING_RATIO, STIFFNESS, ImpedanceController
+from whip_controller.impedance import ImpedanceController
 from whip_common.movement import Movement
 from whip_controller.trajectory import minimum_jerk
 
+# The paper's Kq (the symmetric part of a measured arm stiffness), N m / rad.
+PAPER_KQ = np.array([[17.4, 6.85, -7.75, 8.40], [6.85, 33.0, 3.70, 0.0],
+                     [-7.75, 3.70, 27.7, 0.0], [8.40, 0.0, 0.0, 23.2]])
 MOVE = Movement((-0.9, 1.0, 0.0, 1.4), (1.7, -1.0, 0.0, 1.4), 0.58)
 
 
 def test_damping_defaults_to_five_percent_of_stiffness():
     controller = ImpedanceController()
-    assert np.allclose(controller.damping, DAMPING_RATIO * np.array(STIFFNESS), rtol=0, atol=1e-15)
+    # The paper: Bq = 0.05 Kq (its numbers, not the code's own constants, which this checks).
+    assert np.array_equal(controller.stiffness, PAPER_KQ)
+    assert np.allclose(controller.damping, 0.05 * PAPER_KQ, rtol=0, atol=1e-15)
 
 
 def test_law_is_stiffness_damping_and_gravity():

@@ -14,8 +14,8 @@ from whip_common.parameters import declare
 
 
 class RecorderNode(Node):
-    def __init__(self):
-        super().__init__('whip_recorder')
+    def __init__(self, **node_options):
+        super().__init__('whip_recorder', **node_options)
         topics = declare(self, 'topics', list(SYSTEM_TOPICS), 'topics to record (of the '
                          "system's)", read_only=True)
         unknown = [t for t in topics if t not in SYSTEM_TOPICS]

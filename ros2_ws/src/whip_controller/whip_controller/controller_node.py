@@ -31,9 +31,9 @@ IDENTITY_ORDER = list(range(N_JOINTS))
 class ImpedanceControllerNode(Node):
     """The impedance law as a node, answering every joint state in a loop of its own."""
 
-    def __init__(self):
+    def __init__(self, **node_options):
         """Declare the parameters, build the law, start answering joint states."""
-        super().__init__('impedance_controller')
+        super().__init__('impedance_controller', **node_options)
         stiffness = declare(self, 'stiffness', [v for row in STIFFNESS for v in row],
                             'joint stiffness Kq, 16 numbers row-major (N m/rad)')
         damping = declare(self, 'damping', [0.0], 'joint damping Bq, 16 numbers row-major '

@@ -33,8 +33,8 @@ MAX_BUDGET = 100_000
 
 
 class OptimiserNode(Node):
-    def __init__(self):
-        super().__init__('whip_optimizer')
+    def __init__(self, **node_options):
+        super().__init__('whip_optimizer', **node_options)
         self.episode_timeout = declare(self, 'episode_timeout', 300.0, 'wall time (s) one '
                                        'episode may take before the search fails')
         self.output_dir = declare(self, 'output_dir', str(runs_directory()), 'where '

@@ -40,9 +40,9 @@ class EpisodeFailed(Exception):
 class PlantNode(Node):
     """The plant as a node: lockstep episodes served by `~/run_episode`."""
 
-    def __init__(self):
+    def __init__(self, **node_options):
         """Declare the parameters (config/whip_plant.yaml in whip_bringup), build the plant."""
-        super().__init__('whip_plant')
+        super().__init__('whip_plant', **node_options)
         p = self._parameter
         self.control_period = p('control_period', study.CONTROL_PERIOD, 'controller period '
                                 '(s), a multiple of the 0.1 ms physics step; torque is held '

@@ -1,0 +1,109 @@
+"""Every package.xml declares what its code imports, and the packages form a stack."""
+import ast
+import sys
+from pathlib import Path
+
+import pytest
+from ament_index_python.packages import get_packages_with_prefixes
+from catkin_pkg.package import parse_package
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / 'ros2_ws' / 'src'
+# Third-party Python libraries that have rosdep keys.
+ROSDEP_KEYS = {'numpy': 'python3-numpy', 'matplotlib': 'python3-matplotlib',
+               'yaml': 'python3-yaml'}
+# ROS packages the launch files import that have no wheel here (full ROS installs have them).
+ROS_ONLY_ON_FULL_INSTALLS = {'launch', 'launch_ros'}
+# Each package may depend only on packages of lower layers: no sideways or upward edge.
+LAYERS = [('whip_msgs',), ('whip_common',), ('whip_sim', 'whip_controller', 'whip_bag'),
+          ('whip_optimizer',), ('whip_analysis',), ('whip_bringup',), ('whip_tools',)]
+LAYER = {name: level for level, names in enumerate(LAYERS) for name in names}
+PACKAGES = sorted(p.parent.name for p in SRC.glob('*/package.xml'))
+
+
+def manifest(name):
+    return parse_package(str(SRC / name / 'package.xml'))
+
+
+def declared(package) -> set:
+    return {d.name for d in package.build_depends + package.exec_depends
+            + package.build_export_depends + package.buildtool_depends}
+
+
+def pip_requirements(package) -> set:
+    return {e.content.strip() for e in package.exports if e.tagname == 'pip_requirement'}
+
+
+def imported_modules(name) -> dict:
+    """Top-level module -> the first file importing it, over the package's code."""
+    found = {}
+    files = [p for p in (SRC / name).rglob('*.py') if p.name != 'setup.py']
+    for path in files:
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                modules = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                modules = [node.module]
+            else:
+                continue
+            for module in modules:
+                found.setdefault(module.split('.')[0], path.relative_to(SRC))
+    return found
+
+
+def ros_packages() -> set:
+    return set(get_packages_with_prefixes()) | ROS_ONLY_ON_FULL_INSTALLS | set(PACKAGES)
+
+
+def pinned_requirements() -> set:
+    lines = (ROOT / 'requirements.txt').read_text().splitlines()
+    return {line.split('==')[0].split('[')[0].strip().lower() for line in lines
+            if line.strip() and not line.startswith('#')}
+
+
+def test_the_layout_has_every_package():
+    assert set(PACKAGES) == set(LAYER)
+
+
+@pytest.mark.parametrize('name', PACKAGES)
+def test_every_import_is_declared(name):
+    package = manifest(name)
+    deps, pip, ros = declared(package), pip_requirements(package), ros_packages()
+    problems = []
+    for module, where in sorted(imported_modules(name).items()):
+        if module in sys.stdlib_module_names or module == name:
+            continue
+        if module in ros:
+            if module not in deps:
+                problems.append(f'{where}: ROS package {module} is not a depend/exec_depend')
+        elif module in ROSDEP_KEYS:
+            if ROSDEP_KEYS[module] not in deps:
+                problems.append(f'{where}: {module} needs <exec_depend>{ROSDEP_KEYS[module]}')
+        elif module not in pip:
+            problems.append(f'{where}: {module} is neither a rosdep key nor a pip_requirement')
+    assert not problems, '\n'.join(problems)
+
+
+@pytest.mark.parametrize('name', PACKAGES)
+def test_pip_requirements_are_pinned_in_requirements_txt(name):
+    missing = pip_requirements(manifest(name)) - pinned_requirements()
+    assert not missing, f'{name} names pip packages requirements.txt does not pin: {missing}'
+
+
+@pytest.mark.parametrize('name', PACKAGES)
+def test_dependencies_point_down_the_stack(name):
+    ours = {d for d in declared(manifest(name)) if d in LAYER}
+    upward = {d for d in ours if LAYER[d] >= LAYER[name]}
+    assert not upward, f'{name} (layer {LAYER[name]}) depends on {upward}'
+
+
+def test_plant_and_controller_do_not_know_each_other_or_the_optimiser():
+    assert not {'whip_controller', 'whip_optimizer'} & set(imported_modules('whip_sim'))
+    assert not {'whip_sim', 'whip_optimizer'} & set(imported_modules('whip_controller'))
+
+
+def test_the_optimiser_imports_no_analysis_or_plots_and_the_analysis_no_ros():
+    assert not {'whip_analysis', 'matplotlib'} & set(imported_modules('whip_optimizer'))
+    assert 'rclpy' not in imported_modules('whip_analysis')
+    assert not [m for m in imported_modules('whip_common') if m.startswith('whip_')
+                and m != 'whip_common']

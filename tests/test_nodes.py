@@ -13,7 +13,8 @@ from whip_msgs.srv import Optimise, RunEpisode, SetMovement
 from whip_bag.bag import decode_messages
 from whip_optimizer.episode import EpisodeRunner
 from whip_tools.launcher import NodeProcesses
-from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes, call
+from whip_common.services import call
+from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes
 from whip_optimizer.reproduce import search_in_process
 from whip_tools.ros_client import optimise, ros_node
 from whip_analysis.table1 import TABLE1
@@ -163,6 +164,5 @@ def test_killed_controller_fails_the_episode_within_the_timeout(nodes, client):
     assert 'no torque command' in outcome.get('error', ''), outcome
     assert time.monotonic() - killed_at < COMMAND_TIMEOUT + 5.0
     nodes.start_node('impedance_controller')
-    assert wait_for_nodes(client, ['impedance_controller'])
-    time.sleep(1.0)
+    nodes.activate(['impedance_controller'])
     assert NodeEpisodes(client, control_period=1e-3).run(ROW3, target_position(3)).hit

@@ -5,6 +5,7 @@ find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Movement.msg"
@@ -15,7 +16,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/SetMovement.srv"
   "srv/RunEpisode.srv"
   "srv/Optimise.srv"
-  DEPENDENCIES std_msgs geometry_msgs
+  "action/Optimise.action"
+  DEPENDENCIES std_msgs geometry_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

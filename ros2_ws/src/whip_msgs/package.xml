@@ -3,7 +3,7 @@
 <package format="3">
   <name>whip_msgs</name>
   <version>0.1.0</version>
-  <description>Messages and services of the whip-targeting system: movements, torque commands, whip state, episodes and optimisation.</description>
+  <description>Messages, services and the optimise action of the whip-targeting system: movements, torque commands, whip state, episodes and optimisation.</description>
   <maintainer email="maintainers@whip-project.org">Whip project maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -11,6 +11,7 @@
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
+  <depend>action_msgs</depend>
   <exec_depend>rosidl_default_runtime</exec_depend>
   <member_of_group>rosidl_interface_packages</member_of_group>
 

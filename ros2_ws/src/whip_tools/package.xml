@@ -18,6 +18,7 @@
   <exec_depend>whip_analysis</exec_depend>
   <exec_depend>whip_bringup</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

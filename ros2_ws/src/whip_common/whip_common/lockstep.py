@@ -63,6 +63,7 @@ class DirectSubscription:
         self._sub = node.create_subscription(msg_type, topic, lambda _: None, qos,
                                              callback_group=NeverExecuted())
         self._msg_type = msg_type
+        self._node = node
         self._interrupt = SignalHandlerGuardCondition(context=node.context)
         self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, node.context.handle)
         self._sub_pointer = self._sub.handle.pointer
@@ -101,6 +102,11 @@ class DirectSubscription:
         if self._sub_pointer in wait_set.get_ready_entities('subscription'):
             return self.take_now()
         return None
+
+    def destroy(self) -> None:
+        """Destroy the subscription and its guard condition."""
+        self._node.destroy_subscription(self._sub)
+        self._interrupt.destroy()
 
     def drain(self) -> int:
         """Discard everything queued (stale messages of an earlier episode)."""

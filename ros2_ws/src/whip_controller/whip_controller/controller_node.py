@@ -4,16 +4,22 @@ Subscribes to sensor_msgs/JointState on `joint_states` and answers each one with
 whip_msgs/TorqueCommand on `torque_command`, stamped with the state's stamp. The movement
 to follow is set with the `~/set_movement` service. Kq, Bq and the arm model are parameters
 (config/impedance_controller.yaml in whip_bringup).
+
+A managed (lifecycle) node: configure builds the controller from its parameters, activate
+starts answering joint states, deactivate stops, cleanup releases. Stiffness, damping and
+poll_window can change at any time and apply from the next movement (each episode sets
+one); the joint names and the arm model apply at the next configure.
 """
+import math
 import threading
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from whip_common.lockstep import LOCKSTEP_QOS, DirectSubscription
 from whip_common.movement import Movement
-from whip_common.parameters import declare
+from whip_common.parameters import accept, declare, refuse
 from whip_common.study import JOINT_NAMES, N_JOINTS
 from whip_common.timing import seconds, to_nanoseconds
 from whip_msgs.msg import TorqueCommand
@@ -25,39 +31,115 @@ from .impedance import STIFFNESS, ImpedanceController
 # The ArmModel fields that are node parameters, under the same names.
 ARM_PARAMETERS = ('upper_arm_length', 'forearm_length', 'upper_arm_mass', 'forearm_mass',
                   'upper_arm_com', 'forearm_com', 'payload_mass', 'gravity')
+STRUCTURAL_PARAMETERS = ('joint_names', *ARM_PARAMETERS)
 IDENTITY_ORDER = list(range(N_JOINTS))
+DEFAULT_DAMPING = [0.0]          # Bq = DAMPING_RATIO Kq
 
 
-class ImpedanceControllerNode(Node):
-    """The impedance law as a node, answering every joint state in a loop of its own."""
+class ImpedanceControllerNode(LifecycleNode):
+    """The impedance law as a managed node, answering joint states in a loop of its own."""
 
     def __init__(self, **node_options):
-        """Declare the parameters, build the law, start answering joint states."""
+        """Declare the parameters."""
         super().__init__('impedance_controller', **node_options)
-        stiffness = declare(self, 'stiffness', [v for row in STIFFNESS for v in row],
-                            'joint stiffness Kq, 16 numbers row-major (N m/rad)')
-        damping = declare(self, 'damping', [0.0], 'joint damping Bq, 16 numbers row-major '
-                          '(N m s/rad); [0.0] means 0.05 Kq')
-        self.joint_names = list(declare(self, 'joint_names', list(JOINT_NAMES),
-                                        'arm joints, in the order of Kq'))
+        declare(self, 'stiffness', [v for row in STIFFNESS for v in row],
+                'joint stiffness Kq, 16 numbers row-major (N m/rad); applies from the next '
+                'movement')
+        declare(self, 'damping', DEFAULT_DAMPING, 'joint damping Bq, 16 numbers row-major '
+                '(N m s/rad); [0.0] means 0.05 Kq; applies from the next movement')
+        declare(self, 'joint_names', list(JOINT_NAMES), 'arm joints, in the order of Kq; '
+                'applies at configure')
         defaults = ArmModel()
-        arm = ArmModel(**{name: declare(self, name, getattr(defaults, name),
-                                        f'arm model: {name} (SI units)')
-                          for name in ARM_PARAMETERS})
-        self.controller = ImpedanceController(
-            _matrix(stiffness), None if list(damping) == [0.0] else _matrix(damping), arm)
-        self.poll_window = declare(self, 'poll_window', 0.0, 'wall time (s) to poll for the '
-                                   'next joint state before sleeping on it: CPU for latency')
+        for name in ARM_PARAMETERS:
+            declare(self, name, getattr(defaults, name), f'arm model: {name} (SI units); '
+                    'applies at configure', value_range=(0.0, 100.0))
+        declare(self, 'poll_window', 0.0, 'wall time (s) to poll for the next joint state '
+                'before sleeping on it: CPU for latency', value_range=(0.0, 0.01))
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._poll_window = self.get_parameter('poll_window').value
+        self.controller = None
+        self._active = False
+        self._lock = threading.Lock()       # the law is swapped while the loop runs
+
+    # -- lifecycle ------------------------------------------------------------------------
+    def on_configure(self, state) -> TransitionCallbackReturn:
+        """Build the controller and its topics and service; start the answer loop."""
+        self.joint_names = list(self.get_parameter('joint_names').value)
+        self._arm = ArmModel(**{n: self.get_parameter(n).value for n in ARM_PARAMETERS})
+        self.controller = self._law()
         self._order = None
         self._state_names = None
         self._command = TorqueCommand(name=self.joint_names)
         self._publisher = self.create_publisher(TorqueCommand, 'torque_command', LOCKSTEP_QOS)
         self._states = DirectSubscription(self, JointState, 'joint_states')
-        self.create_service(SetMovement, '~/set_movement', self._set_movement)
+        self._service = self.create_service(SetMovement, '~/set_movement', self._set_movement)
         self._stop = threading.Event()
         self._loop = threading.Thread(target=self._control_loop, daemon=True)
         self._loop.start()
+        return TransitionCallbackReturn.SUCCESS
 
+    def on_activate(self, state) -> TransitionCallbackReturn:
+        """Answer joint states."""
+        self._active = True
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state) -> TransitionCallbackReturn:
+        """Stop answering joint states."""
+        self._active = False
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state) -> TransitionCallbackReturn:
+        """Stop the loop and release the controller, its topics and its service."""
+        self._release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state) -> TransitionCallbackReturn:
+        """Release everything, from whatever state."""
+        self._active = False
+        self._release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def _release(self):
+        if self.controller is None:
+            return
+        self._stop.set()
+        self._loop.join(timeout=1.0)
+        self.destroy_publisher(self._publisher)
+        self._states.destroy()
+        self.destroy_service(self._service)
+        self.controller = None
+
+    def _law(self, movement=None) -> ImpedanceController:
+        """A controller with the current stiffness and damping parameters."""
+        stiffness = self.get_parameter('stiffness').value
+        damping = self.get_parameter('damping').value
+        controller = ImpedanceController(
+            _matrix(stiffness), None if list(damping) == DEFAULT_DAMPING else _matrix(damping),
+            self._arm)
+        if movement is not None:
+            controller.set_movement(movement)
+        return controller
+
+    def _check_parameters(self, parameters):
+        for parameter in parameters:
+            if parameter.name in STRUCTURAL_PARAMETERS and self.controller is not None:
+                return refuse(f'{parameter.name} shapes the controller: clean up the node, '
+                              'set it, then configure again')
+            if parameter.name == 'stiffness' or (parameter.name == 'damping'
+                                                 and list(parameter.value) != DEFAULT_DAMPING):
+                try:
+                    _matrix(parameter.value)
+                except (TypeError, ValueError) as error:
+                    return refuse(f'{parameter.name}: {error}')
+        return accept()
+
+    def _apply_parameters(self, parameters):
+        for parameter in parameters:
+            if parameter.name == 'poll_window':
+                self._poll_window = parameter.value
+
+    # -- serving --------------------------------------------------------------------------
     def _set_movement(self, request, response):
         try:
             m = request.movement
@@ -65,18 +147,24 @@ class ImpedanceControllerNode(Node):
         except ValueError as error:
             response.success, response.message = False, f'movement refused: {error}'
             return response
-        self.controller.set_movement(movement)
+        controller = self._law(movement)          # the live Kq and Bq, from this movement on
+        with self._lock:
+            self.controller = controller
         response.success, response.message = True, 'following the new movement'
+        if not self._active:
+            response.message += ' (inactive: activate the node to answer joint states)'
         return response
 
     def _control_loop(self):
         while not self._stop.is_set() and rclpy.ok(context=self.context):
-            state = self._states.take(0.1, self.poll_window)
-            if state is not None:
+            state = self._states.take(0.1, self._poll_window)
+            if state is not None and self._active:
                 self._answer(state)
 
     def _answer(self, state: JointState):
-        if self.controller.movement is None:
+        with self._lock:
+            controller = self.controller
+        if controller is None or controller.movement is None:
             self.get_logger().warning('joint state received before any movement was set',
                                       throttle_duration_sec=5.0)
             return
@@ -86,7 +174,7 @@ class ImpedanceControllerNode(Node):
         stamp = state.header.stamp
         command = self._command
         command.header.stamp = stamp
-        command.effort = self.controller.torque(seconds(to_nanoseconds(stamp)), q, dq)
+        command.effort = controller.torque(seconds(to_nanoseconds(stamp)), q, dq)
         self._publisher.publish(command)
 
     def _arm_state(self, state: JointState):
@@ -104,23 +192,17 @@ class ImpedanceControllerNode(Node):
             return state.position[:N_JOINTS], state.velocity[:N_JOINTS]
         return [state.position[i] for i in self._order], [state.velocity[i] for i in self._order]
 
-    def destroy_node(self):
-        """Stop the control loop, then the node."""
-        self._stop.set()
-        self._loop.join(timeout=1.0)
-        super().destroy_node()
-
 
 def _matrix(values):
     values = [float(v) for v in values]
-    if len(values) != N_JOINTS * N_JOINTS:
-        raise ValueError(f'a {N_JOINTS}x{N_JOINTS} matrix needs {N_JOINTS * N_JOINTS} '
+    if len(values) != N_JOINTS * N_JOINTS or not all(math.isfinite(v) for v in values):
+        raise ValueError(f'a {N_JOINTS}x{N_JOINTS} matrix needs {N_JOINTS * N_JOINTS} finite '
                          f'numbers, got {len(values)}')
     return [values[i:i + N_JOINTS] for i in range(0, len(values), N_JOINTS)]
 
 
 def main(args=None):
-    """Run the controller node until Ctrl-C or shutdown."""
+    """Run the controller node (unconfigured until a lifecycle manager configures it)."""
     rclpy.init(args=args)
     node = ImpedanceControllerNode()
     try:

@@ -2,59 +2,26 @@
 
 The calling node must be spun by an executor in another thread (the optimiser node's
 multi-threaded executor, or a background thread in the `whip` command): calls wait on an
-event, not by spinning.
+event, not by spinning. Names are relative (`whip_plant/run_episode`), so they resolve in
+the caller's namespace or the one given, and can be remapped.
 """
 import threading
-import time
 
 from rclpy.callback_groups import ReentrantCallbackGroup
+from whip_common.movement import Movement
+from whip_common.services import ServiceFailed, call, lifecycle_state, resolve
 from whip_msgs.srv import RunEpisode, SetMovement
 from whip_sim.plant import Approach
 
 from .episode import EpisodeResult
 
-PLANT_SERVICE = '/whip_plant/run_episode'
-CONTROLLER_SERVICE = '/impedance_controller/set_movement'
+PLANT = 'whip_plant'
+CONTROLLER = 'impedance_controller'
 SET_MOVEMENT_TIMEOUT = 10.0   # s: a trivial call, re-sent every 2 s until answered
 
 
-class EpisodeFailed(RuntimeError):
-    pass
-
-
-def call(client, request, timeout_s: float, resend_every: float = None):
-    """Call a service and wait for the answer, at most `timeout_s` in all.
-
-    An idempotent request may be sent again every `resend_every` s: a server that has just
-    (re)started can lose a request sent before it matched the client, while the graph still
-    shows its dead predecessor as ready.
-    """
-    if not client.wait_for_service(timeout_sec=min(timeout_s, 10.0)):
-        raise EpisodeFailed(f'service {client.srv_name} is not available: is its node running?')
-    done = threading.Event()
-    start = time.monotonic()
-    deadline = start + timeout_s
-    while True:
-        done.clear()
-        future = client.call_async(request)
-        future.add_done_callback(lambda _: done.set())
-        resend_at = start + resend_every if resend_every else deadline
-        while not done.wait(min(1.0, max(min(deadline, resend_at) - time.monotonic(), 0.0))):
-            now = time.monotonic()
-            if now >= deadline:
-                problem = f'did not answer within {timeout_s} s'
-            elif not client.service_is_ready():
-                problem = 'went away before answering (its node stopped?)'
-            elif now >= resend_at:
-                break
-            else:
-                continue
-            client.remove_pending_request(future)
-            raise EpisodeFailed(f'service {client.srv_name} {problem}')
-        if future.done():
-            return future.result()
-        client.remove_pending_request(future)
-        start = time.monotonic()
+class EpisodeFailed(ServiceFailed):
+    """A distributed episode could not be run: a node missing, inactive or failing."""
 
 
 class NodeEpisodes:
@@ -62,30 +29,51 @@ class NodeEpisodes:
 
     def __init__(self, node, control_period: float = 0.0, duration: float = 0.0,
                  timeout_s: float = 300.0, namespace: str = ''):
-        """`namespace`: of a plant and controller pair started in one (e.g. '/worker1')."""
+        """Clients of the pair in `namespace` (default: the caller's, e.g. '/worker1')."""
         group = ReentrantCallbackGroup()
-        self._plant = node.create_client(RunEpisode, namespace + PLANT_SERVICE,
+        self._node = node
+        self._names = {name: name if not namespace else resolve(name, namespace)
+                       for name in (PLANT, CONTROLLER)}
+        self._plant = node.create_client(RunEpisode, f'{self._names[PLANT]}/run_episode',
                                          callback_group=group)
-        self._controller = node.create_client(SetMovement, namespace + CONTROLLER_SERVICE,
-                                              callback_group=group)
+        self._controller = node.create_client(
+            SetMovement, f'{self._names[CONTROLLER]}/set_movement', callback_group=group)
         self.control_period, self.duration, self.timeout_s = control_period, duration, timeout_s
+
+    def check_active(self, timeout_s: float = 10.0) -> None:
+        """Raise EpisodeFailed naming the plant or controller that is not active."""
+        for name in (PLANT, CONTROLLER):
+            try:
+                state = lifecycle_state(self._node, self._names[name], timeout_s)
+            except ServiceFailed as error:
+                raise EpisodeFailed(f'{name} is not running ({error})') from None
+            if state != 'active':
+                raise EpisodeFailed(f'{name} is {state}, not active: activate it (`whip up` '
+                                    f'does; or ros2 lifecycle set {name} activate)')
 
     def run(self, movement, xyz) -> EpisodeResult:
         set_movement = SetMovement.Request()
         _fill_movement(set_movement.movement, movement)
-        answer = call(self._controller, set_movement, SET_MOVEMENT_TIMEOUT, resend_every=2.0)
+        answer = _call(self._controller, set_movement, SET_MOVEMENT_TIMEOUT, resend_every=2.0)
         if not answer.success:
             raise EpisodeFailed(f'controller refused the movement: {answer.message}')
         request = RunEpisode.Request(target=[float(v) for v in xyz], duration=self.duration,
                                      control_period=self.control_period)
         _fill_movement(request.movement, movement)
-        answer = call(self._plant, request, self.timeout_s)
+        answer = _call(self._plant, request, self.timeout_s)
         if not answer.success:
             raise EpisodeFailed(f'plant episode failed: {answer.message}')
         r = answer.result
         approach = Approach(distance=r.closest_distance, hit=r.hit, node=r.closest_node,
                             time=r.closest_time, unstable=r.unstable, steps=r.steps)
         return EpisodeResult.from_approach(approach, r.wall_s)
+
+
+def _call(client, request, timeout_s, resend_every=None):
+    try:
+        return call(client, request, timeout_s, resend_every)
+    except ServiceFailed as error:
+        raise EpisodeFailed(str(error)) from None
 
 
 def _fill_movement(message, movement) -> None:
@@ -106,7 +94,6 @@ class NodeEpisodePool:
 
     def map(self, jobs):
         from concurrent.futures import ThreadPoolExecutor
-        from whip_common.movement import Movement
         jobs = list(jobs)
         results = [None] * len(jobs)
         queue = list(enumerate(jobs))

@@ -1,30 +1,34 @@
-"""whip_optimizer: the `optimise` service, DIRECT-L over episodes of the plant and controller.
+"""whip_optimizer: DIRECT-L over episodes of the plant and controller, as an action and a service.
 
-Each evaluation sets the controller's movement, runs one plant episode, and scores L* from
-the plant's report; progress goes out on `optimise/progress` and into a JSON-lines log.
-The "inprocess" backend runs the same search without the other nodes, for comparison.
+The action `optimise` (whip_msgs/action/Optimise) gives feedback per evaluation and can be
+cancelled: the search stops before its next episode and returns the best so far. The
+service `optimise` (whip_msgs/srv/Optimise) runs the same search and answers when it ends;
+progress also goes out on `optimise/progress`. One search at a time: a goal or a call that
+comes while one runs is refused at once (the service answers why). Every evaluation goes
+into a JSON-lines log. The "inprocess" backend runs the same search without the other nodes.
 """
 import math
+import threading
 import time
 
 import rclpy
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
+from whip_bag.bag import bag_path
+from whip_bag.recorder import Recorder
+from whip_common.movement import Movement
+from whip_common.output import runs_directory
+from whip_common.parameters import declare, values
+from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
 
-from whip_common.movement import Movement
-
-from whip_bag.bag import bag_path
-from .node_episodes import EpisodeFailed, NodeEpisodes
-from whip_bag.recorder import Recorder
-from whip_common.output import runs_directory
-from whip_common.parameters import declare
-
+from .node_episodes import NodeEpisodes
 from .reproduce import default_log_path, run_search, search_in_process
-from .targets import target_position
 from .search import MAX_EVALUATIONS
+from .targets import target_position
 
 BACKENDS = ('nodes', 'inprocess')
 RECORD_MODES = ('best', 'all')
@@ -33,72 +37,146 @@ MAX_BUDGET = 100_000
 
 
 class OptimiserNode(Node):
+    """The optimise action and service over one search slot."""
+
     def __init__(self, **node_options):
+        """Declare the parameters, serve the action and the service."""
         super().__init__('whip_optimizer', **node_options)
-        self.episode_timeout = declare(self, 'episode_timeout', 300.0, 'wall time (s) one '
-                                       'episode may take before the search fails')
-        self.output_dir = declare(self, 'output_dir', str(runs_directory()), 'where '
-                                  'evaluation logs and bags are written (requests name a bag '
-                                  'inside it, never a path)')
+        declare(self, 'episode_timeout', 300.0, 'wall time (s) one episode may take before '
+                'the search fails; applies from the next search', value_range=(1.0, 3600.0))
+        declare(self, 'output_dir', str(runs_directory()), 'where evaluation logs and bags '
+                'are written (requests name a bag inside it, never a path); applies from the '
+                'next search')
         self._progress = self.create_publisher(OptimiseProgress, 'optimise/progress', 10)
-        self.create_service(Optimise, 'optimise', self._optimise,
-                            callback_group=MutuallyExclusiveCallbackGroup())
+        group = ReentrantCallbackGroup()
+        self.create_service(Optimise, 'optimise', self._optimise_service, callback_group=group)
+        self._action = ActionServer(self, OptimiseAction, 'optimise', self._execute_goal,
+                                    goal_callback=self._on_goal,
+                                    cancel_callback=lambda _: CancelResponse.ACCEPT,
+                                    callback_group=group)
+        self._slot = threading.Lock()
+        self._running = None                # what holds the slot, for refusals
         self._episode_clients = {}
 
-    def _episodes(self, control_period: float) -> NodeEpisodes:
-        if control_period not in self._episode_clients:
-            self._episode_clients[control_period] = NodeEpisodes(
-                self, control_period=control_period, timeout_s=self.episode_timeout)
-        return self._episode_clients[control_period]
+    # -- one search at a time ------------------------------------------------------------
+    def _take_slot(self, who: str) -> bool:
+        with self._slot:
+            if self._running is not None:
+                return False
+            self._running = who
+            return True
 
-    def _optimise(self, request, response):
+    def _free_slot(self) -> None:
+        with self._slot:
+            self._running = None
+
+    def _busy_reason(self) -> str:
+        return (f'a search is already running ({self._running}): cancel it or wait for it '
+                '(one search at a time)')
+
+    # -- the action ------------------------------------------------------------------------
+    def _on_goal(self, goal) -> GoalResponse:
+        if not self._take_slot('an optimise goal'):
+            self.get_logger().warning(f'goal refused: {self._busy_reason()}')
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
+
+    def _execute_goal(self, goal_handle):
+        try:
+            result = OptimiseAction.Result()
+            start = time.perf_counter()
+
+            def feedback(evaluation, best, budget):
+                goal_handle.publish_feedback(OptimiseAction.Feedback(
+                    evaluation=evaluation.number, max_evaluations=budget,
+                    params=evaluation.params, l_star=evaluation.l_star, hit=evaluation.hit,
+                    best_l_star=best.l_star, best_params=best.params,
+                    elapsed_s=time.perf_counter() - start))
+
+            self._search(goal_handle.request, result, feedback,
+                         lambda: goal_handle.is_cancel_requested)
+            if goal_handle.is_cancel_requested:
+                goal_handle.canceled()
+            elif result.success:
+                goal_handle.succeed()
+            else:
+                goal_handle.abort()
+            return result
+        finally:
+            self._free_slot()
+
+    # -- the service -----------------------------------------------------------------------
+    def _optimise_service(self, request, response):
+        if not self._take_slot('an optimise service call'):
+            response.success, response.message = False, f'request refused: {self._busy_reason()}'
+            return response
+        try:
+            self._search(request, response)
+        finally:
+            self._free_slot()
+        return response
+
+    # -- the search both serve -------------------------------------------------------------
+    def _search(self, request, answer, feedback=None, cancelled=None):
+        """Run the search `request` asks for; fill `answer` (service response or result)."""
+        settings = values(self, ('episode_timeout', 'output_dir'))
         try:
             target, budget, backend, period = _check(request)
-            bag = self._bag_request(request, backend)
+            bag = self._bag_request(request, backend, settings['output_dir'])
         except ValueError as error:
-            response.success, response.message = False, f'request refused: {error}'
-            return response
-        log_path = default_log_path(target, self.output_dir)
-        progress = _ProgressPublisher(self._progress, budget)
+            answer.success, answer.message = False, f'request refused: {error}'
+            return
+        log_path = default_log_path(target, settings['output_dir'])
+        answer.log_path = str(log_path)
+        progress = _Progress(self._progress, budget, feedback)
         self.get_logger().info(f'optimising target {target} ({backend}, budget {budget}), '
                                f'log {log_path}')
         try:
             if backend == 'inprocess':
                 result = search_in_process(target, budget, log_path, progress,
-                                           control_period=period or None)
+                                           control_period=period or None,
+                                           should_stop=cancelled)
             else:
-                episodes = self._episodes(period)
-                recorder = Recorder(self, bag) if request.record == 'all' else None
-                if recorder:
-                    recorder.wait_for_publishers(PLANT_AND_CONTROLLER_TOPICS)
-                try:
-                    result = run_search(episodes.run, target, budget, log_path, progress)
-                finally:
-                    if recorder:
-                        recorder.stop()
-                if request.record == 'best':
-                    self._record_episode(bag, episodes, result.params, target)
-                response.bag_path = str(bag or '')
-        except EpisodeFailed as error:
-            response.success, response.message = False, f'search stopped: {error}'
-            response.log_path = str(log_path)
-            return response
+                episodes = self._episodes(period, settings['episode_timeout'])
+                episodes.check_active()
+                result = self._search_nodes(episodes, request, bag, target, budget, log_path,
+                                            progress, cancelled)
+                answer.bag_path = str(bag or '')
         except Exception as error:         # answer the caller whatever went wrong
-            self.get_logger().error(f'search failed: {error!r}')
-            response.success, response.message = False, f'search failed: {error!r}'
-            response.log_path = str(log_path)
-            return response
-        response.success = True
-        response.message = (f'{"hit" if result.hit else "miss"} after {result.evaluations} '
-                            'evaluations')
-        response.params, response.l_star, response.hit = result.params, result.l_star, result.hit
-        response.evaluations, response.wall_s = result.evaluations, result.wall_s
-        response.log_path = str(log_path)
-        self.get_logger().info(response.message)
-        return response
+            self.get_logger().error(f'search stopped: {error}')
+            answer.success, answer.message = False, f'search stopped: {error}'
+            return
+        answer.success = not result.stopped
+        outcome = 'hit' if result.hit else 'miss'
+        answer.message = (f'canceled after {result.evaluations} evaluations, best: {outcome}'
+                          if result.stopped else
+                          f'{outcome} after {result.evaluations} evaluations')
+        answer.params, answer.l_star, answer.hit = result.params, result.l_star, result.hit
+        answer.evaluations, answer.wall_s = result.evaluations, result.wall_s
+        self.get_logger().info(answer.message)
 
+    def _search_nodes(self, episodes, request, bag, target, budget, log_path, progress,
+                      cancelled):
+        recorder = Recorder(self, bag) if request.record == 'all' else None
+        if recorder:
+            recorder.wait_for_publishers(PLANT_AND_CONTROLLER_TOPICS)
+        try:
+            result = run_search(episodes.run, target, budget, log_path, progress, cancelled)
+        finally:
+            if recorder:
+                recorder.stop()
+        if request.record == 'best' and result.evaluations:
+            self._record_episode(bag, episodes, result.params, target)
+        return result
 
-    def _bag_request(self, request, backend):
+    def _episodes(self, control_period: float, timeout_s: float) -> NodeEpisodes:
+        key = (control_period, timeout_s)
+        if key not in self._episode_clients:
+            self._episode_clients[key] = NodeEpisodes(self, control_period=control_period,
+                                                      timeout_s=timeout_s)
+        return self._episode_clients[key]
+
+    def _bag_request(self, request, backend, output_dir):
         """The bag to record into, or None; ValueError for a bad request."""
         if not request.record:
             return None
@@ -106,7 +184,7 @@ class OptimiserNode(Node):
             raise ValueError(f'record must be one of {", ".join(RECORD_MODES)} or empty')
         if backend != 'nodes':
             raise ValueError('recording needs the nodes backend (it records their topics)')
-        return bag_path(self.output_dir, request.bag_name or None)
+        return bag_path(output_dir, request.bag_name or None)
 
     def _record_episode(self, bag, episodes, params, target):
         """Run the best movement once more with the recorder on.
@@ -138,9 +216,11 @@ def _check(request):
     return target, budget, backend, period
 
 
-class _ProgressPublisher:
-    def __init__(self, publisher, budget):
-        self._publisher, self._budget = publisher, budget
+class _Progress:
+    """After each evaluation: the progress topic, and the action's feedback if any."""
+
+    def __init__(self, publisher, budget, feedback=None):
+        self._publisher, self._budget, self._feedback = publisher, budget, feedback
         self._best = None
 
     def __call__(self, evaluation):
@@ -151,12 +231,15 @@ class _ProgressPublisher:
             params=evaluation.params, l_star=evaluation.l_star, hit=evaluation.hit,
             wall_s=evaluation.wall_s,
             best_l_star=self._best.l_star, best_params=self._best.params))
+        if self._feedback is not None:
+            self._feedback(evaluation, self._best, self._budget)
 
 
 def main(args=None):
+    """Run the optimiser node until Ctrl-C or shutdown."""
     rclpy.init(args=args)
     node = OptimiserNode()
-    executor = MultiThreadedExecutor(num_threads=2)
+    executor = MultiThreadedExecutor(num_threads=4)
     executor.add_node(node)
     try:
         executor.spin()

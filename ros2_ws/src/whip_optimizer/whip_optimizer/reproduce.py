@@ -18,7 +18,7 @@ def default_log_path(target, directory=None) -> Path:
 
 
 def run_search(run_episode, target, max_evaluations: int = MAX_EVALUATIONS, log_path=None,
-               on_evaluation=None) -> SearchResult:
+               on_evaluation=None, should_stop=None) -> SearchResult:
     """Search movements for `target` (1-6 or xyz).
 
     `run_episode(movement, xyz)` returns an EpisodeResult. Every evaluation is appended to
@@ -41,14 +41,17 @@ def run_search(run_episode, target, max_evaluations: int = MAX_EVALUATIONS, log_
             on_evaluation(evaluation)
 
     try:
-        return direct_l(evaluate, max_evaluations=max_evaluations, on_evaluation=record)
+        return direct_l(evaluate, max_evaluations=max_evaluations, on_evaluation=record,
+                        should_stop=should_stop)
     finally:
         log.close()
 
 
 def search_in_process(target, max_evaluations: int = MAX_EVALUATIONS, log_path=None,
-                      on_evaluation=None, control_period: float = None) -> SearchResult:
+                      on_evaluation=None, control_period: float = None,
+                      should_stop=None) -> SearchResult:
     """run_search over an in-process EpisodeRunner."""
     from .episode import EpisodeRunner
     runner = EpisodeRunner(control_period=control_period)
-    return run_search(runner.run, target, max_evaluations, log_path, on_evaluation)
+    return run_search(runner.run, target, max_evaluations, log_path, on_evaluation,
+                      should_stop)

@@ -28,11 +28,18 @@ class Evaluation:
 
 @dataclass(frozen=True)
 class SearchResult:
+    """The best evaluation of a search, how many there were, and whether it was stopped."""
+
     evaluations: int
     params: list
     l_star: float
     hit: bool
     wall_s: float
+    stopped: bool = False      # ended by `should_stop` before the budget or a hit
+
+
+class SearchStopped(Exception):
+    """Raised by `should_stop` users: the search was asked to stop (a cancelled goal)."""
 
 
 class EvaluationLog:
@@ -50,25 +57,35 @@ class EvaluationLog:
 
 
 def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float = STOP_VALUE,
-             on_evaluation=None) -> SearchResult:
+             on_evaluation=None, should_stop=None) -> SearchResult:
     """Minimise `evaluate(params) -> (l_star, hit)` by DIRECT-L from the bounds' midpoint.
 
-    `on_evaluation(Evaluation)` is called after each evaluation (progress, logging).
+    `on_evaluation(Evaluation)` is called after each evaluation (progress, logging);
+    `should_stop()`, checked before each evaluation, ends the search early with the best
+    so far. An exception raised by `evaluate` or `on_evaluation` ends the search and is
+    raised again as it was (NLopt's callback would otherwise replace it by a SystemError).
     """
     if max_evaluations < 1:
         raise ValueError('the evaluation budget must be at least 1')
     start = time.perf_counter()
     history = []
+    failure = []
 
     def objective(x, grad):
+        if should_stop is not None and should_stop():
+            raise nlopt.ForcedStop('stop requested')
         t0 = time.perf_counter()
         params = [float(v) for v in x]
-        value, hit = evaluate(params)
-        record = Evaluation(len(history) + 1, params, float(value), bool(hit),
-                            time.perf_counter() - t0)
-        history.append(record)
-        if on_evaluation:
-            on_evaluation(record)
+        try:
+            value, hit = evaluate(params)
+            record = Evaluation(len(history) + 1, params, float(value), bool(hit),
+                                time.perf_counter() - t0)
+            history.append(record)
+            if on_evaluation:
+                on_evaluation(record)
+        except Exception as error:       # noqa: BLE001 - raised again after optimize()
+            failure.append(error)
+            raise nlopt.ForcedStop(str(error)) from None
         return record.l_star
 
     opt = nlopt.opt(nlopt.GN_DIRECT_L, len(LOWER_BOUNDS))
@@ -77,10 +94,22 @@ def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float
     opt.set_maxeval(max_evaluations)
     opt.set_stopval(stop_value)
     opt.set_min_objective(objective)
+    stopped = False
     try:
         opt.optimize(start_point())
     except nlopt.RoundoffLimited:
         pass   # DIRECT-L may end this way; the best point so far stands
+    except nlopt.ForcedStop:
+        if failure:
+            raise failure[0]
+        stopped = True
+    return best_of(history, time.perf_counter() - start, stopped)
+
+
+def best_of(history, wall_s: float, stopped: bool = False) -> SearchResult:
+    """The SearchResult of a list of Evaluations (no evaluation: L* infinite, no params)."""
+    if not history:
+        return SearchResult(0, [], math.inf, False, wall_s, stopped)
     best = min(history, key=lambda e: e.l_star)
     return SearchResult(evaluations=len(history), params=best.params, l_star=best.l_star,
-                        hit=best.hit, wall_s=time.perf_counter() - start)
+                        hit=best.hit, wall_s=wall_s, stopped=stopped)

@@ -1,13 +1,17 @@
 """whip_plant: the MuJoCo arm and whip as a ROS 2 node, run in lockstep with a controller.
 
 Per control period it publishes the arm's sensor_msgs/JointState on `joint_states`
-(stamped with simulation time; `clock` follows, i.e. /clock in the root namespace), waits
+(stamped with simulation time; /clock, always absolute, follows), waits
 for the whip_msgs/TorqueCommand on `torque_command` that carries the same stamp, and
 applies that torque for the period (the tick loop of whip_common, as in-process). It
 never runs ahead of the controller and never waits on the wall clock, so a run is
 deterministic and as fast as the machine allows. Episodes are run by the `~/run_episode`
 service; the whip's node positions go out on `whip_state`, and arm, whip and target as a
 visualization_msgs/MarkerArray on `whip_markers`, at a viewing rate.
+
+A managed (lifecycle) node: it serves episodes once configured and activated. Parameters
+are checked when set (ranges, and the control period against the physics step) and apply
+from the next episode; scored_nodes applies at the next configure.
 """
 import math
 import time
@@ -15,71 +19,136 @@ import time
 import rclpy
 from geometry_msgs.msg import Point
 from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 from whip_common import study
 from whip_common.lockstep import LOCKSTEP_QOS, DirectSubscription, set_stamp, to_stamp
 from whip_common.movement import Movement
-from whip_common.parameters import declare
+from whip_common.parameters import accept, declare, refuse, values
 from whip_common.tick_loop import run_ticks
-from whip_common.timing import TickSchedule, to_nanoseconds
+from whip_common.timing import TickSchedule, period_steps, to_nanoseconds
 from whip_msgs.msg import TorqueCommand, WhipState
 from whip_msgs.srv import RunEpisode
 
 from .plant import WhipPlant
 
 RESEND_AFTER = 0.1   # s of wall time
+MAX_EPISODE_DURATION = 10.0   # s of simulation: ~80 MB of sensor samples at 0.1 ms
+# Read at the start of every episode: a change applies from the next one.
+LIVE_PARAMETERS = ('control_period', 'episode_duration', 'command_timeout', 'start_timeout',
+                   'viewing_rate', 'clock_rate', 'frame_id', 'poll_window')
+# Build the plant: a change is refused while active and applies at the next configure.
+STRUCTURAL_PARAMETERS = ('scored_nodes',)
 
 
 class EpisodeFailed(Exception):
     """An episode could not be run to its end (no controller, a malformed command)."""
 
 
-class PlantNode(Node):
-    """The plant as a node: lockstep episodes served by `~/run_episode`."""
+class PlantNode(LifecycleNode):
+    """The plant as a managed node: lockstep episodes served by `~/run_episode`.
+
+    configure builds the plant from the parameters and creates its topics and service;
+    activate starts serving episodes; deactivate stops (after the running episode);
+    cleanup releases the plant.
+    """
 
     def __init__(self, **node_options):
-        """Declare the parameters (config/whip_plant.yaml in whip_bringup), build the plant."""
+        """Declare the parameters (config/whip_plant.yaml in whip_bringup)."""
         super().__init__('whip_plant', **node_options)
-        p = self._parameter
-        self.control_period = p('control_period', study.CONTROL_PERIOD, 'controller period '
-                                '(s), a multiple of the 0.1 ms physics step; torque is held '
-                                'between commands')
-        self.duration = p('episode_duration', study.EPISODE_DURATION, 'default episode '
-                          'length (s)')
-        self.command_timeout = p('command_timeout', 1.0, 'wall time (s) to wait for the '
-                                 'torque answering a joint state before the episode fails')
-        self.start_timeout = p('start_timeout', 10.0, 'wall time (s) to wait for the first '
-                               'command of an episode, which may include discovery')
-        self.viewing_rate = p('viewing_rate', 60.0, 'whip_state rate in simulation time (Hz)')
-        self.clock_rate = p('clock_rate', 1000.0, '/clock rate in simulation time (Hz)')
-        self.frame_id = p('frame_id', 'world', 'frame of the shoulder (origin)')
-        self.poll_window = p('poll_window', 0.0, 'wall time (s) to poll for a torque command '
-                             'before sleeping on it: trades CPU for lockstep latency')
-        self.plant = WhipPlant(scored_nodes=p('scored_nodes', study.SCORED_NODES, 'whip nodes '
-                                              '(from the tip) that count for hitting the '
-                                              'target'))
+        declare(self, 'control_period', study.CONTROL_PERIOD, 'controller period (s), a '
+                'multiple of the 0.1 ms physics step; torque is held between commands',
+                value_range=(study.TIMESTEP, 0.1))
+        declare(self, 'episode_duration', study.EPISODE_DURATION, 'default episode length (s)',
+                value_range=(study.TIMESTEP, MAX_EPISODE_DURATION))
+        declare(self, 'command_timeout', 1.0, 'wall time (s) to wait for the torque '
+                'answering a joint state before the episode fails', value_range=(0.01, 60.0))
+        declare(self, 'start_timeout', 10.0, 'wall time (s) to wait for the first command '
+                'of an episode', value_range=(0.1, 600.0))
+        declare(self, 'viewing_rate', 60.0, 'whip_state and whip_markers rate in simulation '
+                'time (Hz); 0: off', value_range=(0.0, 10000.0))
+        declare(self, 'clock_rate', 1000.0, '/clock rate in simulation time (Hz); 0: off',
+                value_range=(0.0, 10000.0))
+        declare(self, 'frame_id', 'world', 'frame of the shoulder (origin)')
+        declare(self, 'poll_window', 0.0, 'wall time (s) to poll for a torque command before '
+                'sleeping on it: trades CPU for lockstep latency', value_range=(0.0, 0.01))
+        declare(self, 'scored_nodes', study.SCORED_NODES, 'whip nodes (from the tip) that '
+                'count for hitting the target; applies at configure',
+                value_range=(1, study.WHIP_NODES))
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.plant = None
+        self._active = False
+
+    # -- lifecycle ------------------------------------------------------------------------
+    def on_configure(self, state) -> TransitionCallbackReturn:
+        """Build the plant and create the topics and the episode service."""
+        self.plant = WhipPlant(scored_nodes=self.get_parameter('scored_nodes').value)
         self.timestep_ns = round(self.plant.timestep * 1e9)
         self._state = JointState(name=list(study.JOINT_NAMES))
-        self._state.header.frame_id = self.frame_id
         self._state_pub = self.create_publisher(JointState, 'joint_states', LOCKSTEP_QOS)
-        self._clock_pub = self.create_publisher(Clock, 'clock', 10)   # /clock, or per namespace
+        self._clock_pub = self.create_publisher(Clock, '/clock', 10)
         self._whip_pub = self.create_publisher(WhipState, 'whip_state', 10)
         self._marker_pub = self.create_publisher(MarkerArray, 'whip_markers', 10)
         self._commands = DirectSubscription(self, TorqueCommand, 'torque_command')
-        self.create_service(RunEpisode, '~/run_episode', self._run_episode)
+        self._service = self.create_service(RunEpisode, '~/run_episode', self._run_episode)
+        return TransitionCallbackReturn.SUCCESS
 
-    def _parameter(self, name, default, description):
-        return declare(self, name, default, description)
+    def on_activate(self, state) -> TransitionCallbackReturn:
+        """Serve episodes."""
+        self._active = True
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state) -> TransitionCallbackReturn:
+        """Refuse episodes (the running one has ended: transitions wait for it)."""
+        self._active = False
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state) -> TransitionCallbackReturn:
+        """Release the plant, its topics and its service."""
+        self._release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state) -> TransitionCallbackReturn:
+        """Release everything, from whatever state."""
+        self._active = False
+        self._release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def _release(self):
+        if self.plant is None:
+            return
+        for publisher in (self._state_pub, self._clock_pub, self._whip_pub, self._marker_pub):
+            self.destroy_publisher(publisher)
+        self._commands.destroy()
+        self.destroy_service(self._service)
+        self.plant = None
+
+    def _check_parameters(self, parameters):
+        for parameter in parameters:
+            if parameter.name in STRUCTURAL_PARAMETERS and self._active:
+                return refuse(f'{parameter.name} shapes the plant: deactivate and clean up '
+                              'the node, set it, then configure and activate again')
+            if parameter.name == 'control_period':
+                try:
+                    period_steps(parameter.value, study.TIMESTEP)
+                except ValueError as error:
+                    return refuse(str(error))
+        return accept()
 
     # -- the episode service -------------------------------------------------------------
     def _run_episode(self, request, response):
         start = time.perf_counter()
+        if not self._active:
+            response.success = False
+            response.message = ('whip_plant is inactive: activate it (ros2 lifecycle set '
+                                f'{self.get_fully_qualified_name()} activate)')
+            return response
+        settings = values(self, LIVE_PARAMETERS)
         try:
-            movement, target, schedule = self._episode_request(request)
-            approach = self._run(movement, target, schedule)
+            movement, target, schedule = self._episode_request(request, settings)
+            approach = self._run(movement, target, schedule, settings)
         except (ValueError, EpisodeFailed) as error:
             response.success, response.message = False, str(error)
             self.get_logger().error(f'episode failed: {error}')
@@ -96,45 +165,50 @@ class PlantNode(Node):
         response.success, response.message = True, 'hit' if approach.hit else 'miss'
         return response
 
-    def _episode_request(self, request):
+    def _episode_request(self, request, settings):
         m = request.movement
         movement = Movement.from_parts(m.initial, m.final, m.duration)
         target = [float(v) for v in request.target]
         if len(target) != 3 or not all(math.isfinite(v) for v in target):
             raise ValueError('target must be three finite coordinates x, y, z (m)')
-        duration = request.duration or self.duration
-        period = request.control_period or self.control_period
-        if not (math.isfinite(duration) and duration > 0):
-            raise ValueError(f'duration must be positive, got {duration}')
+        duration = request.duration or settings['episode_duration']
+        period = request.control_period or settings['control_period']
+        if not (math.isfinite(duration) and 0 < duration <= MAX_EPISODE_DURATION):
+            raise ValueError(f'duration must be in (0, {MAX_EPISODE_DURATION}] s, '
+                             f'got {duration}')
         schedule = TickSchedule.for_episode(duration, period, self.plant.timestep)
         return movement, target, schedule
 
-    def _run(self, movement, target, schedule):
+    def _run(self, movement, target, schedule, settings):
         """One lockstep episode: the shared tick loop, its torques from the controller."""
         plant = self.plant
         plant.reset(movement.initial, target)
         self._commands.drain()
-        view_every = _ticks_per(1.0 / self.viewing_rate, schedule, plant.timestep)
-        clock_every = _ticks_per(1.0 / self.clock_rate, schedule, plant.timestep)
+        self._state.header.frame_id = settings['frame_id']
+        poll = settings['poll_window']
+        view_every = _ticks_per(settings['viewing_rate'], schedule, plant.timestep)
+        clock_every = _ticks_per(settings['clock_rate'], schedule, plant.timestep)
         effort = [0.0] * study.N_JOINTS
 
         def command(tick, q, dq):
             nonlocal effort
             stamp_ns = schedule.stamp_ns(tick)
             self._publish_state(stamp_ns, q, dq, effort)
-            if tick % clock_every == 0:
+            if clock_every and tick % clock_every == 0:
                 self._clock_pub.publish(Clock(clock=to_stamp(stamp_ns)))
-            timeout = self.start_timeout if tick == 0 else self.command_timeout
-            effort = self._await_command(stamp_ns, q, dq, effort, timeout)
+            timeout = settings['start_timeout'] if tick == 0 else settings['command_timeout']
+            effort = self._await_command(stamp_ns, q, dq, effort, timeout, poll)
             return effort
 
         def view(tick):
             if tick % view_every == 0:
                 self._publish_whip(schedule.stamp_ns(tick))
 
-        approach, ticks = run_ticks(plant, schedule, command, view)
-        last = ticks - 1
-        self._publish_whip(schedule.stamp_ns(last) + schedule.hold_steps(last) * self.timestep_ns)
+        approach, ticks = run_ticks(plant, schedule, command, view if view_every else None)
+        if view_every:
+            last = ticks - 1
+            self._publish_whip(schedule.stamp_ns(last)
+                               + schedule.hold_steps(last) * self.timestep_ns)
         return approach
 
     def _publish_state(self, stamp_ns, q, dq, effort):
@@ -143,7 +217,7 @@ class PlantNode(Node):
         state.position, state.velocity, state.effort = q, dq, effort
         self._state_pub.publish(state)
 
-    def _await_command(self, stamp_ns, q, dq, effort, timeout_s):
+    def _await_command(self, stamp_ns, q, dq, effort, timeout_s, poll_s):
         """The effort of the command answering the state stamped `stamp_ns`.
 
         If no answer comes within RESEND_AFTER the state is published again (a state sent
@@ -153,7 +227,7 @@ class PlantNode(Node):
         deadline = time.monotonic() + timeout_s
         while True:
             remaining = deadline - time.monotonic()
-            command = self._commands.take(min(remaining, RESEND_AFTER), self.poll_window) \
+            command = self._commands.take(min(remaining, RESEND_AFTER), poll_s) \
                 if remaining > 0 else None
             if command is None:
                 if time.monotonic() < deadline:
@@ -174,7 +248,7 @@ class PlantNode(Node):
     def _publish_whip(self, stamp_ns):
         message = WhipState()
         message.header.stamp = to_stamp(stamp_ns)
-        message.header.frame_id = self.frame_id
+        message.header.frame_id = self._state.header.frame_id
         message.nodes = [Point(x=x, y=y, z=z) for x, y, z in self.plant.node_positions().tolist()]
         self._whip_pub.publish(message)
         self._marker_pub.publish(scene_markers(self.plant, message.header, message.nodes))
@@ -206,12 +280,15 @@ def scene_markers(plant, header, nodes) -> MarkerArray:
     ])
 
 
-def _ticks_per(interval: float, schedule: TickSchedule, timestep: float) -> int:
-    return max(1, round(interval / (schedule.hold * timestep)))
+def _ticks_per(rate_hz: float, schedule: TickSchedule, timestep: float) -> int:
+    """Ticks between messages at `rate_hz` of simulation time; 0 for a rate of 0 (off)."""
+    if rate_hz <= 0:
+        return 0
+    return max(1, round(1.0 / (rate_hz * schedule.hold * timestep)))
 
 
 def main(args=None):
-    """Run the plant node until Ctrl-C or shutdown."""
+    """Run the plant node (unconfigured until a lifecycle manager configures it)."""
     rclpy.init(args=args)
     node = PlantNode()
     try:

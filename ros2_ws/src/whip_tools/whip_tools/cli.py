@@ -45,8 +45,9 @@ def cmd_episode(args) -> int:
         from .ros_client import ros_node
         with ros_node() as node:
             try:
-                result = NodeEpisodes(node, control_period=args.control_period or 0.0).run(
-                    movement, target_position(args.target))
+                episodes = NodeEpisodes(node, control_period=args.control_period or 0.0)
+                episodes.check_active()
+                result = episodes.run(movement, target_position(args.target))
             except EpisodeFailed as error:
                 print(f'whip episode: {error}', file=sys.stderr)
                 return 1
@@ -89,36 +90,54 @@ def _report_search(args, result) -> None:
         print('  ' + ' '.join(f'{v:.3f}' for v in result.params))
 
 
-def _optimise_request(args):
-    from whip_msgs.srv import Optimise
+def _optimise_goal(args):
+    """The action goal (the service request's fields) that `args` ask for."""
+    from whip_msgs.action import Optimise
     target = args.target
-    request = Optimise.Request(max_evaluations=args.max_evaluations, backend=args.backend,
-                               control_period=args.control_period or 0.0,
-                               record='' if args.record == 'none' else args.record,
-                               bag_name=args.bag_name or '')
+    goal = Optimise.Goal(max_evaluations=args.max_evaluations, backend=args.backend,
+                         control_period=args.control_period or 0.0,
+                         record='' if args.record == 'none' else args.record,
+                         bag_name=args.bag_name or '')
     if isinstance(target, int):
-        request.target = target
+        goal.target = target
     else:
-        request.target, request.target_xyz = 0, list(target)
-    return request
+        goal.target, goal.target_xyz = 0, list(target)
+    return goal
 
 
 def cmd_optimise(args) -> int:
-    from whip_optimizer.node_episodes import EpisodeFailed
-    from .ros_client import optimise, ros_node
+    """Send an optimise goal; feedback as a progress bar; Ctrl-C cancels it on the server."""
+    from whip_common.services import ServiceFailed
+    from .ros_client import OptimiseGoal, ros_node
     progress = SearchProgress(args.max_evaluations)
+    interrupted = False
     try:
         with ros_node() as node:
-            answer = optimise(node, _optimise_request(args), on_progress=progress)
-    except EpisodeFailed as error:
+            goal = OptimiseGoal(node, _optimise_goal(args), on_feedback=progress)
+            try:
+                answer = goal.run()
+            except KeyboardInterrupt:
+                interrupted = True
+                progress.close()
+                print('whip optimise: cancelling the search on the server ...', file=sys.stderr)
+                answer = goal.cancel()
+            finally:
+                goal.destroy()
+    except ServiceFailed as error:
         print(f'whip optimise: {error}', file=sys.stderr)
         return 1
     finally:
         progress.close()
+    if answer.log_path:
+        print(f'evaluation log: {answer.log_path}', file=sys.stderr)
+    if interrupted:
+        print(f'whip optimise: {answer.message or "canceled"}', file=sys.stderr)
+        if answer.evaluations:
+            _report_search(args, answer)
+        return 130
     if not answer.success:
         print(f'whip optimise: {answer.message}', file=sys.stderr)
         return 1
-    print(f'evaluation log: {answer.log_path}', file=sys.stderr)
     if answer.bag_path:
         print(f'bag of the {"best episode" if args.record == "best" else "search"}: '
               f'{answer.bag_path}', file=sys.stderr)

@@ -24,6 +24,7 @@ class SystemNode:
     executable: str
     parameters: str          # file name in whip_bringup/config
     lockstep: bool           # the plant/controller pair that alternates tick by tick
+    managed: bool            # a lifecycle node: configured and activated after its start
 
 
 def bringup_config() -> Path:
@@ -76,10 +77,26 @@ class NodeProcesses:
         self.processes = {}
 
     def start(self) -> 'NodeProcesses':
-        """Start every node; returns self."""
+        """Start every node and bring the managed ones to active; returns self."""
         for node in self.nodes:
             self.start_node(node.name)
+        try:
+            self.activate()
+        except Exception:
+            self.stop()
+            raise
         return self
+
+    def activate(self, names=None, timeout_s: float = 30.0) -> None:
+        """Configure and activate the managed nodes (of `names`), as a lifecycle manager."""
+        from whip_common.services import bring_to_active, resolve
+        from .ros_client import ros_node
+        managed = [n.name for n in self.nodes if n.managed and (names is None or n.name in names)]
+        if not managed:
+            return
+        with ros_node('whip_lifecycle_manager') as client:
+            for name in managed:
+                bring_to_active(client, resolve(name, self.namespace), timeout_s)
 
     def start_node(self, name: str) -> subprocess.Popen:
         """Start (or restart) one node's process."""

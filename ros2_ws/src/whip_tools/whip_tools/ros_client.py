@@ -4,19 +4,28 @@ import threading
 from contextlib import contextmanager
 
 import rclpy
+from action_msgs.msg import GoalStatus
+from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
-from whip_msgs.msg import OptimiseProgress
+from rclpy.signals import SignalHandlerOptions
 from whip_common.lockstep import wait_until
+from whip_common.services import ServiceFailed, call
+from whip_msgs.action import Optimise as OptimiseAction
+from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
-from whip_optimizer.node_episodes import call
 from whip_optimizer.search import Evaluation
+
+GOAL_STATUS = {GoalStatus.STATUS_SUCCEEDED: 'succeeded', GoalStatus.STATUS_CANCELED: 'canceled',
+               GoalStatus.STATUS_ABORTED: 'aborted'}
 
 
 @contextmanager
 def ros_node(name: str = 'whip_cli'):
-    """A node whose callbacks (service answers, progress) run in a background thread."""
+    """Give a node whose callbacks (answers, feedback) run in a background thread."""
     context = rclpy.Context()
-    rclpy.init(context=context)
+    # No rclpy signal handler: Ctrl-C stays a KeyboardInterrupt and the node stays up, so a
+    # command can still cancel its goal on the server.
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = rclpy.create_node(f'{name}_{os.getpid()}', context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
@@ -47,3 +56,64 @@ def optimise(node, request: Optimise.Request, on_progress=None, timeout_s: float
         node.destroy_client(client)
         if progress is not None:
             node.destroy_subscription(progress)
+
+
+class OptimiseGoal:
+    """One goal of the `optimise` action: feedback as it runs, cancel, the result.
+
+    `run()` sends the goal and waits for the result; `cancel()` (from another thread, or
+    after a KeyboardInterrupt in `run`) asks the server to stop and waits for its answer.
+    """
+
+    def __init__(self, node, goal: OptimiseAction.Goal, on_feedback=None,
+                 server_timeout_s: float = 10.0):
+        """A goal for the action server `optimise` of `node`'s namespace."""
+        self._client = ActionClient(node, OptimiseAction, 'optimise')
+        self._goal, self._on_feedback = goal, on_feedback
+        self._server_timeout_s = server_timeout_s
+        self._handle = None
+        self.status = None
+
+    def run(self, timeout_s: float = 24 * 3600.0) -> OptimiseAction.Result:
+        """Send the goal, wait for the result; ServiceFailed if refused or unreachable."""
+        if not self._client.wait_for_server(timeout_sec=self._server_timeout_s):
+            raise ServiceFailed('action optimise is not available: is whip_optimizer running?')
+        accepted = threading.Event()
+        sent = self._client.send_goal_async(self._goal, feedback_callback=self._feedback)
+        sent.add_done_callback(lambda _: accepted.set())
+        if not accepted.wait(self._server_timeout_s):
+            raise ServiceFailed('the optimiser did not answer the goal')
+        self._handle = sent.result()
+        if not self._handle.accepted:
+            raise ServiceFailed('the optimiser refused the goal: a search is already running '
+                                '(one search at a time; see its log)')
+        return self._wait_for_result(timeout_s)
+
+    def cancel(self, timeout_s: float = 60.0) -> OptimiseAction.Result:
+        """Cancel the goal on the server and return its result (the best so far)."""
+        if self._handle is None:
+            raise ServiceFailed('no goal to cancel')
+        done = threading.Event()
+        self._handle.cancel_goal_async().add_done_callback(lambda _: done.set())
+        done.wait(self._server_timeout_s)
+        return self._wait_for_result(timeout_s)
+
+    def _wait_for_result(self, timeout_s):
+        done = threading.Event()
+        future = self._handle.get_result_async()
+        future.add_done_callback(lambda _: done.set())
+        if not done.wait(timeout_s):
+            raise ServiceFailed(f'no result within {timeout_s} s')
+        answer = future.result()
+        self.status = GOAL_STATUS.get(answer.status, str(answer.status))
+        return answer.result
+
+    def _feedback(self, message):
+        if self._on_feedback is not None:
+            f = message.feedback
+            self._on_feedback(Evaluation(f.evaluation, list(f.params), f.l_star, f.hit,
+                                         f.elapsed_s))
+
+    def destroy(self) -> None:
+        """Destroy the action client."""
+        self._client.destroy()

@@ -1,0 +1,92 @@
+"""Service calls from a node spun in another thread, and lifecycle states and transitions.
+
+The calling node must be spun by an executor in another thread (the optimiser node's
+multi-threaded executor, or a background thread in the `whip` command): calls wait on an
+event, not by spinning.
+"""
+import threading
+import time
+
+from lifecycle_msgs.msg import State, Transition
+from lifecycle_msgs.srv import ChangeState, GetState
+from rclpy.expand_topic_name import expand_topic_name
+
+
+class ServiceFailed(RuntimeError):
+    """A service was not there, did not answer in time, or went away while answering."""
+
+
+def resolve(name: str, namespace: str = '') -> str:
+    """`name` as ROS resolves it in `namespace` (ROS's own rules, not string joining)."""
+    return expand_topic_name(name, 'client', namespace or '/')
+
+
+def call(client, request, timeout_s: float, resend_every: float = None):
+    """Call a service and wait for the answer, at most `timeout_s` in all.
+
+    An idempotent request may be sent again every `resend_every` s: a server that has just
+    (re)started can lose a request sent before it matched the client, while the graph still
+    shows its dead predecessor as ready.
+    """
+    if not client.wait_for_service(timeout_sec=min(timeout_s, 10.0)):
+        raise ServiceFailed(f'service {client.srv_name} is not available: is its node running?')
+    done = threading.Event()
+    start = time.monotonic()
+    deadline = start + timeout_s
+    while True:
+        done.clear()
+        future = client.call_async(request)
+        future.add_done_callback(lambda _: done.set())
+        resend_at = start + resend_every if resend_every else deadline
+        while not done.wait(min(1.0, max(min(deadline, resend_at) - time.monotonic(), 0.0))):
+            now = time.monotonic()
+            if now >= deadline:
+                problem = f'did not answer within {timeout_s} s'
+            elif not client.service_is_ready():
+                problem = 'went away before answering (its node stopped?)'
+            elif now >= resend_at:
+                break
+            else:
+                continue
+            client.remove_pending_request(future)
+            raise ServiceFailed(f'service {client.srv_name} {problem}')
+        if future.done():
+            return future.result()
+        client.remove_pending_request(future)
+        start = time.monotonic()
+
+
+
+def lifecycle_state(node, managed: str, timeout_s: float = 5.0) -> str:
+    """The lifecycle state label ('active', 'inactive', ...) of the node named `managed`."""
+    client = node.create_client(GetState, f'{managed}/get_state')
+    try:
+        return call(client, GetState.Request(), timeout_s).current_state.label
+    finally:
+        node.destroy_client(client)
+
+
+TRANSITIONS_TO_ACTIVE = {
+    State.PRIMARY_STATE_UNCONFIGURED: (Transition.TRANSITION_CONFIGURE, 'configure'),
+    State.PRIMARY_STATE_INACTIVE: (Transition.TRANSITION_ACTIVATE, 'activate'),
+}
+
+
+def bring_to_active(node, managed: str, timeout_s: float = 20.0) -> None:
+    """Configure and activate the managed node `managed`, as a lifecycle manager does."""
+    get_state = node.create_client(GetState, f'{managed}/get_state')
+    change_state = node.create_client(ChangeState, f'{managed}/change_state')
+    try:
+        while True:
+            state = call(get_state, GetState.Request(), timeout_s).current_state
+            if state.id == State.PRIMARY_STATE_ACTIVE:
+                return
+            if state.id not in TRANSITIONS_TO_ACTIVE:
+                raise ServiceFailed(f'{managed} is {state.label}: it cannot be activated')
+            transition, label = TRANSITIONS_TO_ACTIVE[state.id]
+            request = ChangeState.Request(transition=Transition(id=transition))
+            if not call(change_state, request, timeout_s).success:
+                raise ServiceFailed(f'{managed} refused to {label} (see its log)')
+    finally:
+        node.destroy_client(get_state)
+        node.destroy_client(change_state)

@@ -1,0 +1,221 @@
+"""The ROS 2 interfaces on the real nodes: the optimise action, lifecycle, live parameters."""
+import json
+import signal
+import subprocess
+import threading
+import time
+
+import pytest
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState
+from rcl_interfaces.srv import SetParameters
+from rclpy.action import ActionClient
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from whip_analysis.table1 import TABLE1
+from whip_common.lockstep import wait_until
+from whip_common.movement import Movement
+from whip_common.services import ServiceFailed, call, lifecycle_state
+from whip_common.timing import to_nanoseconds
+from whip_msgs.action import Optimise
+from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes
+from whip_optimizer.targets import target_position
+from whip_tools.launcher import NodeProcesses
+from whip_tools.ros_client import OptimiseGoal, ros_node
+
+PERIOD = 1e-3                          # fast episodes (~0.3-1 s each)
+ROW3, ROW6 = Movement.from_params(TABLE1[3]), Movement.from_params(TABLE1[6])
+
+
+@pytest.fixture(scope='module')
+def output_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp('searches')
+
+
+@pytest.fixture(scope='module')
+def nodes(isolated_ros_domain, tmp_path_factory, output_dir):
+    with NodeProcesses({'whip_optimizer': {'output_dir': output_dir}},
+                       log_dir=tmp_path_factory.mktemp('node-logs')) as processes:
+        yield processes
+
+
+@pytest.fixture(scope='module')
+def client(nodes):
+    with ros_node('whip_interfaces_test') as node:
+        yield node
+
+
+def goal(target=6, budget=0, **fields):
+    return Optimise.Goal(target=target, max_evaluations=budget, control_period=PERIOD, **fields)
+
+
+def log_lines(path):
+    return [json.loads(line) for line in open(path).read().splitlines()]
+
+
+def test_action_feedback_per_evaluation_and_result(client):
+    seen = []
+    search = OptimiseGoal(client, goal(target=3, budget=3), on_feedback=seen.append)
+    result = search.run(timeout_s=120.0)
+    search.destroy()
+    assert search.status == 'succeeded' and result.success, result.message
+    assert result.evaluations == 3 and len(result.params) == 9
+    assert wait_until(lambda: len(seen) == 3, 5.0), seen
+    assert [e.number for e in seen] == [1, 2, 3]
+    assert [e['evaluation'] for e in log_lines(result.log_path)] == [1, 2, 3]
+
+
+def test_cancel_stops_within_an_episode_keeps_the_log_and_a_new_goal_runs(client):
+    seen = []
+    search = OptimiseGoal(client, goal(target=6), on_feedback=seen.append)
+    outcome = {}
+    runner = threading.Thread(target=lambda: outcome.update(result=search.run(600.0)))
+    runner.start()
+    assert wait_until(lambda: len(seen) >= 3, 60.0), 'no feedback'
+    # A second goal while this one runs is refused at once.
+    second = OptimiseGoal(client, goal(target=3, budget=1))
+    with pytest.raises(ServiceFailed, match='already running'):
+        second.run()
+    second.destroy()
+    asked = time.monotonic()
+    result = search.cancel(timeout_s=60.0)
+    took = time.monotonic() - asked
+    runner.join(timeout=30.0)
+    search.destroy()
+    assert search.status == 'canceled' and not result.success
+    assert took < 5.0, f'cancel took {took:.1f} s (one episode is < 1 s here)'
+    lines = log_lines(result.log_path)
+    assert [e['evaluation'] for e in lines] == list(range(1, result.evaluations + 1))
+    assert result.evaluations >= 3 and 'canceled' in result.message
+    best = min(lines, key=lambda e: e['l_star'])
+    assert list(result.params) == best['params'] and result.l_star == best['l_star']
+    again = OptimiseGoal(client, goal(target=3, budget=2))
+    assert again.run(120.0).evaluations == 2 and again.status == 'succeeded'
+    again.destroy()
+
+
+def test_ctrl_c_on_whip_optimise_cancels_the_search_on_the_server(nodes, output_dir):
+    before = set(output_dir.glob('*.jsonl'))
+    command = subprocess.Popen(['whip', 'optimise', '--target', '6', '--control-period',
+                                str(PERIOD)], stderr=subprocess.PIPE, text=True)
+    try:
+        assert wait_until(lambda: set(output_dir.glob('*.jsonl')) - before, 30.0)
+        (log,) = set(output_dir.glob('*.jsonl')) - before
+        assert wait_until(lambda: len(log.read_text().splitlines()) >= 3, 60.0)
+        command.send_signal(signal.SIGINT)
+        _, stderr = command.communicate(timeout=30)
+    finally:
+        command.kill()
+    assert command.returncode == 130, stderr
+    assert 'cancelling' in stderr and 'canceled after' in stderr, stderr
+    count = len(log.read_text().splitlines())
+    time.sleep(3.0)                     # the log must have stopped growing
+    assert len(log.read_text().splitlines()) == count
+
+
+def change_state(client, name, transition):
+    service = client.create_client(ChangeState, f'/{name}/change_state')
+    try:
+        return call(service, ChangeState.Request(transition=Transition(id=transition)), 10.0)
+    finally:
+        client.destroy_client(service)
+
+
+def set_parameter(client, node_name, name, value):
+    service = client.create_client(SetParameters, f'/{node_name}/set_parameters')
+    request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+    try:
+        return call(service, request, 10.0).results[0]
+    finally:
+        client.destroy_client(service)
+
+
+def test_lifecycle_transitions_and_the_optimiser_names_an_inactive_node(client):
+    assert lifecycle_state(client, '/whip_plant') == 'active'
+    assert lifecycle_state(client, '/impedance_controller') == 'active'
+    assert change_state(client, 'impedance_controller',
+                        Transition.TRANSITION_DEACTIVATE).success
+    try:
+        assert lifecycle_state(client, '/impedance_controller') == 'inactive'
+        search = OptimiseGoal(client, goal(target=3, budget=1))
+        result = search.run(60.0)
+        search.destroy()
+        assert search.status == 'aborted'
+        assert 'impedance_controller is inactive' in result.message, result.message
+    finally:
+        assert change_state(client, 'impedance_controller',
+                            Transition.TRANSITION_ACTIVATE).success
+    episodes = NodeEpisodes(client, control_period=PERIOD)
+    episodes.check_active()
+    assert episodes.run(ROW3, target_position(3)).hit
+
+
+def test_structural_parameter_applies_at_configure(client):
+    refused = set_parameter(client, 'whip_plant', 'scored_nodes', 1)
+    assert not refused.successful and 'configure' in refused.reason
+    episodes = NodeEpisodes(client, control_period=PERIOD)
+    for transition in (Transition.TRANSITION_DEACTIVATE, Transition.TRANSITION_CLEANUP):
+        assert change_state(client, 'whip_plant', transition).success
+    try:
+        assert set_parameter(client, 'whip_plant', 'scored_nodes', 1).successful
+        for transition in (Transition.TRANSITION_CONFIGURE, Transition.TRANSITION_ACTIVATE):
+            assert change_state(client, 'whip_plant', transition).success
+        # Row 3 is hit by a node near the tip, not by the tip alone (the study's finding).
+        tip_only = episodes.run(ROW3, target_position(3))
+        assert not tip_only.hit and tip_only.closest_node == 25
+    finally:
+        for transition in (Transition.TRANSITION_DEACTIVATE, Transition.TRANSITION_CLEANUP):
+            change_state(client, 'whip_plant', transition)
+        set_parameter(client, 'whip_plant', 'scored_nodes', 15)
+        for transition in (Transition.TRANSITION_CONFIGURE, Transition.TRANSITION_ACTIVATE):
+            change_state(client, 'whip_plant', transition)
+    assert episodes.run(ROW3, target_position(3)).hit
+
+
+@pytest.mark.parametrize('node_name, name, value, reason', [
+    ('whip_plant', 'command_timeout', 0.0, 'range'),
+    ('whip_plant', 'episode_duration', 1e9, 'range'),
+    ('whip_plant', 'control_period', 1.5e-4, 'multiple'),
+    ('whip_plant', 'viewing_rate', -1.0, 'range'),
+    ('whip_plant', 'scored_nodes', 99, 'range'),
+    ('impedance_controller', 'stiffness', [1.0, 2.0], '16 finite'),
+    ('whip_optimizer', 'episode_timeout', 0.0, 'range'),
+])
+def test_bad_parameter_values_are_refused_with_a_reason(client, node_name, name, value, reason):
+    result = set_parameter(client, node_name, name, value)
+    assert not result.successful and reason in result.reason, result.reason
+
+
+def test_read_only_parameters_are_refused(client, tmp_path):
+    from whip_tools.launcher import executable
+    recorder = subprocess.Popen([executable('whip_bag', 'recorder'), '--ros-args', '-p',
+                                 f'output_dir:={tmp_path}', '-p', 'bag_name:=ro'])
+    try:
+        assert wait_until(lambda: ('whip_recorder', '/') in
+                          client.get_node_names_and_namespaces(), 20.0)
+        result = set_parameter(client, 'whip_recorder', 'output_dir', '/elsewhere')
+        assert not result.successful and 'read-only' in result.reason.lower(), result.reason
+    finally:
+        recorder.send_signal(signal.SIGINT)
+        recorder.wait(timeout=15)
+
+
+def test_runtime_parameters_apply_from_the_next_episode(client):
+    stamps = set()
+    qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)
+    subscription = client.create_subscription(
+        JointState, '/joint_states', lambda m: stamps.add(to_nanoseconds(m.header.stamp)), qos)
+    try:
+        assert wait_until(lambda: subscription.get_publisher_count() > 0, 10.0)
+        default_period = NodeEpisodes(client)            # the plant's control_period
+        assert set_parameter(client, 'whip_plant', 'control_period', 2e-3).successful
+        assert set_parameter(client, 'whip_plant', 'episode_duration', 0.5).successful
+        result = default_period.run(ROW6, target_position(6))
+        assert result.steps == 5001                      # 0.5 s at 0.1 ms, a miss
+        assert wait_until(lambda: len(stamps) == 251, 5.0), len(stamps)   # 0.5 s / 2 ms + 1
+        assert max(stamps) == 500_000_000
+    finally:
+        client.destroy_subscription(subscription)
+        set_parameter(client, 'whip_plant', 'control_period', 1e-4)
+        set_parameter(client, 'whip_plant', 'episode_duration', 2.1)

@@ -9,7 +9,6 @@ import pytest
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
 from rcl_interfaces.srv import SetParameters
-from rclpy.action import ActionClient
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -19,7 +18,7 @@ from whip_common.movement import Movement
 from whip_common.services import ServiceFailed, call, lifecycle_state
 from whip_common.timing import to_nanoseconds
 from whip_msgs.action import Optimise
-from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes
+from whip_optimizer.node_episodes import NodeEpisodes
 from whip_optimizer.targets import target_position
 from whip_tools.launcher import NodeProcesses
 from whip_tools.ros_client import OptimiseGoal, ros_node

@@ -14,6 +14,7 @@ from whip_bag.bag import decode_messages
 from whip_optimizer.episode import EpisodeRunner
 from whip_tools.launcher import NodeProcesses
 from whip_common.services import call
+from whip_common.timing import to_nanoseconds
 from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes
 from whip_optimizer.reproduce import search_in_process
 from whip_tools.ros_client import optimise, ros_node
@@ -88,13 +89,24 @@ def test_optimise_records_the_best_episode_as_a_readable_bag(client, bag_dir):
     answer = optimise(client, request, timeout_s=120.0)
     assert answer.success, answer.message
     assert answer.bag_path == str(bag_dir / 'best-of-two')
-    counts = Counter(topic for topic, _, _ in decode_messages(answer.bag_path))  # all decode
-    assert counts['/joint_states'] == counts['/torque_command'] >= 2101 // 2
-    assert counts['/whip_state'] == counts['/whip_markers'] > 0 and counts['/clock'] > 0
+    messages = list(decode_messages(answer.bag_path))                    # all decode
+    counts = Counter(topic for topic, _, _ in messages)
     with open(Path(answer.bag_path) / 'best-of-two.mcap', 'rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         decoded = Counter(c.topic for _, c, _, _ in reader.iter_decoded_messages())
     assert decoded == counts
+    # Exactly the best episode: one joint state and one command per tick, starting at q0i.
+    movement = Movement.from_params(answer.params)
+    episode = EpisodeRunner(control_period=1e-3).run(movement, target_position(3))
+    ticks = -(-episode.steps // 10)
+    assert counts['/joint_states'] == counts['/torque_command'] == ticks
+    states = [m for topic, _, m in messages if topic == '/joint_states']
+    assert list(states[0].position) == list(movement.initial)
+    assert counts['/whip_state'] == counts['/whip_markers'] > 0 and counts['/clock'] > 0
+    # Log time is simulation time: the bag spans the strike, not the lockstep's wall time.
+    log_times = [t for topic, t, _ in messages if topic == '/joint_states']
+    stamps = [to_nanoseconds(m.header.stamp) for m in states]
+    assert abs((log_times[-1] - log_times[0]) - (stamps[-1] - stamps[0])) <= 2_000_000
     again = optimise(client, request, timeout_s=30.0)        # never overwrites a bag
     assert not again.success and 'exists already' in again.message
     escape = Optimise.Request(target=3, max_evaluations=1, record='best', bag_name='../out')

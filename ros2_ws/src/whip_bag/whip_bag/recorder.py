@@ -2,7 +2,10 @@
 
 A thread takes every queued message of its subscriptions through one wait set (outside
 the executor, so a lockstep run at 10 kHz is recorded without loss) and writes it with
-its receive time, as `ros2 bag record` does.
+its receive time, as `ros2 bag record` does: wall time, or with `use_sim_time` (as
+`ros2 bag record --use-sim-time`) the simulation time of the latest /clock message. Each
+episode starts its simulation time at 0 again; so that log time never runs backwards in a
+bag of several episodes, a /clock that jumps back continues from where the last one ended.
 """
 import importlib
 import threading
@@ -10,10 +13,14 @@ import time
 
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
 from whip_common.lockstep import NeverExecuted, wait_until
+from whip_common.timing import to_nanoseconds
 
 from .bag import SYSTEM_TOPICS, BagWriter
 
+CLOCK_TOPIC, CLOCK_TYPE = '/clock', 'rosgraph_msgs/msg/Clock'
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                         reliability=ReliabilityPolicy.RELIABLE)
 
@@ -24,16 +31,46 @@ def message_class(msgtype: str):
     return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
+class SimulationClock:
+    """Log time from /clock messages, continued across the resets between episodes."""
+
+    def __init__(self):
+        """No clock seen yet: time 0."""
+        self._offset = 0          # ns added to the clock since its last jump back
+        self._last = 0            # the latest /clock value (ns)
+        self.now_ns = 0
+
+    def tick(self, data: bytes) -> None:
+        """Advance to the time of a raw /clock message."""
+        stamp_ns = to_nanoseconds(deserialize_message(data, Clock).clock)
+        if stamp_ns < self._last:                 # a new episode: continue, never go back
+            self._offset += self._last
+        self._last = stamp_ns
+        self.now_ns = self._offset + stamp_ns
+
+
 class Recorder:
-    def __init__(self, node, path, topics: dict = None):
+    """Records `topics` ({name: type}) of `node`'s graph into a new bag at `path`."""
+
+    def __init__(self, node, path, topics: dict = None, use_sim_time: bool = None):
+        """Start recording; `use_sim_time` defaults to the node's parameter."""
         self.topics = dict(topics or SYSTEM_TOPICS)
         self.writer = BagWriter(path, self.topics)
         self.path = self.writer.path
+        if use_sim_time is None:
+            use_sim_time = node.get_parameter('use_sim_time').value
+        self._clock = SimulationClock() if use_sim_time else None
         group = NeverExecuted()
+        subscribed = dict(self.topics)
+        if self._clock is not None:
+            subscribed.setdefault(CLOCK_TOPIC, CLOCK_TYPE)    # for the time, recorded or not
+        # /clock first: each batch's messages take the time of the clock before them.
+        order = sorted(subscribed, key=lambda topic: topic != CLOCK_TOPIC)
         self._subscriptions = [
-            (topic, node.create_subscription(message_class(msgtype), topic, lambda _: None,
-                                             RECORD_QOS, callback_group=group, raw=True))
-            for topic, msgtype in self.topics.items()]
+            (topic, node.create_subscription(message_class(subscribed[topic]), topic,
+                                             lambda _: None, RECORD_QOS,
+                                             callback_group=group, raw=True))
+            for topic in order]
         self._node = node
         self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0,
                                         node.context.handle)
@@ -52,12 +89,17 @@ class Recorder:
 
     def _take_all(self) -> int:
         taken = 0
+        clock = self._clock
         for topic, subscription in self._subscriptions:
             while True:
                 message = subscription.handle.take_message(subscription.msg_type, True)
                 if message is None:
                     break
-                self.writer.write(topic, time.time_ns(), message[0])
+                if clock is not None and topic == CLOCK_TOPIC:
+                    clock.tick(message[0])
+                    if topic not in self.topics:
+                        continue
+                self.writer.write(topic, clock.now_ns if clock else time.time_ns(), message[0])
                 taken += 1
         return taken
 

@@ -14,7 +14,10 @@ from whip_common.parameters import declare
 
 
 class RecorderNode(Node):
+    """Records until shut down; log time follows use_sim_time, as ros2 bag record's."""
+
     def __init__(self, **node_options):
+        """Open the bag named by the parameters and start recording."""
         super().__init__('whip_recorder', **node_options)
         topics = declare(self, 'topics', list(SYSTEM_TOPICS), 'topics to record (of the '
                          "system's)", read_only=True)
@@ -27,9 +30,12 @@ class RecorderNode(Node):
                        'not a path; empty: whip-<date>-<time>-<n>)', read_only=True) or None
         path = bag_path(output_dir, name)
         self.recorder = Recorder(self, path, {t: SYSTEM_TOPICS[t] for t in topics})
-        self.get_logger().info(f'recording {", ".join(topics)} into {path}')
+        clock = 'simulation' if self.get_parameter('use_sim_time').value else 'wall'
+        self.get_logger().info(f'recording {", ".join(topics)} into {path} '
+                               f'(log time: {clock} time)')
 
     def stop(self):
+        """Close the bag."""
         count = self.recorder.stop()
         self.get_logger().info(f'wrote {count} messages to {self.recorder.path}')
 

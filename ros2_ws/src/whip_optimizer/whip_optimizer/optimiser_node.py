@@ -157,7 +157,7 @@ class OptimiserNode(Node):
 
     def _search_nodes(self, episodes, request, bag, target, budget, log_path, progress,
                       cancelled):
-        recorder = Recorder(self, bag) if request.record == 'all' else None
+        recorder = Recorder(self, bag, use_sim_time=True) if request.record == 'all' else None
         if recorder:
             recorder.wait_for_publishers(PLANT_AND_CONTROLLER_TOPICS)
         try:
@@ -189,9 +189,10 @@ class OptimiserNode(Node):
     def _record_episode(self, bag, episodes, params, target):
         """Run the best movement once more with the recorder on.
 
-        Episodes are deterministic, so this is the best evaluation's episode again.
+        Episodes are deterministic, so this is the best evaluation's episode again. Log
+        time is simulation time (/clock), so a replay runs at the strike's own pace.
         """
-        recorder = Recorder(self, bag)
+        recorder = Recorder(self, bag, use_sim_time=True)
         try:
             recorder.wait_for_publishers(PLANT_AND_CONTROLLER_TOPICS)
             episodes.run(Movement.from_params(params), target_position(target))

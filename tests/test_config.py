@@ -36,7 +36,8 @@ def yaml_parameters(path: Path) -> dict:
 
 @pytest.mark.parametrize('file_name', sorted(NODES))
 def test_yaml_equals_the_declared_defaults(context, file_name):
-    node = NODES[file_name](context=context)
+    # A namespace of its own: these in-process nodes must never answer for the system's.
+    node = NODES[file_name](context=context, namespace='/yaml_check')
     try:
         declared = {name: node.get_parameter(name).value
                     for name in node.list_parameters([], 0).names if name not in NOT_IN_YAML}

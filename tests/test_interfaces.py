@@ -50,7 +50,10 @@ def goal(target=6, budget=0, **fields):
 
 
 def log_lines(path):
-    return [json.loads(line) for line in open(path).read().splitlines()]
+    """The evaluation records of a log (its first line holds the settings)."""
+    records = [json.loads(line) for line in open(path).read().splitlines()]
+    assert 'settings' in records[0]
+    return records[1:]
 
 
 def test_action_feedback_per_evaluation_and_result(client):

@@ -1,7 +1,9 @@
 """DIRECT-L: the search machinery on a cheap objective, and Table 1 row 3 end to end."""
 import json
 import os
+import signal
 import subprocess
+import time
 
 import pytest
 from whip_optimizer.search import LOWER_BOUNDS, UPPER_BOUNDS, direct_l, start_point
@@ -34,16 +36,74 @@ def test_stops_at_the_first_hit():
     assert result.evaluations == 3 and result.hit and result.params == calls[2]
 
 
-def test_whip_reproduce_target_3_gives_table_1_row_3_in_39_evaluations(tmp_path):
+def reproduce(*arguments, **options):
+    return subprocess.Popen(['whip', 'reproduce', '--target', '3', '--json', *arguments],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=os.environ, **options)
+
+
+def evaluation_lines(log):
+    return [json.loads(line) for line in log.read_text().splitlines()[1:] if line.strip()]
+
+
+def test_a_killed_target_3_search_resumes_to_table_1_row_3_in_39_evaluations(tmp_path):
     log = tmp_path / 'target3.jsonl'
-    run = subprocess.run(['whip', 'reproduce', '--target', '3', '--json', '--log', str(log)],
-                         capture_output=True, text=True, timeout=600, env=os.environ)
-    assert run.returncode == 0, run.stderr
-    summary = json.loads(run.stdout.strip().splitlines()[-1])
+    first = reproduce('--log', str(log))
+    try:
+        deadline = time.monotonic() + 120
+        while not (log.exists() and len(evaluation_lines_safe(log)) >= 10):
+            assert time.monotonic() < deadline and first.poll() is None, first.stderr.read()
+            time.sleep(0.05)
+        first.send_signal(signal.SIGKILL)
+        first.wait(timeout=10)
+    finally:
+        first.kill()
+        first.communicate()
+    logged = len(evaluation_lines_safe(log))
+    assert 10 <= logged < 39
+    rest = reproduce('--log', str(log), '--resume')
+    stdout, stderr = rest.communicate(timeout=600)
+    assert rest.returncode == 0, stderr
+    summary = json.loads(stdout.strip().splitlines()[-1])
     assert summary['target'] == 3 and summary['evaluations'] == 39
+    assert summary['replayed'] == logged                 # only the rest was simulated
     assert summary['params'] == pytest.approx(TABLE1[3], abs=1e-3)
     assert summary['l_star'] == 0.0 and summary['hit'] is True
-    lines = [json.loads(line) for line in log.read_text().splitlines()]
+    lines = evaluation_lines(log)                        # every line parses, 1..39, once
     assert [line['evaluation'] for line in lines] == list(range(1, 40))
     assert lines[-1]['hit'] and lines[-1]['params'] == summary['params']
-    assert 'evaluation' in run.stderr      # progress was shown
+    assert json.loads(log.read_text().splitlines()[0])['settings']['backend'] == 'inprocess'
+    assert 'evaluation' in stderr      # progress was shown
+    again = reproduce('--log', str(log), '--resume')     # a finished search stays finished
+    stdout, stderr = again.communicate(timeout=120)
+    assert again.returncode == 0 and 'finished search' in stderr
+    assert json.loads(stdout.strip().splitlines()[-1])['evaluations'] == 39
+
+
+def evaluation_lines_safe(log):
+    """The complete evaluation lines of a log being written (a torn last line skipped)."""
+    lines = []
+    for line in log.read_text().splitlines()[1:]:
+        try:
+            lines.append(json.loads(line))
+        except json.JSONDecodeError:
+            break
+    return lines
+
+
+def test_resume_refuses_a_log_of_other_settings(tmp_path):
+    from whip_optimizer.evaluation_log import LogError
+    from whip_optimizer.reproduce import search_in_process
+    log = tmp_path / 'short.jsonl'
+    search_in_process(3, 2, log, control_period=1e-3)
+    with pytest.raises(LogError, match='control_period'):
+        search_in_process(3, 2, log, control_period=2e-3, resume=True)
+    with pytest.raises(LogError, match='exists already'):
+        search_in_process(3, 2, log, control_period=1e-3)
+
+
+def test_a_failing_episode_surfaces_its_own_reason():
+    def broken(params):
+        raise RuntimeError('controller down')
+    with pytest.raises(RuntimeError, match='controller down'):
+        direct_l(broken, max_evaluations=5)

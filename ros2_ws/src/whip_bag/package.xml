@@ -22,5 +22,6 @@
     <!-- Python libraries with no rosdep key: pip installs them at the versions pinned
          in the repository's requirements.txt (see README, "Dependencies"). -->
     <pip_requirement>rosbags</pip_requirement>
+    <pip_requirement>mcap</pip_requirement>
   </export>
 </package>

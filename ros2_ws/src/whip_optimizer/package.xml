@@ -21,5 +21,6 @@
     <!-- Python libraries with no rosdep key: pip installs them at the versions pinned
          in the repository's requirements.txt (see README, "Dependencies"). -->
     <pip_requirement>nlopt</pip_requirement>
+    <pip_requirement>mujoco</pip_requirement>
   </export>
 </package>

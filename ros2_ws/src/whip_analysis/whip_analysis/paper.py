@@ -1,7 +1,5 @@
 """The paper's analyses on our own reproduction: Tables 1-2, Figures 2, 7, 8. No ROS."""
-import json
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from whip_controller.arm_model import ArmModel
@@ -12,6 +10,7 @@ from whip_controller.trajectory import minimum_jerk
 
 from .analysis import (contributions, eigenmovement_weights, miss_deviation,
                        sampled_hand_path, task_velocity_weights)
+from whip_optimizer.evaluation_log import read_log
 from whip_optimizer.reproduce import run_search
 from whip_optimizer.search import LOWER_BOUNDS, UPPER_BOUNDS
 from whip_optimizer.targets import target_position
@@ -80,7 +79,7 @@ def search_job(runner, job):
 
 def load_search(log_path):
     """(evaluations, best params, best L*, hit) from an evaluation log."""
-    records = [json.loads(line) for line in Path(log_path).read_text().splitlines() if line]
+    _, records = read_log(log_path)
     best = min(records, key=lambda r: r['l_star'])
     return len(records), best['params'], best['l_star'], best['hit']
 

@@ -1,5 +1,4 @@
 """Pictures of runs: PNG figures (and a GIF) from an evaluation log or a bag. No ROS."""
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,6 +14,7 @@ from whip_controller.arm_model import ArmModel  # noqa: E402
 
 from .analysis import fit_plane, sampled_hand_path  # noqa: E402
 from whip_bag.bag import decode_messages, typestore  # noqa: E402
+from whip_optimizer.evaluation_log import read_log  # noqa: E402
 
 
 
@@ -71,7 +71,7 @@ class RecordedEpisode:
 
 def plot_log(log_path, out_png) -> Path:
     """L* against evaluation, as the paper's Figure 2."""
-    records = [json.loads(line) for line in Path(log_path).read_text().splitlines() if line]
+    _, records = read_log(log_path)
     numbers = [r['evaluation'] for r in records]
     values = [r['l_star'] for r in records]
     fig, ax = plt.subplots(figsize=(7, 3.5))

@@ -5,12 +5,16 @@ whip_msgs definitions are read from the installed package, so the schemas embedd
 bag let any reader (ros2 bag, Foxglove, rosbags, mcap-ros2) decode the custom types.
 """
 import re
+import struct
 import time
 from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
+from mcap.exceptions import EndOfFile, McapError
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
@@ -43,7 +47,7 @@ def typestore():
 def bag_path(directory, name: str = None) -> Path:
     """A new bag's path inside `directory`; a name may not leave it or reuse a bag."""
     name = name or f'whip-{time.strftime("%Y%m%d-%H%M%S")}-{time.time_ns() % 10**6:06d}'
-    if not BAG_NAME.match(name):
+    if not BAG_NAME.fullmatch(name):
         raise ValueError(f'bag name {name!r}: use letters, digits, ".", "_" and "-" only '
                          '(a name, not a path)')
     path = Path(directory) / name
@@ -83,10 +87,81 @@ class BagWriter:
         self._writer.close()
 
 
+class BagError(ValueError):
+    """A path that is not a readable bag, with what to do about it."""
+
+
+def check_bag(path) -> Path:
+    """The path of a complete bag; BagError saying what is wrong (and how to repair it)."""
+    path = Path(path)
+    if not path.exists():
+        raise BagError(f'{path}: no such bag (a bag is a directory with metadata.yaml)')
+    if not path.is_dir():
+        raise BagError(f'{path} is not a bag directory (a bag is a directory with '
+                       'metadata.yaml and an .mcap file)')
+    recordings = sorted(path.glob('*.mcap'))
+    if not (path / 'metadata.yaml').exists():
+        if recordings:
+            raise BagError(f'{path} has no metadata.yaml: its recorder was killed? '
+                           f'`whip bag repair {path}` recovers its messages into a new bag')
+        raise BagError(f'{path} is not a bag: no metadata.yaml and no .mcap file')
+    try:
+        with Reader(path):
+            pass
+    except Exception as error:               # rosbags' own errors say what is broken
+        raise BagError(f'{path} cannot be read ({error}): if it is a killed recording, '
+                       f'`whip bag repair {path}` recovers its messages') from None
+    return path
+
+
+def repair_bag(path, out=None) -> tuple:
+    """Rewrite the readable messages of a damaged bag into a new complete one.
+
+    Reads the MCAP file record by record up to where it is cut off (the chunk a killed
+    recorder was filling), and writes every message read, with its log time and topic,
+    into a new bag at `out` (default: PATH-repaired). Returns (new bag path, messages).
+    """
+    path = Path(path)
+    recordings = sorted(path.glob('*.mcap')) if path.is_dir() else []
+    if not recordings:
+        raise BagError(f'{path}: no .mcap file to repair')
+    out = Path(out) if out else path.with_name(path.name + '-repaired')
+    if out.exists():
+        raise BagError(f'{out} exists already; choose another output (--out)')
+    schemas, channels, messages = {}, {}, []
+    with open(recordings[0], 'rb') as stream:
+        try:
+            for record in StreamReader(stream, skip_magic=False).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record.name
+                elif isinstance(record, Channel):
+                    channels[record.id] = (record.topic, record.schema_id)
+                elif isinstance(record, Message):
+                    messages.append((record.channel_id, record.log_time, bytes(record.data)))
+        except (EndOfFile, McapError, struct.error, ValueError):
+            pass                       # the cut-off end: everything before it is kept
+    topics = {topic: schemas[schema] for topic, schema in channels.values()}
+    writer = BagWriter(out, topics)
+    try:
+        for channel, log_time, data in messages:
+            writer.write(channels[channel][0], log_time, data)
+    finally:
+        writer.close()
+    return out, len(messages)
+
+
+def bag_topics(path) -> list:
+    """(topic, msgtype) of every connection of a bag."""
+    with Reader(check_bag(path)) as reader:
+        return [(c.topic, c.msgtype) for c in reader.connections]
+
+
 def read_messages(path, topics=None):
     """(topic, msgtype, log time ns, CDR bytes) of a bag, in log-time order."""
-    with Reader(Path(path)) as reader:
+    with Reader(check_bag(path)) as reader:
         connections = [c for c in reader.connections if topics is None or c.topic in topics]
+        if not connections:               # rosbags reads every connection for an empty list
+            return
         for connection, timestamp, data in reader.messages(connections=connections):
             yield connection.topic, connection.msgtype, timestamp, bytes(data)
 

@@ -1,5 +1,7 @@
 """The movement primitive's parameters: two postures and a duration (the study's 9 numbers)."""
 import math
+import struct
+import zlib
 from dataclasses import dataclass
 
 from .study import N_JOINTS
@@ -39,6 +41,15 @@ class Movement:
     def params(self) -> list:
         """The 9-vector [q0i(4), q0f(4), D]."""
         return [*self.initial, *self.final, self.duration]
+
+    @property
+    def movement_id(self) -> int:
+        """A 32-bit id of the exact parameters.
+
+        The controller's commands carry it, so the plant can tell that the controller
+        follows the movement of its episode.
+        """
+        return zlib.crc32(struct.pack(f'<{len(self.params)}d', *self.params))
 
     def validate(self) -> None:
         """Raise ValueError unless both postures have 4 finite angles and D is positive."""

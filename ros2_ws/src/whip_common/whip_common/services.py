@@ -61,10 +61,13 @@ def lifecycle_state(node, managed: str, timeout_s: float = 5.0) -> str:
     """The lifecycle state label ('active', 'inactive', ...) of the node named `managed`."""
     client = node.create_client(GetState, f'{managed}/get_state')
     try:
-        return call(client, GetState.Request(), timeout_s).current_state.label
+        return call(client, GetState.Request(), timeout_s, RESEND_EVERY).current_state.label
     finally:
         node.destroy_client(client)
 
+
+RESEND_EVERY = 1.0          # s: idempotent requests are re-sent until answered
+TRANSITION_TIMEOUT = 5.0    # s for one transition's answer (configure builds the model)
 
 TRANSITIONS_TO_ACTIVE = {
     State.PRIMARY_STATE_UNCONFIGURED: (Transition.TRANSITION_CONFIGURE, 'configure'),
@@ -72,20 +75,32 @@ TRANSITIONS_TO_ACTIVE = {
 }
 
 
-def bring_to_active(node, managed: str, timeout_s: float = 20.0) -> None:
-    """Configure and activate the managed node `managed`, as a lifecycle manager does."""
+def bring_to_active(node, managed: str, timeout_s: float = 30.0) -> None:
+    """Configure and activate the managed node `managed`, as a lifecycle manager does.
+
+    A request sent just after the node started can be lost before its service has matched
+    this client; get_state is re-sent, and a transition that got no answer is retried
+    after reading the state again (a transition is only asked from the state it starts at).
+    """
     get_state = node.create_client(GetState, f'{managed}/get_state')
     change_state = node.create_client(ChangeState, f'{managed}/change_state')
+    deadline = time.monotonic() + timeout_s
     try:
         while True:
-            state = call(get_state, GetState.Request(), timeout_s).current_state
+            state = call(get_state, GetState.Request(), timeout_s, RESEND_EVERY).current_state
             if state.id == State.PRIMARY_STATE_ACTIVE:
                 return
             if state.id not in TRANSITIONS_TO_ACTIVE:
                 raise ServiceFailed(f'{managed} is {state.label}: it cannot be activated')
             transition, label = TRANSITIONS_TO_ACTIVE[state.id]
             request = ChangeState.Request(transition=Transition(id=transition))
-            if not call(change_state, request, timeout_s).success:
+            try:
+                answer = call(change_state, request, TRANSITION_TIMEOUT)
+            except ServiceFailed:
+                if time.monotonic() > deadline:
+                    raise
+                continue                          # unanswered: read the state again
+            if not answer.success:
                 raise ServiceFailed(f'{managed} refused to {label} (see its log)')
     finally:
         node.destroy_client(get_state)

@@ -174,6 +174,7 @@ class ImpedanceControllerNode(LifecycleNode):
         stamp = state.header.stamp
         command = self._command
         command.header.stamp = stamp
+        command.movement_id = controller.movement.movement_id
         command.effort = controller.torque(seconds(to_nanoseconds(stamp)), q, dq)
         self._publisher.publish(command)
 

@@ -7,7 +7,9 @@ the caller's namespace or the one given, and can be remapped.
 """
 import threading
 
+from rcl_interfaces.srv import GetParameters
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.parameter import parameter_value_to_python
 from whip_common.movement import Movement
 from whip_common.services import ServiceFailed, call, lifecycle_state, resolve
 from whip_msgs.srv import RunEpisode, SetMovement
@@ -50,6 +52,16 @@ class NodeEpisodes:
             if state != 'active':
                 raise EpisodeFailed(f'{name} is {state}, not active: activate it (`whip up` '
                                     f'does; or ros2 lifecycle set {name} activate)')
+
+    def plant_parameter(self, name: str, timeout_s: float = 10.0):
+        """The current value of one of the plant's parameters."""
+        client = self._node.create_client(GetParameters,
+                                          f'{self._names[PLANT]}/get_parameters')
+        try:
+            answer = _call(client, GetParameters.Request(names=[name]), timeout_s)
+        finally:
+            self._node.destroy_client(client)
+        return parameter_value_to_python(answer.values[0])
 
     def run(self, movement, xyz) -> EpisodeResult:
         set_movement = SetMovement.Request()

@@ -8,8 +8,10 @@ comes while one runs is refused at once (the service answers why). Every evaluat
 into a JSON-lines log. The "inprocess" backend runs the same search without the other nodes.
 """
 import math
+import re
 import threading
 import time
+from pathlib import Path
 
 import rclpy
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -26,14 +28,14 @@ from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
 
 from .node_episodes import NodeEpisodes
-from .reproduce import default_log_path, run_search, search_in_process
-from .search import MAX_EVALUATIONS
+from .reproduce import SearchFinished, default_log_path, run_search, search_in_process
+from .search import MAX_BUDGET, MAX_EVALUATIONS
 from .targets import target_position
 
 BACKENDS = ('nodes', 'inprocess')
 RECORD_MODES = ('best', 'all')
 PLANT_AND_CONTROLLER_TOPICS = ('/joint_states', '/torque_command', '/whip_state', '/whip_markers')
-MAX_BUDGET = 100_000
+LOG_NAME = re.compile(r'[A-Za-z0-9][A-Za-z0-9._-]{0,127}\.jsonl')
 
 
 class OptimiserNode(Node):
@@ -123,10 +125,12 @@ class OptimiserNode(Node):
         try:
             target, budget, backend, period = _check(request)
             bag = self._bag_request(request, backend, settings['output_dir'])
+            _check_log_name(request)
         except ValueError as error:
             answer.success, answer.message = False, f'request refused: {error}'
             return
-        log_path = default_log_path(target, settings['output_dir'])
+        log_path = (Path(settings['output_dir']) / request.log_name if request.log_name
+                    else default_log_path(target, settings['output_dir']))
         answer.log_path = str(log_path)
         progress = _Progress(self._progress, budget, feedback)
         self.get_logger().info(f'optimising target {target} ({backend}, budget {budget}), '
@@ -135,13 +139,22 @@ class OptimiserNode(Node):
             if backend == 'inprocess':
                 result = search_in_process(target, budget, log_path, progress,
                                            control_period=period or None,
-                                           should_stop=cancelled)
+                                           should_stop=cancelled, resume=request.resume)
             else:
                 episodes = self._episodes(period, settings['episode_timeout'])
                 episodes.check_active()
+                if not period:            # the plant's parameter, fixed for this search
+                    period = episodes.plant_parameter('control_period')
+                    episodes = self._episodes(period, settings['episode_timeout'])
                 result = self._search_nodes(episodes, request, bag, target, budget, log_path,
                                             progress, cancelled)
                 answer.bag_path = str(bag or '')
+        except SearchFinished as finished:
+            result = finished.result
+            answer.success, answer.message = True, str(finished)
+            answer.params, answer.l_star, answer.hit = result.params, result.l_star, result.hit
+            answer.evaluations, answer.wall_s = result.evaluations, result.wall_s
+            return
         except Exception as error:         # answer the caller whatever went wrong
             self.get_logger().error(f'search stopped: {error}')
             answer.success, answer.message = False, f'search stopped: {error}'
@@ -161,7 +174,8 @@ class OptimiserNode(Node):
         if recorder:
             recorder.wait_for_publishers(PLANT_AND_CONTROLLER_TOPICS)
         try:
-            result = run_search(episodes.run, target, budget, log_path, progress, cancelled)
+            result = run_search(episodes.run, target, budget, log_path, progress, cancelled,
+                                'nodes', episodes.control_period, request.resume)
         finally:
             if recorder:
                 recorder.stop()
@@ -199,6 +213,14 @@ class OptimiserNode(Node):
             time.sleep(0.2)                      # the last messages in flight
         finally:
             recorder.stop()
+
+
+def _check_log_name(request) -> None:
+    if request.log_name and not LOG_NAME.fullmatch(request.log_name):
+        raise ValueError(f'log name {request.log_name!r}: use letters, digits, ".", "_" and "-" '
+                         'only, ending in .jsonl (a name, not a path)')
+    if request.resume and not request.log_name:
+        raise ValueError('resume needs the log_name of the search to continue')
 
 
 def _check(request):

@@ -1,5 +1,4 @@
 """DIRECT-L over the 9 movement parameters, with the study's settings, through NLopt."""
-import json
 import math
 import time
 from dataclasses import dataclass
@@ -10,6 +9,7 @@ PI = math.pi
 LOWER_BOUNDS = (-0.5 * PI, -0.5 * PI, -0.5 * PI, 0.0, 0.1 * PI, -0.5 * PI, -0.5 * PI, 0.0, 0.4)
 UPPER_BOUNDS = (-0.1 * PI, 0.5 * PI, 0.5 * PI, 0.9 * PI, PI, 0.5 * PI, 0.5 * PI, 0.9 * PI, 1.5)
 MAX_EVALUATIONS = 600
+MAX_BUDGET = 100_000     # the largest evaluation budget a search accepts
 STOP_VALUE = 1e-5        # any hit (L* = 0) stops the search
 
 
@@ -36,24 +36,11 @@ class SearchResult:
     hit: bool
     wall_s: float
     stopped: bool = False      # ended by `should_stop` before the budget or a hit
+    replayed: int = 0          # evaluations taken from a resumed log, not simulated
 
 
 class SearchStopped(Exception):
     """Raised by `should_stop` users: the search was asked to stop (a cancelled goal)."""
-
-
-class EvaluationLog:
-    """Append-only JSON lines, one per evaluation; flushed at once so a crash loses none."""
-
-    def __init__(self, path):
-        self._file = open(path, 'a', encoding='utf-8')
-
-    def write(self, record: dict) -> None:
-        self._file.write(json.dumps(record) + '\n')
-        self._file.flush()
-
-    def close(self) -> None:
-        self._file.close()
 
 
 def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float = STOP_VALUE,
@@ -70,10 +57,15 @@ def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float
     start = time.perf_counter()
     history = []
     failure = []
+    opt = nlopt.opt(nlopt.GN_DIRECT_L, len(LOWER_BOUNDS))
 
     def objective(x, grad):
-        if should_stop is not None and should_stop():
-            raise nlopt.ForcedStop('stop requested')
+        # Stopping goes through opt.force_stop() and a normal return, never an exception
+        # through NLopt's callback: that would lose the reason (a SystemError) and NLopt
+        # may call again before it sees the stop, so every later call returns at once.
+        if failure or opt.get_force_stop() or (should_stop is not None and should_stop()):
+            opt.force_stop()
+            return math.inf
         t0 = time.perf_counter()
         params = [float(v) for v in x]
         try:
@@ -83,12 +75,12 @@ def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float
             history.append(record)
             if on_evaluation:
                 on_evaluation(record)
-        except Exception as error:       # noqa: BLE001 - raised again after optimize()
+        except Exception as error:       # raised again after optimize()
             failure.append(error)
-            raise nlopt.ForcedStop(str(error)) from None
+            opt.force_stop()
+            return math.inf
         return record.l_star
 
-    opt = nlopt.opt(nlopt.GN_DIRECT_L, len(LOWER_BOUNDS))
     opt.set_lower_bounds(list(LOWER_BOUNDS))
     opt.set_upper_bounds(list(UPPER_BOUNDS))
     opt.set_maxeval(max_evaluations)
@@ -100,9 +92,9 @@ def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float
     except nlopt.RoundoffLimited:
         pass   # DIRECT-L may end this way; the best point so far stands
     except nlopt.ForcedStop:
-        if failure:
-            raise failure[0]
         stopped = True
+    if failure:
+        raise failure[0]
     return best_of(history, time.perf_counter() - start, stopped)
 
 

@@ -189,6 +189,7 @@ class PlantNode(LifecycleNode):
         view_every = _ticks_per(settings['viewing_rate'], schedule, plant.timestep)
         clock_every = _ticks_per(settings['clock_rate'], schedule, plant.timestep)
         effort = [0.0] * study.N_JOINTS
+        movement_id = movement.movement_id
 
         def command(tick, q, dq):
             nonlocal effort
@@ -197,7 +198,7 @@ class PlantNode(LifecycleNode):
             if clock_every and tick % clock_every == 0:
                 self._clock_pub.publish(Clock(clock=to_stamp(stamp_ns)))
             timeout = settings['start_timeout'] if tick == 0 else settings['command_timeout']
-            effort = self._await_command(stamp_ns, q, dq, effort, timeout, poll)
+            effort = self._await_command(stamp_ns, q, dq, effort, timeout, poll, movement_id)
             return effort
 
         def view(tick):
@@ -217,7 +218,7 @@ class PlantNode(LifecycleNode):
         state.position, state.velocity, state.effort = q, dq, effort
         self._state_pub.publish(state)
 
-    def _await_command(self, stamp_ns, q, dq, effort, timeout_s, poll_s):
+    def _await_command(self, stamp_ns, q, dq, effort, timeout_s, poll_s, movement_id):
         """The effort of the command answering the state stamped `stamp_ns`.
 
         If no answer comes within RESEND_AFTER the state is published again (a state sent
@@ -239,6 +240,11 @@ class PlantNode(LifecycleNode):
                     'and following a movement?')
             if to_nanoseconds(command.header.stamp) != stamp_ns:
                 continue                     # a late or duplicate answer to an earlier state
+            if command.movement_id != movement_id:
+                raise EpisodeFailed(
+                    f'the controller follows another movement (id {command.movement_id}), '
+                    f"not this episode's (id {movement_id}): give it the movement with "
+                    'impedance_controller/set_movement first')
             effort = list(command.effort)
             if len(effort) != study.N_JOINTS or not all(math.isfinite(v) for v in effort):
                 raise EpisodeFailed(f'malformed torque command at t = {stamp_ns / 1e9:.4f} s: '

@@ -1,19 +1,39 @@
 """`whip`: score movements, search strikes in-process or through the ROS 2 nodes, benchmark.
 
-Run `whip --help` or `whip COMMAND --help` for the options.
+Run `whip --help` or `whip COMMAND --help` for the options. Every expected failure (a bad
+argument, a missing or damaged file, an unreachable or inactive node, a failed episode)
+ends with one line on stderr, `whip COMMAND: ...`, and exit status 2 (usage) or 1 (runtime);
+arguments are checked before anything is written.
 """
 import argparse
 import json
+import math
+import os
 import sys
+from pathlib import Path
 
 from whip_common.movement import Movement
-
+from whip_common.study import TIMESTEP
+from whip_common.timing import period_steps
 from whip_optimizer.episode import EpisodeRunner
-from .progress import SearchProgress
-from whip_optimizer.search import MAX_EVALUATIONS
+from whip_optimizer.search import MAX_BUDGET, MAX_EVALUATIONS
 from whip_optimizer.targets import target_position
 
+from .progress import SearchProgress
+
 PARAM_NAMES = 'q0i1 q0i2 q0i3 q0i4 q0f1 q0f2 q0f3 q0f4 D'
+
+
+class UsageError(Exception):
+    """A bad invocation found after parsing (exit status 2)."""
+
+
+class WhipParser(argparse.ArgumentParser):
+    """argparse with the error contract: one line `whip COMMAND: ...`, exit status 2."""
+
+    def error(self, message):
+        """Print one line and exit 2 (argparse would print the usage too)."""
+        self.exit(2, f'{self.prog}: {message} (see `{self.prog} --help`)\n')
 
 
 def _target(text: str):
@@ -29,28 +49,48 @@ def _target(text: str):
 
 def _positive_float(text: str) -> float:
     value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError('must be a positive number')
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f'must be a positive finite number, got {text}')
+    return value
+
+
+def _control_period(text: str) -> float:
+    value = _positive_float(text)
+    try:
+        period_steps(value, TIMESTEP)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+    return value
+
+
+def _budget(text: str) -> int:
+    value = int(text)
+    if not 1 <= value <= MAX_BUDGET:
+        raise argparse.ArgumentTypeError(f'must be in 1..{MAX_BUDGET}, got {value}')
+    return value
+
+
+def _cpu(text: str) -> int:
+    value = int(text)
+    if value != -1 and value not in os.sched_getaffinity(0):
+        raise argparse.ArgumentTypeError(f'CPU {value} is not one this process may use '
+                                         f'({sorted(os.sched_getaffinity(0))}; -1: any)')
     return value
 
 
 def cmd_episode(args) -> int:
+    """Score one movement, in-process or through the running nodes."""
     try:
         movement = Movement.from_params(args.params)
     except ValueError as error:
-        print(f'whip episode: {error}', file=sys.stderr)
-        return 2
+        raise UsageError(error) from None
     if args.backend == 'nodes':
-        from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes
+        from whip_optimizer.node_episodes import NodeEpisodes
         from .ros_client import ros_node
         with ros_node() as node:
-            try:
-                episodes = NodeEpisodes(node, control_period=args.control_period or 0.0)
-                episodes.check_active()
-                result = episodes.run(movement, target_position(args.target))
-            except EpisodeFailed as error:
-                print(f'whip episode: {error}', file=sys.stderr)
-                return 1
+            episodes = NodeEpisodes(node, control_period=args.control_period or 0.0)
+            episodes.check_active()
+            result = episodes.run(movement, target_position(args.target))
     else:
         runner = EpisodeRunner(control_period=args.control_period)
         result = runner.run(movement, target_position(args.target))
@@ -65,11 +105,19 @@ def cmd_episode(args) -> int:
 
 
 def cmd_reproduce(args) -> int:
-    from whip_optimizer.reproduce import search_in_process
+    """The DIRECT-L search in-process, or the rest of an interrupted one (--resume)."""
+    from whip_optimizer.reproduce import SearchFinished, search_in_process
+    if args.resume and not args.log:
+        raise UsageError('--resume needs the --log of the search to continue')
+    if args.log and Path(args.log).is_dir():
+        raise UsageError(f'--log {args.log} is a directory; name a log file')
     progress = SearchProgress(args.max_evaluations)
     try:
         result = search_in_process(args.target, args.max_evaluations, args.log,
-                                   on_evaluation=progress)
+                                   on_evaluation=progress, resume=args.resume)
+    except SearchFinished as finished:
+        print(f'whip reproduce: {finished}', file=sys.stderr)
+        result = finished.result
     finally:
         progress.close()
     _report_search(args, result)
@@ -79,7 +127,7 @@ def cmd_reproduce(args) -> int:
 def _report_search(args, result) -> None:
     summary = {'target': args.target, 'evaluations': result.evaluations,
                'params': list(result.params), 'l_star': result.l_star, 'hit': result.hit,
-               'wall_s': result.wall_s}
+               'wall_s': result.wall_s, 'replayed': getattr(result, 'replayed', 0)}
     if args.json:
         print(json.dumps(summary))
     else:
@@ -97,7 +145,8 @@ def _optimise_goal(args):
     goal = Optimise.Goal(max_evaluations=args.max_evaluations, backend=args.backend,
                          control_period=args.control_period or 0.0,
                          record='' if args.record == 'none' else args.record,
-                         bag_name=args.bag_name or '')
+                         bag_name=args.bag_name or '', log_name=args.log_name or '',
+                         resume=args.resume)
     if isinstance(target, int):
         goal.target = target
     else:
@@ -146,24 +195,29 @@ def cmd_optimise(args) -> int:
 
 
 def cmd_replay(args) -> int:
+    """Republish a bag's messages with their recorded timing."""
+    from whip_bag.bag import check_bag
     from .replay import replay
     from .ros_client import ros_node
+    check_bag(args.bag)
     with ros_node('whip_replay') as node:
-        try:
-            count = replay(node, args.bag, rate=args.rate, topics=args.topics, loop=args.loop,
-                           wait_for_subscribers_s=args.wait,
-                           report=lambda line: print(line, file=sys.stderr))
-        except ValueError as error:
-            print(f'whip replay: {error}', file=sys.stderr)
-            return 2
+        count = replay(node, args.bag, rate=args.rate, topics=args.topics, loop=args.loop,
+                       wait_for_subscribers_s=args.wait,
+                       report=lambda line: print(line, file=sys.stderr))
     print(f'published {count} messages from {args.bag}', file=sys.stderr)
     return 0
 
 
 def cmd_report(args) -> int:
-    from pathlib import Path
+    """Figures of a search log or a recorded episode."""
     from whip_analysis.report import report
-    out_dir = args.out or Path(args.path).resolve().parent / 'figures'
+    from whip_bag.bag import check_bag
+    path = Path(args.path)
+    if not path.exists():
+        raise UsageError(f'{path}: no such log or bag')
+    if path.suffix != '.jsonl':
+        check_bag(path)
+    out_dir = args.out or path.resolve().parent / 'figures'
     for figure in report(args.path, out_dir, duration=args.duration):
         print(figure)
     return 0
@@ -174,11 +228,18 @@ def _node_parameters(control_period):
 
 
 def cmd_up(args) -> int:
+    """Start the nodes and keep them up until Ctrl-C or SIGTERM (they die with it)."""
     import signal
     import time
-    from .launcher import NodeProcesses
-    nodes = NodeProcesses(_node_parameters(args.control_period),
-                          lockstep_cpu=args.lockstep_cpu).start()
+    from .launcher import NodeProcesses, running_duplicates
+    duplicates = running_duplicates()
+    if duplicates:
+        raise RuntimeError(
+            f'{", ".join(duplicates)} already running on ROS_DOMAIN_ID '
+            f'{os.environ.get("ROS_DOMAIN_ID", "0")}: stop that `whip up` (Ctrl-C), or use '
+            'another ROS_DOMAIN_ID')
+    cpu = None if args.lockstep_cpu in (None, -1) else args.lockstep_cpu
+    nodes = NodeProcesses(_node_parameters(args.control_period), lockstep_cpu=cpu).start()
     print('running ' + ', '.join(nodes.processes) + ' (Ctrl-C stops them)', file=sys.stderr)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))   # stop the nodes on SIGTERM too
     try:
@@ -210,6 +271,15 @@ def cmd_demo(args) -> int:
         return cmd_optimise(args)
 
 
+def cmd_bag(args) -> int:
+    """Bag tools: repair a killed recording."""
+    from whip_bag.bag import repair_bag
+    out, count = repair_bag(args.path, args.out)
+    print(f'recovered {count} messages of {args.path} into {out}', file=sys.stderr)
+    print(out)
+    return 0
+
+
 def cmd_paper(args) -> int:
     from whip_analysis.paper_report import write_report
     write_report(args.out, workers=args.workers, sensitivity=not args.no_sensitivity,
@@ -234,7 +304,7 @@ def _last_cpu():
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = WhipParser(
         prog='whip', description='Whip-targeting with motor primitives (Nah et al. 2023): '
         'score movements, search strikes in-process or through the ROS 2 nodes, record, '
         "replay and picture bags, regenerate the paper's analyses, benchmark.")
@@ -248,7 +318,7 @@ def build_parser() -> argparse.ArgumentParser:
     episode.add_argument('--params', type=float, nargs=9, required=True,
                          metavar='P', help=f'the 9 movement parameters: {PARAM_NAMES} '
                          '(rad, rad, s)')
-    episode.add_argument('--control-period', type=_positive_float, default=None,
+    episode.add_argument('--control-period', type=_control_period, default=None,
                          metavar='SECONDS', help='controller period, a multiple of the '
                          '0.1 ms physics step (default: every physics step)')
     episode.add_argument('--backend', choices=['inprocess', 'nodes'], default='inprocess',
@@ -265,9 +335,15 @@ def build_parser() -> argparse.ArgumentParser:
         'log (default runs/). Progress goes to stderr.')
     reproduce.add_argument('--target', type=_target, required=True,
                            help='study target 1-6, or x,y,z in metres')
-    reproduce.add_argument('--max-evaluations', type=int, default=MAX_EVALUATIONS,
-                           help=f'evaluation budget (default {MAX_EVALUATIONS})')
-    reproduce.add_argument('--log', help='evaluation log path (JSON lines, appended)')
+    reproduce.add_argument('--max-evaluations', type=_budget, default=MAX_EVALUATIONS,
+                           help=f'evaluation budget, 1..{MAX_BUDGET} (default '
+                           f'{MAX_EVALUATIONS})')
+    reproduce.add_argument('--log', help='evaluation log path (JSON lines; a new file '
+                           'unless --resume)')
+    reproduce.add_argument('--resume', action='store_true',
+                           help='continue the interrupted search of --log: its logged '
+                           'evaluations are fed back without simulating them again, then '
+                           "the search goes on (the settings must match the log's)")
     reproduce.add_argument('--json', action='store_true',
                            help='end with one JSON line: target, evaluations, params, '
                            'l_star, hit, wall_s')
@@ -276,23 +352,30 @@ def build_parser() -> argparse.ArgumentParser:
     def search_options(command, default_period_help, record='none'):
         command.add_argument('--target', type=_target, default=3,
                              help='study target 1-6, or x,y,z in metres (default 3)')
-        command.add_argument('--max-evaluations', type=int, default=MAX_EVALUATIONS,
-                             help=f'evaluation budget (default {MAX_EVALUATIONS})')
+        command.add_argument('--max-evaluations', type=_budget, default=MAX_EVALUATIONS,
+                             help=f'evaluation budget, 1..{MAX_BUDGET} (default '
+                             f'{MAX_EVALUATIONS})')
         command.add_argument('--backend', choices=['nodes', 'inprocess'], default='nodes',
                              help='where the optimiser runs episodes (default nodes)')
-        command.add_argument('--control-period', type=_positive_float, default=None,
+        command.add_argument('--control-period', type=_control_period, default=None,
                              metavar='SECONDS', help=default_period_help)
         command.add_argument('--record', choices=['none', 'best', 'all'], default=record,
                              help="record a bag in runs/: the best movement's episode, "
                              f'or every episode (default {record})')
         command.add_argument('--bag-name', help='name of the bag inside runs/ (not a path)')
+        command.add_argument('--log-name', help='name of the evaluation log inside the '
+                             "optimiser's output_dir (NAME.jsonl, not a path)")
+        command.add_argument('--resume', action='store_true',
+                             help='continue the interrupted search of --log-name')
         command.add_argument('--json', action='store_true',
                              help='end with one JSON line with the keys of `whip reproduce`')
 
     optimise = sub.add_parser(
-        'optimise', help="call the running optimiser node's `optimise` service",
-        description='Ask the whip_optimizer node (started by `whip up`) to search a strike; '
-        'shows its progress topic while it runs.')
+        'optimise', help="send a goal to the running optimiser node's `optimise` action",
+        description='Ask the whip_optimizer node (started by `whip up`) to search a strike '
+        'through its `optimise` action: a progress bar from its feedback; Ctrl-C cancels the '
+        'search on the server and prints the best movement so far. One search at a time: a '
+        'goal sent while another search runs is refused.')
     search_options(optimise, 'control period of the episodes (default: the plant parameter)')
     optimise.set_defaults(func=cmd_optimise)
 
@@ -300,9 +383,9 @@ def build_parser() -> argparse.ArgumentParser:
         'up', help='start the plant, controller and optimiser nodes until Ctrl-C',
         description='Start whip_plant, impedance_controller and whip_optimizer, each in its own '
         'process with its YAML parameters (the pip-based stand-in for the launch file).')
-    up.add_argument('--control-period', type=_positive_float, default=None, metavar='SECONDS',
+    up.add_argument('--control-period', type=_control_period, default=None, metavar='SECONDS',
                     help="override the plant's control_period parameter")
-    up.add_argument('--lockstep-cpu', type=int, metavar='CPU',
+    up.add_argument('--lockstep-cpu', type=_cpu, metavar='CPU',
                     help='run plant and controller on this one CPU (faster lockstep on VMs)')
     up.set_defaults(func=cmd_up)
 
@@ -311,7 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
         description='The main job: three node processes, the optimise service for a target at '
         "the study's control period (Table 1 row 3 in 39 evaluations for target 3).")
     search_options(demo, "plant control period (default: the study's 0.1 ms)", record='best')
-    demo.add_argument('--lockstep-cpu', type=int, metavar='CPU', default=_last_cpu(),
+    demo.add_argument('--lockstep-cpu', type=_cpu, metavar='CPU', default=_last_cpu(),
                       help='run plant and controller on this one CPU; they alternate, and a '
                       f'wake-up on one CPU is cheaper (default {_last_cpu()}; -1: any CPU)')
     demo.set_defaults(func=cmd_demo)
@@ -324,7 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument('--rate', type=_positive_float, default=1.0, help='speed factor')
     replay.add_argument('--topics', nargs='+', help='only these topics (default: all)')
     replay.add_argument('--loop', action='store_true', help='start over at the end, until Ctrl-C')
-    replay.add_argument('--wait', type=float, default=5.0, metavar='SECONDS',
+    replay.add_argument('--wait', type=_positive_float, default=5.0, metavar='SECONDS',
                         help='wait up to this long for a subscriber on every topic before '
                         'starting (default 5; discovery can take a few seconds)')
     replay.set_defaults(func=cmd_replay)
@@ -341,13 +424,26 @@ def build_parser() -> argparse.ArgumentParser:
                         'closest approach)')
     report.set_defaults(func=cmd_report)
 
+    bag = sub.add_parser('bag', help='bag tools: repair a killed recording',
+                         description='Tools for rosbag2 bags.')
+    bag_sub = bag.add_subparsers(dest='bag_command', required=True)
+    repair = bag_sub.add_parser(
+        'repair', help="rewrite a killed recording's readable messages into a complete bag",
+        description='A recorder killed with SIGKILL leaves an .mcap without its summary and '
+        'without metadata.yaml. This reads the messages up to where the file is cut off and '
+        'writes them, with their topics and log times, into a new complete bag (PATH-repaired '
+        'unless --out), leaving PATH as it is.')
+    repair.add_argument('path', help='the damaged bag directory')
+    repair.add_argument('--out', help='where to write the repaired bag (default PATH-repaired)')
+    repair.set_defaults(func=cmd_bag)
+
     paper = sub.add_parser(
         'paper', help="regenerate the study's analyses as a report beside the paper's numbers",
         description='Run the six Table 1 searches (or reuse the logs in OUT/logs), then Table 2 '
         '(hand-path planarity), Figure 8 (impedance eigenvector contributions) and Figure 7 '
         '(sensitivity), and write OUT/README.md with figures and a verdict per row.')
     paper.add_argument('--out', default='docs/paper', help='report directory (default docs/paper)')
-    paper.add_argument('--workers', type=int, default=2, help='worker processes (default 2)')
+    paper.add_argument('--workers', type=_budget, default=2, help='worker processes (default 2)')
     paper.add_argument('--no-sensitivity', action='store_true',
                        help='skip Figure 7 (its ~1,000 episodes are the longest part)')
     paper.set_defaults(func=cmd_paper)
@@ -357,18 +453,36 @@ def build_parser() -> argparse.ArgumentParser:
                        help='episode: in-process episode vs a bare mj_step loop; '
                        'nodes: distributed episode vs in-process, at 0.1 ms and 1 ms periods; '
                        'workers: speedup of a pool of episode workers, 1 vs 2 (and more)')
-    bench.add_argument('--repeats', type=int, default=5)
+    bench.add_argument('--repeats', type=_budget, default=5, help='runs per ratio (default 5)')
     bench.set_defaults(func=cmd_bench)
     return parser
 
 
 def main(argv=None) -> int:
+    """Run one command; expected failures end in one line on stderr, never a traceback."""
+    from whip_common.services import ServiceFailed
     args = build_parser().parse_args(argv)
+    words = ['whip', args.command] + ([args.bag_command] if args.command == 'bag' else [])
+    command = ' '.join(words)
     try:
         return args.func(args)
     except KeyboardInterrupt:
-        print('interrupted', file=sys.stderr)
+        print(f'{command}: interrupted', file=sys.stderr)
         return 130
+    except UsageError as error:
+        print(f'{command}: {error}', file=sys.stderr)
+        return 2
+    except (ValueError, OSError, RuntimeError, ServiceFailed) as error:
+        print(f'{command}: {_one_line(error)}', file=sys.stderr)
+        return 1
+    except Exception as error:           # a bug: still one line, with what it was
+        print(f'{command}: unexpected {type(error).__name__}: {_one_line(error)}',
+              file=sys.stderr)
+        return 1
+
+
+def _one_line(error) -> str:
+    return ' '.join(str(error).split()) or type(error).__name__
 
 
 if __name__ == '__main__':

@@ -4,6 +4,7 @@ The pip-based stand-in for `ros2 launch whip_bringup whip.launch.py`: it reads t
 system table (whip_bringup/config/system.yaml) and runs the executables `ros2 run` would
 (install/<pkg>/lib/<pkg>/<exe>) with each node's YAML.
 """
+import ctypes
 import os
 import signal
 import subprocess
@@ -38,8 +39,29 @@ def system_nodes() -> tuple:
     return tuple(SystemNode(**entry) for entry in table)
 
 
+PR_SET_PDEATHSIG = 1            # prctl(2): the signal a child gets when its parent dies
+_LIBC = ctypes.CDLL(None, use_errno=True)
+DISCOVERY_WAIT = 2.0            # s to look for running nodes before starting new ones
+
 NODES = system_nodes()
 LOCKSTEP_PAIR = tuple(node for node in NODES if node.lockstep)
+
+
+def running_duplicates(namespace: str = '', nodes=NODES, wait_s: float = DISCOVERY_WAIT):
+    """Names of the system's nodes that already run on this ROS domain (in `namespace`)."""
+    from .ros_client import ros_node
+    wanted = {(n.name, namespace or '/') for n in nodes}
+    with ros_node('whip_up_check') as client:
+        found = set()
+
+        def look():
+            found.update(wanted & set(client.get_node_names_and_namespaces()))
+            return found == wanted
+
+        deadline = time.monotonic() + wait_s
+        while not look() and time.monotonic() < deadline:
+            time.sleep(0.1)
+    return sorted(name for name, _ in found)
 
 
 def executable(package: str, name: str) -> str:
@@ -106,16 +128,17 @@ class NodeProcesses:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             prefix = self.namespace.strip('/').replace('/', '-')
             output = open(self.log_dir / f'{prefix + "-" if prefix else ""}{name}.log', 'a')
-        pin = None
-        if self.lockstep_cpu is not None and node.lockstep:
-            cpu = self.lockstep_cpu
+        cpu = self.lockstep_cpu if node.lockstep else None
 
-            def pin():
+        def prepare_child():
+            # The node dies with its launcher, even when that is SIGKILLed.
+            _LIBC.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+            if cpu is not None:
                 os.sched_setaffinity(0, {cpu})
         self.processes[name] = subprocess.Popen(
             node_command(node, self.parameters.get(name), self.namespace),
             stdout=output, stderr=subprocess.STDOUT if output else None,
-            env=os.environ.copy(), start_new_session=True, preexec_fn=pin)
+            env=os.environ.copy(), start_new_session=True, preexec_fn=prepare_child)
         return self.processes[name]
 
     def stop(self, timeout_s: float = 5.0) -> None:

@@ -5,7 +5,7 @@ from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from whip_common.lockstep import wait_until
 
-from whip_bag.bag import read_messages
+from whip_bag.bag import bag_topics, read_messages
 from whip_bag.recorder import message_class
 
 REPLAY_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -19,6 +19,12 @@ def replay(node, bag, rate: float = 1.0, topics=None, loop: bool = False,
     """
     if not rate > 0:
         raise ValueError('rate must be positive')
+    if topics:
+        present = {topic for topic, _ in bag_topics(bag)}
+        missing = sorted(set(topics) - present)
+        if missing:
+            raise ValueError(f'{bag} has no topic {", ".join(missing)}; its topics: '
+                             f'{", ".join(sorted(present))}')
     messages = list(read_messages(bag, topics))
     if not messages:
         raise ValueError(f'{bag} has no messages on {topics or "any topic"}')

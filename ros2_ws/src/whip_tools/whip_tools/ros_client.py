@@ -1,6 +1,7 @@
 """The `whip` command's side of the ROS graph: a node spun in a background thread."""
 import os
 import threading
+import time
 from contextlib import contextmanager
 
 import rclpy
@@ -102,8 +103,14 @@ class OptimiseGoal:
         done = threading.Event()
         future = self._handle.get_result_async()
         future.add_done_callback(lambda _: done.set())
-        if not done.wait(timeout_s):
-            raise ServiceFailed(f'no result within {timeout_s} s')
+        deadline = time.monotonic() + timeout_s
+        while not done.wait(1.0):
+            if not self._client.server_is_ready():
+                raise ServiceFailed('the optimiser went away before the search ended '
+                                    '(whip_optimizer stopped?); its log keeps every '
+                                    'evaluation so far: resume it with --log-name --resume')
+            if time.monotonic() > deadline:
+                raise ServiceFailed(f'no result within {timeout_s} s')
         answer = future.result()
         self.status = GOAL_STATUS.get(answer.status, str(answer.status))
         return answer.result

@@ -11,10 +11,12 @@ from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
+from rclpy.duration import Duration
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 from whip_msgs.msg import TorqueCommand, WhipState
 from whip_bag.bag import decode_messages, read_messages
+from whip_common.lockstep import wait_until
 from whip_tools.launcher import executable
 from whip_tools.ros_client import ros_node
 
@@ -52,19 +54,17 @@ def sample(topic, i, nodes=3):
 
 def publish_samples(node, count, nodes=3, pause=0.001, topics=tuple(TOPICS)):
     publishers = {topic: node.create_publisher(TOPICS[topic], topic, QOS) for topic in topics}
-    deadline = time.monotonic() + 15.0
-    while not all(p.get_subscription_count() for p in publishers.values()):
-        assert time.monotonic() < deadline, 'the recorder never subscribed'
-        time.sleep(0.05)
+    assert wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()),
+                      15.0), 'the recorder never subscribed'
     sent = {topic: [] for topic in topics}
     for i in range(count):
         for topic, publisher in publishers.items():
             message = sample(topic, i, nodes)
             publisher.publish(message)
             sent[topic].append(message)
-        time.sleep(pause)
-    time.sleep(0.5)
-    for publisher in publishers.values():
+        time.sleep(pause)                 # pacing, not synchronisation
+    for publisher in publishers.values():     # the recorder has every message
+        assert publisher.wait_for_all_acked(Duration(seconds=15))
         node.destroy_publisher(publisher)
     return sent
 
@@ -82,7 +82,10 @@ def first_difference(got, sent):
 
 def stop(process, sig):
     process.send_signal(sig)
-    output, _ = process.communicate(timeout=15)
+    try:
+        output, _ = process.communicate(timeout=15)
+    finally:
+        process.kill()
     return output
 
 
@@ -112,9 +115,13 @@ def test_recorded_bag_gives_back_exactly_what_was_published(node, tmp_path, sig)
 
 def test_two_recorders_never_share_a_bag(node, tmp_path):
     first = start_recorder(tmp_path, 'shared')
-    time.sleep(2.0)
-    second = start_recorder(tmp_path, 'shared')
-    output = second.communicate(timeout=15)[0]
+    try:
+        assert wait_until(lambda: (tmp_path / 'shared').exists(), 20.0)   # the bag is open
+        second = start_recorder(tmp_path, 'shared')
+        output = second.communicate(timeout=15)[0]
+    except BaseException:
+        first.kill()
+        raise
     assert second.returncode != 0 and 'exists already' in output
     sent = publish_samples(node, 20)
     stop(first, signal.SIGINT)
@@ -134,7 +141,7 @@ def test_replay_delivers_the_recorded_messages(node, tmp_path):
     run = subprocess.run(['whip', 'replay', str(tmp_path / 'to-replay'), '--rate', '5'],
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stderr
-    time.sleep(1.0)
+    wait_until(lambda: all(len(received[t]) >= len(sent[t]) for t in TOPICS), 10.0)
     for subscription in subscriptions:
         node.destroy_subscription(subscription)
     for topic in TOPICS:
@@ -166,6 +173,9 @@ def test_sigkill_leaves_the_written_chunks_readable(node, tmp_path):
                     read.append(deserialize_message(record.data, WhipState))
         except EndOfFile:                  # the chunk being filled when the recorder died
             pass
-    assert len(read) > 100
+    # Lost: at most the chunk being filled (rosbags closes a chunk past 1 MiB of records).
+    record_size = len(serialize_message(sent['/whip_state'][0])) + 31
+    per_chunk = -(-2**20 // record_size) + 1
+    assert len(sent['/whip_state']) - per_chunk <= len(read) <= len(sent['/whip_state'])
     assert first_difference(read, sent['/whip_state'][:len(read)]) is None
     assert [m.nodes[1].y for m in decoded] == [1.0] * len(read)

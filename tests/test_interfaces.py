@@ -97,7 +97,7 @@ def test_cancel_stops_within_an_episode_keeps_the_log_and_a_new_goal_runs(client
     again.destroy()
 
 
-def test_ctrl_c_on_whip_optimise_cancels_the_search_on_the_server(nodes, output_dir):
+def test_ctrl_c_on_whip_optimise_cancels_the_search_on_the_server(nodes, client, output_dir):
     before = set(output_dir.glob('*.jsonl'))
     command = subprocess.Popen(['whip', 'optimise', '--target', '6', '--control-period',
                                 str(PERIOD)], stderr=subprocess.PIPE, text=True)
@@ -111,8 +111,12 @@ def test_ctrl_c_on_whip_optimise_cancels_the_search_on_the_server(nodes, output_
         command.kill()
     assert command.returncode == 130, stderr
     assert 'cancelling' in stderr and 'canceled after' in stderr, stderr
+    # The command exits once the server has answered the cancel: the search has ended, so
+    # the optimiser takes a new goal at once, and the old log no longer grows.
     count = len(log.read_text().splitlines())
-    time.sleep(3.0)                     # the log must have stopped growing
+    after = OptimiseGoal(client, goal(target=3, budget=1))
+    assert after.run(60.0).evaluations == 1
+    after.destroy()
     assert len(log.read_text().splitlines()) == count
 
 

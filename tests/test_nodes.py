@@ -13,6 +13,8 @@ from whip_msgs.srv import Optimise, RunEpisode, SetMovement
 from whip_bag.bag import decode_messages
 from whip_optimizer.episode import EpisodeRunner
 from whip_tools.launcher import NodeProcesses
+from sensor_msgs.msg import JointState
+from whip_common.lockstep import wait_until
 from whip_common.services import call
 from whip_common.timing import to_nanoseconds
 from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes
@@ -79,7 +81,7 @@ def test_optimise_service_matches_the_in_process_search(client, tmp_path):
     assert answer.evaluations == local.evaluations == 3
     assert list(answer.params) == local.params and answer.l_star == local.l_star
     assert answer.hit == local.hit
-    time.sleep(0.5)
+    assert wait_until(lambda: len(seen) == 3, 5.0), seen
     assert [e.number for e in seen] == [1, 2, 3]
 
 
@@ -166,9 +168,12 @@ def test_killed_controller_fails_the_episode_within_the_timeout(nodes, client):
             outcome['error'] = str(error)
         outcome['seconds'] = time.monotonic() - start
 
+    states = []
+    watch = client.create_subscription(JointState, '/joint_states', states.append, 100)
     worker = threading.Thread(target=run)
     worker.start()
-    time.sleep(1.5)                      # mid-episode (a 0.1 ms episode takes several s)
+    assert wait_until(lambda: len(states) >= 200, 30.0)     # mid-episode
+    client.destroy_subscription(watch)
     nodes.processes['impedance_controller'].send_signal(signal.SIGKILL)
     killed_at = time.monotonic()
     worker.join(timeout=30.0)

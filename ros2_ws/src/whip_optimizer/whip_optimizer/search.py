@@ -57,13 +57,20 @@ def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float
     start = time.perf_counter()
     history = []
     failure = []
+    requested = []                 # a stop asked by should_stop (not the budget's own)
     opt = nlopt.opt(nlopt.GN_DIRECT_L, len(LOWER_BOUNDS))
 
     def objective(x, grad):
         # Stopping goes through opt.force_stop() and a normal return, never an exception
         # through NLopt's callback: that would lose the reason (a SystemError) and NLopt
         # may call again before it sees the stop, so every later call returns at once.
-        if failure or opt.get_force_stop() or (should_stop is not None and should_stop()):
+        if failure or opt.get_force_stop():
+            return math.inf
+        if len(history) >= max_evaluations:     # NLopt's DIRECT may ask one more (budget 1)
+            opt.force_stop()
+            return math.inf
+        if should_stop is not None and should_stop():
+            requested.append(True)
             opt.force_stop()
             return math.inf
         t0 = time.perf_counter()
@@ -92,7 +99,7 @@ def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float
     except nlopt.RoundoffLimited:
         pass   # DIRECT-L may end this way; the best point so far stands
     except nlopt.ForcedStop:
-        stopped = True
+        stopped = bool(requested)
     if failure:
         raise failure[0]
     return best_of(history, time.perf_counter() - start, stopped)

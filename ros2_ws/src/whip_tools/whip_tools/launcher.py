@@ -41,7 +41,7 @@ def system_nodes() -> tuple:
 
 PR_SET_PDEATHSIG = 1            # prctl(2): the signal a child gets when its parent dies
 _LIBC = ctypes.CDLL(None, use_errno=True)
-DISCOVERY_WAIT = 4.0            # s to look for running nodes before starting new ones (loaded hosts discover slowly)
+DISCOVERY_WAIT = 4.0    # s to look for running nodes before starting new ones (slow when loaded)
 
 NODES = system_nodes()
 LOCKSTEP_PAIR = tuple(node for node in NODES if node.lockstep)

@@ -73,7 +73,7 @@ def test_set_movement(services, initial, final, duration):
     assert_clear(answer)
     valid = len(initial) == len(final) == 4 and all(
         v == v and abs(v) != float('inf') for v in [*initial, *final, duration]) \
-        and duration > 0
+        and 0 < duration <= 60
     assert answer.success == valid, (answer.message, initial, final, duration)
 
 

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 from .study import N_JOINTS
 
+MAX_DURATION = 60.0     # s: the longest movement accepted (an episode lasts 10 s at most)
+
 
 @dataclass(frozen=True)
 class Movement:
@@ -57,5 +59,6 @@ class Movement:
             raise ValueError(f'postures need {N_JOINTS} joint angles each')
         if not all(math.isfinite(v) for v in self.params):
             raise ValueError('movement parameters must be finite numbers')
-        if self.duration <= 0.0:
-            raise ValueError(f'duration must be positive, got {self.duration}')
+        if not 0.0 < self.duration <= MAX_DURATION:
+            raise ValueError(f'duration must be positive, at most {MAX_DURATION} s, '
+                             f'got {self.duration}')

@@ -16,4 +16,5 @@
     forearm_com: 0.112
     payload_mass: 0.3         # the whip, lumped at the hand for gravity compensation
     gravity: 9.81
+    answer_delay: 0.0         # s before each answer (a slower controller, for studies)
     poll_window: 0.0          # s to busy-poll for a joint state before sleeping (0: never)

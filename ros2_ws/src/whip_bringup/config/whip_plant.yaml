@@ -8,5 +8,6 @@
     viewing_rate: 60.0        # Hz (simulation time) of whip_state
     clock_rate: 1000.0        # Hz (simulation time) of /clock
     frame_id: world
+    realtime_factor: 0.0      # 0: lockstep; > 0: on the wall clock at this factor
     scored_nodes: 15          # nodes 11..25 count for a hit
     poll_window: 0.0          # s to busy-poll for a command before sleeping (0: never)

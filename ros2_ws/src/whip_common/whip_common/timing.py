@@ -72,3 +72,21 @@ class TickSchedule:
     def check_due(self, tick: int) -> bool:
         """Whether to look for a hit after this tick (every ~EVALUATE_EVERY steps)."""
         return tick % self.check_every == self.check_every - 1
+
+
+class DeadlineStats:
+    """What a real-time episode measured: misses, command latencies, the real-time factor."""
+
+    def __init__(self):
+        """Nothing measured yet."""
+        self.misses = 0
+        self.latencies = []           # s, joint state published -> its command taken
+        self.real_time_factor = 0.0
+
+    def percentile_us(self, fraction: float) -> float:
+        """The latency below which `fraction` of the commands came (us); 0 if none came."""
+        if not self.latencies:
+            return 0.0
+        ordered = sorted(self.latencies)
+        index = min(len(ordered) - 1, max(0, math.ceil(fraction * len(ordered)) - 1))
+        return ordered[index] * 1e6

@@ -12,6 +12,7 @@ one); the joint names and the arm model apply at the next configure.
 """
 import math
 import threading
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -55,9 +56,13 @@ class ImpedanceControllerNode(LifecycleNode):
                     'applies at configure', value_range=(0.0, 100.0))
         declare(self, 'poll_window', 0.0, 'wall time (s) to poll for the next joint state '
                 'before sleeping on it: CPU for latency', value_range=(0.0, 0.01))
+        declare(self, 'answer_delay', 0.0, 'wall time (s) to wait before each answer: a '
+                'slower controller, to study deadline misses in real-time mode',
+                value_range=(0.0, 0.1))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._poll_window = self.get_parameter('poll_window').value
+        self._answer_delay = self.get_parameter('answer_delay').value
         self.controller = None
         self._active = False
         self._lock = threading.Lock()       # the law is swapped while the loop runs
@@ -138,6 +143,8 @@ class ImpedanceControllerNode(LifecycleNode):
         for parameter in parameters:
             if parameter.name == 'poll_window':
                 self._poll_window = parameter.value
+            elif parameter.name == 'answer_delay':
+                self._answer_delay = parameter.value
 
     # -- serving --------------------------------------------------------------------------
     def _set_movement(self, request, response):
@@ -176,6 +183,8 @@ class ImpedanceControllerNode(LifecycleNode):
         command.header.stamp = stamp
         command.movement_id = controller.movement.movement_id
         command.effort = controller.torque(seconds(to_nanoseconds(stamp)), q, dq)
+        if self._answer_delay:
+            time.sleep(self._answer_delay)
         self._publisher.publish(command)
 
     def _arm_state(self, state: JointState):

@@ -7,3 +7,11 @@ float64 closest_time      # simulation time of that sample (s)
 bool unstable             # stopped by the instability guard (|qacc| > 1e6)
 uint32 steps              # physics steps scored
 float64 wall_s            # wall-clock time of the episode (s)
+# Real-time mode only (0 in lockstep): torque commands that missed their tick's deadline
+# (the previous torque was held), command latency after the joint state was published,
+# and simulated time / wall time.
+uint32 deadline_misses
+float64 latency_p50_us
+float64 latency_p99_us
+float64 latency_max_us
+float64 real_time_factor

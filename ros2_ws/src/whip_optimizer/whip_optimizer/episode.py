@@ -26,6 +26,12 @@ class EpisodeResult:
     unstable: bool
     steps: int
     wall_s: float
+    # Real-time mode only (the nodes' wall clock); 0 in lockstep and in-process.
+    deadline_misses: int = 0
+    latency_p50_us: float = 0.0
+    latency_p99_us: float = 0.0
+    latency_max_us: float = 0.0
+    real_time_factor: float = 0.0
 
     @classmethod
     def from_approach(cls, approach: Approach, wall_s: float) -> 'EpisodeResult':

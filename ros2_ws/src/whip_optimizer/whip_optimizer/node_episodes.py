@@ -5,6 +5,7 @@ multi-threaded executor, or a background thread in the `whip` command): calls wa
 event, not by spinning. Names are relative (`whip_plant/run_episode`), so they resolve in
 the caller's namespace or the one given, and can be remapped.
 """
+import dataclasses
 import threading
 
 from rcl_interfaces.srv import GetParameters
@@ -30,8 +31,13 @@ class NodeEpisodes:
     """`run(movement, xyz)` like EpisodeRunner.run, over the distributed system."""
 
     def __init__(self, node, control_period: float = 0.0, duration: float = 0.0,
-                 timeout_s: float = 300.0, namespace: str = ''):
-        """Clients of the pair in `namespace` (default: the caller's, e.g. '/worker1')."""
+                 timeout_s: float = 300.0, namespace: str = '', realtime_factor: float = -1.0):
+        """Clients of the pair in `namespace` (default: the caller's, e.g. '/worker1').
+
+        `realtime_factor`: -1 lockstep (deterministic: searches use it), 0 the plant's
+        parameter, > 0 the wall clock at that factor.
+        """
+        self.realtime_factor = realtime_factor
         group = ReentrantCallbackGroup()
         self._node = node
         self._names = {name: name if not namespace else resolve(name, namespace)
@@ -70,7 +76,8 @@ class NodeEpisodes:
         if not answer.success:
             raise EpisodeFailed(f'controller refused the movement: {answer.message}')
         request = RunEpisode.Request(target=[float(v) for v in xyz], duration=self.duration,
-                                     control_period=self.control_period)
+                                     control_period=self.control_period,
+                                     realtime_factor=self.realtime_factor)
         _fill_movement(request.movement, movement)
         answer = _call(self._plant, request, self.timeout_s)
         if not answer.success:
@@ -78,7 +85,10 @@ class NodeEpisodes:
         r = answer.result
         approach = Approach(distance=r.closest_distance, hit=r.hit, node=r.closest_node,
                             time=r.closest_time, unstable=r.unstable, steps=r.steps)
-        return EpisodeResult.from_approach(approach, r.wall_s)
+        return dataclasses.replace(
+            EpisodeResult.from_approach(approach, r.wall_s), deadline_misses=r.deadline_misses,
+            latency_p50_us=r.latency_p50_us, latency_p99_us=r.latency_p99_us,
+            latency_max_us=r.latency_max_us, real_time_factor=r.real_time_factor)
 
 
 def _call(client, request, timeout_s, resend_every=None):

@@ -28,7 +28,7 @@ from whip_common.lockstep import LOCKSTEP_QOS, DirectSubscription, set_stamp, to
 from whip_common.movement import Movement
 from whip_common.parameters import accept, declare, refuse, values
 from whip_common.tick_loop import run_ticks
-from whip_common.timing import TickSchedule, period_steps, to_nanoseconds
+from whip_common.timing import DeadlineStats, TickSchedule, period_steps, to_nanoseconds
 from whip_msgs.msg import TorqueCommand, WhipState
 from whip_msgs.srv import RunEpisode
 
@@ -38,7 +38,8 @@ RESEND_AFTER = 0.1   # s of wall time
 MAX_EPISODE_DURATION = 10.0   # s of simulation: ~80 MB of sensor samples at 0.1 ms
 # Read at the start of every episode: a change applies from the next one.
 LIVE_PARAMETERS = ('control_period', 'episode_duration', 'command_timeout', 'start_timeout',
-                   'viewing_rate', 'clock_rate', 'frame_id', 'poll_window')
+                   'viewing_rate', 'clock_rate', 'frame_id', 'poll_window', 'realtime_factor')
+MAX_REALTIME_FACTOR = 100.0
 # Build the plant: a change is refused while active and applies at the next configure.
 STRUCTURAL_PARAMETERS = ('scored_nodes',)
 
@@ -74,6 +75,10 @@ class PlantNode(LifecycleNode):
         declare(self, 'frame_id', 'world', 'frame of the shoulder (origin)')
         declare(self, 'poll_window', 0.0, 'wall time (s) to poll for a torque command before '
                 'sleeping on it: trades CPU for lockstep latency', value_range=(0.0, 0.01))
+        declare(self, 'realtime_factor', 0.0, 'run episodes on the wall clock at this factor '
+                'of real time, applying the newest torque (a late one is a deadline miss and '
+                'the previous torque is held, as a drive does); 0: lockstep',
+                value_range=(0.0, MAX_REALTIME_FACTOR))
         declare(self, 'scored_nodes', study.SCORED_NODES, 'whip nodes (from the tip) that '
                 'count for hitting the target; applies at configure',
                 value_range=(1, study.WHIP_NODES))
@@ -148,7 +153,12 @@ class PlantNode(LifecycleNode):
         settings = values(self, LIVE_PARAMETERS)
         try:
             movement, target, schedule = self._episode_request(request, settings)
-            approach = self._run(movement, target, schedule, settings)
+            factor = request.realtime_factor or settings['realtime_factor']
+            if not (math.isfinite(factor) and factor <= MAX_REALTIME_FACTOR):
+                raise ValueError(f'realtime_factor must be at most {MAX_REALTIME_FACTOR}, '
+                                 f'got {factor}')
+            stats = DeadlineStats() if factor > 0 else None
+            approach = self._run(movement, target, schedule, settings, factor, stats)
         except (ValueError, EpisodeFailed) as error:
             response.success, response.message = False, str(error)
             self.get_logger().error(f'episode failed: {error}')
@@ -162,6 +172,12 @@ class PlantNode(LifecycleNode):
         result.closest_node, result.closest_time = approach.node, approach.time
         result.unstable, result.steps = approach.unstable, approach.steps
         result.wall_s = time.perf_counter() - start
+        if stats is not None:
+            result.deadline_misses = stats.misses
+            result.latency_p50_us = stats.percentile_us(0.5)
+            result.latency_p99_us = stats.percentile_us(0.99)
+            result.latency_max_us = stats.percentile_us(1.0)
+            result.real_time_factor = stats.real_time_factor
         response.success, response.message = True, 'hit' if approach.hit else 'miss'
         return response
 
@@ -179,8 +195,14 @@ class PlantNode(LifecycleNode):
         schedule = TickSchedule.for_episode(duration, period, self.plant.timestep)
         return movement, target, schedule
 
-    def _run(self, movement, target, schedule, settings):
-        """One lockstep episode: the shared tick loop, its torques from the controller."""
+    def _run(self, movement, target, schedule, settings, factor=0.0, stats=None):
+        """One episode: the shared tick loop, its torques from the controller.
+
+        In lockstep (factor 0) each tick waits for the command answering its state. In
+        real time each tick starts at its wall time (simulated time / factor) and waits
+        for its command only until the next tick is due; a command not there by then is a
+        deadline miss, and the previous torque is held.
+        """
         plant = self.plant
         plant.reset(movement.initial, target)
         self._commands.drain()
@@ -191,14 +213,43 @@ class PlantNode(LifecycleNode):
         effort = [0.0] * study.N_JOINTS
         movement_id = movement.movement_id
 
+        period_wall = schedule.hold * plant.timestep / factor if factor > 0 else 0.0
+        clock = {'start': 0.0, 'answered': 0.0}
+
         def command(tick, q, dq):
             nonlocal effort
             stamp_ns = schedule.stamp_ns(tick)
+            if factor > 0 and tick > 0:
+                return realtime_command(tick, stamp_ns, q, dq)
             self._publish_state(stamp_ns, q, dq, effort)
             if clock_every and tick % clock_every == 0:
                 self._clock_pub.publish(Clock(clock=to_stamp(stamp_ns)))
             timeout = settings['start_timeout'] if tick == 0 else settings['command_timeout']
             effort = self._await_command(stamp_ns, q, dq, effort, timeout, poll, movement_id)
+            clock['start'] = clock['answered'] = self._heard = time.perf_counter()
+            return effort
+
+        def realtime_command(tick, stamp_ns, q, dq):
+            nonlocal effort
+            due = clock['start'] + tick * period_wall
+            delay = due - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            sent = time.perf_counter()
+            self._publish_state(stamp_ns, q, dq, effort)
+            if clock_every and tick % clock_every == 0:
+                self._clock_pub.publish(Clock(clock=to_stamp(stamp_ns)))
+            answer = self._command_by(stamp_ns, due + period_wall, movement_id)
+            now = time.perf_counter()
+            if answer is None:
+                stats.misses += 1                 # the previous torque is held
+                if now - max(clock['answered'], self._heard) > settings['command_timeout']:
+                    raise EpisodeFailed(f'no torque command for {settings["command_timeout"]} '
+                                        's of wall time: is the impedance controller running?')
+            else:
+                effort = answer
+                clock['answered'] = now
+                stats.latencies.append(now - sent)
             return effort
 
         def view(tick):
@@ -206,11 +257,33 @@ class PlantNode(LifecycleNode):
                 self._publish_whip(schedule.stamp_ns(tick))
 
         approach, ticks = run_ticks(plant, schedule, command, view if view_every else None)
+        if stats is not None and ticks > 1:
+            simulated = (ticks - 1) * schedule.hold * plant.timestep
+            stats.real_time_factor = simulated / max(time.perf_counter() - clock['start'], 1e-9)
         if view_every:
             last = ticks - 1
             self._publish_whip(schedule.stamp_ns(last)
                                + schedule.hold_steps(last) * self.timestep_ns)
         return approach
+
+    def _command_by(self, stamp_ns, deadline, movement_id):
+        """The effort answering the state stamped `stamp_ns` if it comes by `deadline`."""
+        while True:
+            remaining = deadline - time.perf_counter()
+            command = self._commands.take(remaining) if remaining > 0 else \
+                self._commands.take_now()
+            if command is None:
+                return None
+            self._heard = time.perf_counter()     # the controller is alive, if late
+            if to_nanoseconds(command.header.stamp) != stamp_ns:
+                continue                          # an answer that came too late: dropped
+            if command.movement_id != movement_id:
+                raise EpisodeFailed('the controller follows another movement: give it the '
+                                    'movement with impedance_controller/set_movement first')
+            effort = list(command.effort)
+            if len(effort) != study.N_JOINTS or not all(math.isfinite(v) for v in effort):
+                raise EpisodeFailed(f'malformed torque command at t = {stamp_ns / 1e9:.4f} s')
+            return effort
 
     def _publish_state(self, stamp_ns, q, dq, effort):
         state = self._state

@@ -147,3 +147,45 @@ def _node_workers_speedup(jobs, report, period=1e-3) -> float:
             report(f'{pairs} plant/controller pair(s) at {period * 1e3:.0f} ms: {len(jobs)} '
                    f'episodes in {times[pairs]:.2f} s, speedup {times[1] / times[pairs]:.2f}')
     return times[1] / times[2]
+
+
+def realtime(report=print) -> dict:
+    """Real-time mode over the six Table 1 movements at 1 kHz and 500 Hz, factor 1.0.
+
+    Miss rate, command latency percentiles and L* against lockstep (in-process, which
+    equals the lockstep nodes bit for bit); then the highest factor (of 1, 2, 4, 8, 16) at
+    which a target-6 episode at 1 kHz keeps its misses under 1%.
+    """
+    from .launcher import LOCKSTEP_PAIR, NodeProcesses
+    from whip_optimizer.node_episodes import NodeEpisodes
+    from .ros_client import ros_node
+    rows = {}
+    with NodeProcesses(nodes=LOCKSTEP_PAIR), ros_node('whip_bench_realtime') as node:
+        report('| period | target | misses | miss rate | latency p50 / p99 / max (us) '
+               '| real-time factor | L* real time | L* lockstep |')
+        report('|---|---|---|---|---|---|---|---|')
+        for period in (1e-3, 2e-3):
+            episodes = NodeEpisodes(node, control_period=period, realtime_factor=1.0)
+            episodes.run(Movement.from_params(TABLE1[3]), target_position(3))   # warm up
+            lockstep = EpisodeRunner(control_period=period)
+            for target in range(1, 7):
+                movement, xyz = Movement.from_params(TABLE1[target]), target_position(target)
+                real, ideal = episodes.run(movement, xyz), lockstep.run(movement, xyz)
+                ticks = -(-real.steps // round(period / 1e-4))
+                rows[(period, target)] = real
+                report(f'| {period * 1e3:.0f} ms | {target} | {real.deadline_misses} | '
+                       f'{real.deadline_misses / ticks:.1%} | {real.latency_p50_us:.0f} / '
+                       f'{real.latency_p99_us:.0f} / {real.latency_max_us:.0f} | '
+                       f'{real.real_time_factor:.3f} | {real.l_star:.4f} | {ideal.l_star:.4f} |')
+        best = None
+        for factor in (1.0, 2.0, 4.0, 8.0, 16.0):
+            episodes = NodeEpisodes(node, control_period=1e-3, realtime_factor=factor)
+            result = episodes.run(Movement.from_params(TABLE1[6]), target_position(6))
+            rate = result.deadline_misses / 2101
+            report(f'factor {factor:g} at 1 ms: {rate:.1%} misses, achieved '
+                   f'x{result.real_time_factor:.2f}')
+            if rate >= 0.01:
+                break
+            best = factor
+        report(f'highest factor with misses under 1% at 1 ms: {best}')
+    return rows

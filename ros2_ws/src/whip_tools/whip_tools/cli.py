@@ -63,6 +63,13 @@ def _control_period(text: str) -> float:
     return value
 
 
+def _realtime_factor(text: str) -> float:
+    value = _positive_float(text)
+    if value > 100.0:
+        raise argparse.ArgumentTypeError(f'must be at most 100, got {value}')
+    return value
+
+
 def _budget(text: str) -> int:
     value = int(text)
     if not 1 <= value <= MAX_BUDGET:
@@ -88,10 +95,13 @@ def cmd_episode(args) -> int:
         from whip_optimizer.node_episodes import NodeEpisodes
         from .ros_client import ros_node
         with ros_node() as node:
-            episodes = NodeEpisodes(node, control_period=args.control_period or 0.0)
+            episodes = NodeEpisodes(node, control_period=args.control_period or 0.0,
+                                    realtime_factor=args.realtime or -1.0)
             episodes.check_active()
             result = episodes.run(movement, target_position(args.target))
     else:
+        if args.realtime:
+            raise UsageError('--realtime needs --backend nodes (the plant node keeps time)')
         runner = EpisodeRunner(control_period=args.control_period)
         result = runner.run(movement, target_position(args.target))
     if args.json:
@@ -101,6 +111,10 @@ def cmd_episode(args) -> int:
         print(f'{outcome}: L* = {result.l_star:.6f} m, closest node {result.closest_node} '
               f'at t = {result.closest_time:.4f} s, {result.steps} steps'
               f'{", UNSTABLE" if result.unstable else ""}, {result.wall_s:.2f} s wall')
+        if result.real_time_factor:
+            print(f'real time x{result.real_time_factor:.3f}: {result.deadline_misses} deadline '
+                  f'misses, command latency p50 {result.latency_p50_us:.0f} us, p99 '
+                  f'{result.latency_p99_us:.0f} us, max {result.latency_max_us:.0f} us')
     return 0
 
 
@@ -239,7 +253,10 @@ def cmd_up(args) -> int:
             f'{os.environ.get("ROS_DOMAIN_ID", "0")}: stop that `whip up` (Ctrl-C), or use '
             'another ROS_DOMAIN_ID')
     cpu = None if args.lockstep_cpu in (None, -1) else args.lockstep_cpu
-    nodes = NodeProcesses(_node_parameters(args.control_period), lockstep_cpu=cpu).start()
+    parameters = _node_parameters(args.control_period)
+    if args.realtime:
+        parameters.setdefault('whip_plant', {})['realtime_factor'] = args.realtime
+    nodes = NodeProcesses(parameters, lockstep_cpu=cpu).start()
     print('running ' + ', '.join(nodes.processes) + ' (Ctrl-C stops them)', file=sys.stderr)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))   # stop the nodes on SIGTERM too
     try:
@@ -293,6 +310,8 @@ def cmd_bench(args) -> int:
         bench.episode_vs_bare(repeats=args.repeats)
     elif args.what == 'workers':
         bench.workers_speedup()
+    elif args.what == 'realtime':
+        bench.realtime()
     else:
         bench.nodes_vs_inprocess(repeats=args.repeats)
     return 0
@@ -324,6 +343,11 @@ def build_parser() -> argparse.ArgumentParser:
     episode.add_argument('--backend', choices=['inprocess', 'nodes'], default='inprocess',
                          help='inprocess: plant and controller in this process; nodes: the '
                          'running plant and controller nodes (start them with `whip up`)')
+    episode.add_argument('--realtime', type=_realtime_factor, metavar='FACTOR',
+                         help='with --backend nodes: run on the wall clock at FACTOR times '
+                         'real time (late torques are deadline misses; the JSON then holds '
+                         'deadline_misses, latency_p50_us, latency_p99_us, latency_max_us, '
+                         'real_time_factor); default: lockstep')
     episode.add_argument('--json', action='store_true',
                          help='print one JSON object (l_star at full precision)')
     episode.set_defaults(func=cmd_episode)
@@ -385,6 +409,9 @@ def build_parser() -> argparse.ArgumentParser:
         'process with its YAML parameters (the pip-based stand-in for the launch file).')
     up.add_argument('--control-period', type=_control_period, default=None, metavar='SECONDS',
                     help="override the plant's control_period parameter")
+    up.add_argument('--realtime', type=_realtime_factor, nargs='?', const=1.0, metavar='FACTOR',
+                    help='run episodes on the wall clock at FACTOR times real time (default '
+                    '1.0); searches stay in lockstep')
     up.add_argument('--lockstep-cpu', type=_cpu, metavar='CPU',
                     help='run plant and controller on this one CPU (faster lockstep on VMs)')
     up.set_defaults(func=cmd_up)
@@ -449,10 +476,12 @@ def build_parser() -> argparse.ArgumentParser:
     paper.set_defaults(func=cmd_paper)
 
     bench = sub.add_parser('bench', help='benchmarks (ratios measured side by side)')
-    bench.add_argument('what', choices=['episode', 'nodes', 'workers'],
+    bench.add_argument('what', choices=['episode', 'nodes', 'workers', 'realtime'],
                        help='episode: in-process episode vs a bare mj_step loop; '
                        'nodes: distributed episode vs in-process, at 0.1 ms and 1 ms periods; '
-                       'workers: speedup of a pool of episode workers, 1 vs 2 (and more)')
+                       'workers: speedup of a pool of episode workers, 1 vs 2 (and more); '
+                       'realtime: the plant on the wall clock, misses and latency at 1 kHz '
+                       'and 500 Hz over the Table 1 movements')
     bench.add_argument('--repeats', type=_budget, default=5, help='runs per ratio (default 5)')
     bench.set_defaults(func=cmd_bench)
     return parser

@@ -3,6 +3,7 @@ import math
 import struct
 import zlib
 from dataclasses import dataclass
+from functools import cached_property
 
 from .study import N_JOINTS
 
@@ -44,7 +45,7 @@ class Movement:
         """The 9-vector [q0i(4), q0f(4), D]."""
         return [*self.initial, *self.final, self.duration]
 
-    @property
+    @cached_property
     def movement_id(self) -> int:
         """A 32-bit id of the exact parameters.
 

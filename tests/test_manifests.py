@@ -14,6 +14,8 @@ ROSDEP_KEYS = {'numpy': 'python3-numpy', 'matplotlib': 'python3-matplotlib',
                'yaml': 'python3-yaml'}
 # ROS packages the launch files import that have no wheel here (full ROS installs have them).
 ROS_ONLY_ON_FULL_INSTALLS = {'launch', 'launch_ros'}
+# Import names that differ from their pip distribution's name.
+PIP_DISTRIBUTION = {'foxglove': 'foxglove-sdk'}
 # Each package may depend only on packages of lower layers: no sideways or upward edge.
 LAYERS = [('whip_msgs',), ('whip_common',), ('whip_sim', 'whip_controller', 'whip_bag'),
           ('whip_optimizer',), ('whip_analysis',), ('whip_bringup',), ('whip_tools',)]
@@ -79,7 +81,7 @@ def test_every_import_is_declared(name):
         elif module in ROSDEP_KEYS:
             if ROSDEP_KEYS[module] not in deps:
                 problems.append(f'{where}: {module} needs <exec_depend>{ROSDEP_KEYS[module]}')
-        elif module not in pip:
+        elif PIP_DISTRIBUTION.get(module, module) not in pip:
             problems.append(f'{where}: {module} is neither a rosdep key nor a pip_requirement')
     assert not problems, '\n'.join(problems)
 

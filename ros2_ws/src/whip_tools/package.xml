@@ -26,5 +26,6 @@
     <!-- Python libraries with no rosdep key: pip installs them at the versions pinned
          in the repository's requirements.txt (see README, "Dependencies"). -->
     <pip_requirement>mujoco</pip_requirement>
+    <pip_requirement>foxglove-sdk</pip_requirement>
   </export>
 </package>

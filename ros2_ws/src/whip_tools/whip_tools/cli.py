@@ -70,6 +70,13 @@ def _realtime_factor(text: str) -> float:
     return value
 
 
+def _port(text: str) -> int:
+    value = int(text)
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f'must be a TCP port in 1..65535, got {value}')
+    return value
+
+
 def _budget(text: str) -> int:
     value = int(text)
     if not 1 <= value <= MAX_BUDGET:
@@ -257,6 +264,7 @@ def cmd_up(args) -> int:
     if args.realtime:
         parameters.setdefault('whip_plant', {})['realtime_factor'] = args.realtime
     nodes = NodeProcesses(parameters, lockstep_cpu=cpu).start()
+    view = _start_view(args.view) if args.view else None
     print('running ' + ', '.join(nodes.processes) + ' (Ctrl-C stops them)', file=sys.stderr)
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))   # stop the nodes on SIGTERM too
     try:
@@ -267,6 +275,8 @@ def cmd_up(args) -> int:
     except (KeyboardInterrupt, SystemExit):
         return 0
     finally:
+        if view is not None:
+            view.close()
         nodes.stop()
 
 
@@ -286,6 +296,33 @@ def cmd_demo(args) -> int:
         print(f'calling /optimise for target {args.target} '
               f'(backend nodes, control period {args.control_period or 1e-4} s)', file=sys.stderr)
         return cmd_optimise(args)
+
+
+def _start_view(port: int):
+    """A live view in this process (a relay node spun in a thread); `.close()` ends it."""
+    from contextlib import ExitStack
+    from .ros_client import ros_node
+    from .view import LiveView
+    stack = ExitStack()
+    node = stack.enter_context(ros_node('whip_view'))
+    view = LiveView(node, port=port)
+    stack.callback(view.stop)
+    print(f'live view: Foxglove WebSocket server on ws://127.0.0.1:{view.port} (open it in '
+          'the Foxglove app; layout: docs/foxglove/whip-layout.json)', file=sys.stderr)
+    return stack
+
+
+def cmd_view(args) -> int:
+    """Relay the system's topics to the Foxglove app until Ctrl-C."""
+    import time
+    stack = _start_view(args.port)
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        return 0
+    finally:
+        stack.close()
 
 
 def cmd_bag(args) -> int:
@@ -412,6 +449,9 @@ def build_parser() -> argparse.ArgumentParser:
     up.add_argument('--realtime', type=_realtime_factor, nargs='?', const=1.0, metavar='FACTOR',
                     help='run episodes on the wall clock at FACTOR times real time (default '
                     '1.0); searches stay in lockstep')
+    up.add_argument('--view', type=_port, nargs='?', const=8765, metavar='PORT',
+                    help='also start the live view (a Foxglove WebSocket server, default '
+                    'port 8765)')
     up.add_argument('--lockstep-cpu', type=_cpu, metavar='CPU',
                     help='run plant and controller on this one CPU (faster lockstep on VMs)')
     up.set_defaults(func=cmd_up)
@@ -450,6 +490,15 @@ def build_parser() -> argparse.ArgumentParser:
                         help='movement duration D for the hand path (default: up to the '
                         'closest approach)')
     report.set_defaults(func=cmd_report)
+
+    view = sub.add_parser(
+        'view', help='live view: relay the system to the Foxglove app (WebSocket)',
+        description="Start a Foxglove WebSocket server that relays the plant's markers, joint "
+        'states, whip state, /clock and the optimisation progress with their ROS 2 schemas. '
+        'Open ws://127.0.0.1:PORT in the Foxglove app and import '
+        'docs/foxglove/whip-layout.json (3D scene, joint angles, L* over evaluations).')
+    view.add_argument('--port', type=_port, default=8765, help='WebSocket port (default 8765)')
+    view.set_defaults(func=cmd_view)
 
     bag = sub.add_parser('bag', help='bag tools: repair a killed recording',
                          description='Tools for rosbag2 bags.')

@@ -6,4 +6,6 @@ if [ -f "$_whip_root/ros2_ws/install/setup.sh" ]; then
     COLCON_CURRENT_PREFIX="$_whip_root/ros2_ws/install" . "$_whip_root/ros2_ws/install/setup.sh"
 fi
 export WHIP_ROOT="$_whip_root"
+# MuJoCo's offscreen renderer (whip report --video) without a display: OSMesa.
+export MUJOCO_GL="${MUJOCO_GL:-osmesa}" PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-osmesa}"
 unset _whip_root

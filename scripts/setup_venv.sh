@@ -42,5 +42,17 @@ if patched:
     print(f'setup: patched Python include paths in {patched} CMake files')
 PY
 
+# MuJoCo renders offscreen through OSMesa (whip report --video): Debian's libosmesa6.
+if ! ldconfig -p | grep -q libOSMesa; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get > /dev/null; then
+        echo "setup: installing libosmesa6 (offscreen rendering)"
+        apt-get install -y -q libosmesa6 > /dev/null 2>&1 \
+            || { apt-get update -q > /dev/null && apt-get install -y -q libosmesa6 > /dev/null; }
+    else
+        echo "setup: libosmesa6 is missing and cannot be installed here (not root or no" \
+             "apt-get): everything works but \`whip report --video\`" >&2
+    fi
+fi
+
 # `whip` on the venv's PATH.
 ln -sf ../../scripts/whip "$VENV/bin/whip"

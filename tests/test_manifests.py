@@ -15,7 +15,7 @@ ROSDEP_KEYS = {'numpy': 'python3-numpy', 'matplotlib': 'python3-matplotlib',
 # ROS packages the launch files import that have no wheel here (full ROS installs have them).
 ROS_ONLY_ON_FULL_INSTALLS = {'launch', 'launch_ros'}
 # Import names that differ from their pip distribution's name.
-PIP_DISTRIBUTION = {'foxglove': 'foxglove-sdk'}
+PIP_DISTRIBUTION = {'foxglove': 'foxglove-sdk', 'imageio_ffmpeg': 'imageio-ffmpeg'}
 # Each package may depend only on packages of lower layers: no sideways or upward edge.
 LAYERS = [('whip_msgs',), ('whip_common',), ('whip_sim', 'whip_controller', 'whip_bag'),
           ('whip_optimizer',), ('whip_analysis',), ('whip_bringup',), ('whip_tools',)]

@@ -1,10 +1,12 @@
 """The real ROS graph: plant, controller and optimiser nodes in separate processes."""
 import signal
+import subprocess
 import threading
 import time
 from collections import Counter
 from pathlib import Path
 
+import imageio_ffmpeg
 import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -114,6 +116,23 @@ def test_optimise_records_the_best_episode_as_a_readable_bag(client, bag_dir):
     escape = Optimise.Request(target=3, max_evaluations=1, record='best', bag_name='../out')
     refused = optimise(client, escape, timeout_s=30.0)
     assert not refused.success and 'not a path' in refused.message
+
+
+def test_whip_report_renders_the_recorded_throw_to_video(bag_dir, tmp_path):
+    bag = bag_dir / 'best-of-two'                 # recorded by the test above
+    assert bag.exists(), 'the best-episode bag test must run first'
+    run = subprocess.run(['whip', 'report', str(bag), '--video', '--out', str(tmp_path)],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    frames = [m for m in decode_messages(bag, ('/whip_state', '/whip_markers'))
+              if m[0] == '/whip_state']
+    for name in ('best-of-two-throw.mp4', 'best-of-two-throw-slow4x.mp4'):
+        reader = imageio_ffmpeg.read_frames(str(tmp_path / name))
+        meta = next(reader)
+        assert meta['size'] == (640, 480)
+        count = sum(1 for _ in reader)
+        assert 2 <= count <= len(frames)          # up to the closest approach
+    assert (tmp_path / 'best-of-two-frame.png').stat().st_size > 10_000
 
 
 @pytest.mark.parametrize('fields, reason', [

@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>whip_common</exec_depend>
+  <exec_depend>whip_sim</exec_depend>
   <exec_depend>whip_controller</exec_depend>
   <exec_depend>whip_optimizer</exec_depend>
   <exec_depend>whip_bag</exec_depend>
@@ -17,5 +18,10 @@
 
   <export>
     <build_type>ament_python</build_type>
+    <!-- Python libraries with no rosdep key: pip installs them at the versions pinned
+         in the repository's requirements.txt (see README, "Dependencies"). MuJoCo's
+         offscreen rendering also needs PyOpenGL and Debian's libosmesa6. -->
+    <pip_requirement>mujoco</pip_requirement>
+    <pip_requirement>imageio-ffmpeg</pip_requirement>
   </export>
 </package>

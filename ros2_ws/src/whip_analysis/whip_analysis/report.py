@@ -175,8 +175,12 @@ def _save(fig, out_png) -> Path:
     return out_png
 
 
-def report(path, out_dir, duration: float = None) -> list:
-    """Every figure that `path` (an evaluation log or a bag directory) allows."""
+def report(path, out_dir, duration: float = None, video: bool = False) -> list:
+    """Every figure that `path` (an evaluation log or a bag directory) allows.
+
+    With `video`, a bag also gives MP4s rendered by MuJoCo (real time and slowed down) and
+    a PNG of the last frame (see video.py).
+    """
     path, out_dir = Path(path), Path(out_dir)
     if path.suffix == '.jsonl':
         return [plot_log(path, out_dir / f'{path.stem}-search.png')]
@@ -186,4 +190,7 @@ def report(path, out_dir, duration: float = None) -> list:
     figures.append(plot_hand_path(episode, duration or closest_time,
                                   out_dir / f'{path.name}-hand-path.png'))
     figures.append(animate(episode, out_dir / f'{path.name}-throw.gif'))
+    if video:
+        from .video import write_videos
+        figures += write_videos(episode, out_dir, path.name)
     return figures

@@ -239,7 +239,9 @@ def cmd_report(args) -> int:
     if path.suffix != '.jsonl':
         check_bag(path)
     out_dir = args.out or path.resolve().parent / 'figures'
-    for figure in report(args.path, out_dir, duration=args.duration):
+    if args.video and path.suffix == '.jsonl':
+        raise UsageError('--video needs a bag (an evaluation log has no episode to render)')
+    for figure in report(args.path, out_dir, duration=args.duration, video=args.video):
         print(figure)
     return 0
 
@@ -489,6 +491,9 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_argument('--duration', type=_positive_float,
                         help='movement duration D for the hand path (default: up to the '
                         'closest approach)')
+    report.add_argument('--video', action='store_true',
+                        help='a bag only: also render the throw with MuJoCo offscreen (OSMesa) '
+                        'to MP4, at real time and 4x slowed down, and a PNG of its last frame')
     report.set_defaults(func=cmd_report)
 
     view = sub.add_parser(

@@ -120,7 +120,9 @@ def figure8_section(traces, out_dir):
 
 
 def figure7_section(best_params, deviations, out_dir):
-    fig, axes = plt.subplots(3, 3, figsize=(11, 8))
+    fig, axes = plt.subplots(3, 3, figsize=(11, 9))
+    fig.suptitle('optimum (dot) and the range that still hits (bar) inside the search range '
+                 '(grey)', fontsize=10)
     lines = ['## Figure 7: sensitivity of a hit to each parameter', '',
              '![sensitivity](figure7-sensitivity.png)', '',
              'Smallest deviation down / up (other parameters at the optimum) that turns the hit '
@@ -138,7 +140,9 @@ def figure7_section(best_params, deviations, out_dir):
             high = params[i] + (up if up is not None else UPPER_BOUNDS[i] - params[i])
             ax.errorbar(t, params[i], yerr=[[params[i] - low], [high - params[i]]], fmt='k.',
                         capsize=3)
-            ax.set_title(PARAMETER_NAMES[i], fontsize=9)
+            unit = 's' if i == 8 else 'rad'
+            ax.set_title(f'{PARAMETER_NAMES[i]} ({unit})', fontsize=9)
+            ax.set(xlabel='target', ylabel=f'value ({unit})', xticks=list(best_params))
         lines.append(f'| {t} | ' + ' | '.join(cells) + ' |')
     fig.tight_layout()
     fig.savefig(out_dir / 'figure7-sensitivity.png', dpi=110)

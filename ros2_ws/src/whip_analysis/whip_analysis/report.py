@@ -93,11 +93,11 @@ def _set_equal_3d(ax, points):
            zlabel='z (m)')
 
 
-def _draw_frame(ax, episode, index, alpha):
+def _draw_frame(ax, episode, index, alpha, label=None):
     t = episode.frame_times[index]
     arm = episode.arm_points(t)
     whip = np.vstack([arm[-1:], episode.nodes[index]])
-    ax.plot(*arm.T, 'k-o', lw=3, ms=4, alpha=alpha)
+    ax.plot(*arm.T, 'k-o', lw=3, ms=4, alpha=alpha, label=label)
     ax.plot(*whip.T, '-', color='tab:purple', lw=1, alpha=alpha)
     ax.scatter(*episode.nodes[index].T, color='tab:purple', s=6, alpha=alpha)
 
@@ -108,11 +108,12 @@ def plot_snapshots(episode: RecordedEpisode, out_png) -> Path:
     frames = [0, closest // 2, closest]
     fig = plt.figure(figsize=(6, 6))
     ax = fig.add_subplot(projection='3d')
-    for alpha, index in zip((0.3, 0.6, 1.0), frames):
-        _draw_frame(ax, episode, index, alpha)
+    names = ('start', 'between', 'closest approach')
+    for alpha, index, name in zip((0.3, 0.6, 1.0), frames, names):
+        _draw_frame(ax, episode, index, alpha,
+                    label=f'{name}, t = {episode.frame_times[index]:.3f} s')
     ax.scatter(*episode.target, color='tab:blue', s=80, label='target')
-    times = ', '.join(f'{episode.frame_times[i]:.3f}' for i in frames)
-    ax.set_title(f'start, between, closest approach (t = {times} s)')
+    ax.set_title('arm and whip: paler is earlier')
     _set_equal_3d(ax, np.vstack([episode.nodes[frames].reshape(-1, 3), episode.target[None],
                                  [[0, 0, 0]]]))
     ax.legend()
@@ -137,15 +138,22 @@ def plot_hand_path(episode: RecordedEpisode, duration: float, out_png) -> Path:
     ax.scatter(*centroid, marker='D', color='tab:red', label='centroid')
     ax.quiver(*centroid, *(0.3 * normal), color='tab:red', label='normal')
     ax.scatter(0, 0, 0, marker='s', color='k', label='shoulder')
-    ax.set_title(f'best-fit plane: PSD = {psd * 100:.1f} cm')
+    ax.set_title(f'best-fit plane: planar surface deviation (RMS distance of the\n'
+                 f"hand path to the plane, the paper's PSD) = {psd * 100:.1f} cm")
     _set_equal_3d(ax, np.vstack([path, [[0, 0, 0]]]))
     ax.legend(loc='upper left', fontsize=8)
     return _save(fig, out_png)
 
 
-def animate(episode: RecordedEpisode, out_gif, fps: int = 20) -> Path:
-    """A GIF of the throw (matplotlib; every whip_state frame up to the closest approach)."""
+def animate(episode: RecordedEpisode, out_gif, fps: int = 30) -> Path:
+    """A GIF of the throw at real time (matplotlib), up to the closest approach.
+
+    GIF players show at most ~50 frames a second, so the whip_state frames (at the
+    viewing rate, 60 Hz) are thinned to `fps` to play at the speed of the simulation.
+    """
     last = episode.closest_frame()
+    rate = 1.0 / float(np.median(np.diff(episode.frame_times))) if last else fps
+    stride = max(1, round(rate / fps))
     fig = plt.figure(figsize=(5, 5))
     ax = fig.add_subplot(projection='3d')
     bounds = np.vstack([episode.nodes[:last + 1].reshape(-1, 3), episode.target[None],
@@ -156,12 +164,13 @@ def animate(episode: RecordedEpisode, out_gif, fps: int = 20) -> Path:
         _draw_frame(ax, episode, index, 1.0)
         ax.scatter(*episode.target, color='tab:blue', s=80)
         _set_equal_3d(ax, bounds)
-        ax.set_title(f't = {episode.frame_times[index]:.3f} s')
+        ax.locator_params(nbins=4)                 # fewer ticks: they overlapped
+        ax.set_title(f't = {episode.frame_times[index]:.3f} s (real time)')
 
-    movie = FuncAnimation(fig, draw, frames=range(last + 1))
+    movie = FuncAnimation(fig, draw, frames=range(0, last + 1, stride))
     out_gif = Path(out_gif)
     out_gif.parent.mkdir(parents=True, exist_ok=True)
-    movie.save(out_gif, writer=PillowWriter(fps=fps))
+    movie.save(out_gif, writer=PillowWriter(fps=rate / stride))
     plt.close(fig)
     return out_gif
 

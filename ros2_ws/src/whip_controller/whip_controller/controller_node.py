@@ -16,9 +16,10 @@ import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+from rclpy.lifecycle import TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from whip_common.lockstep import LOCKSTEP_QOS, DirectSubscription
+from whip_common.managed import ServingNode
 from whip_common.movement import Movement
 from whip_common.parameters import accept, declare, refuse
 from whip_common.study import JOINT_NAMES, N_JOINTS
@@ -37,7 +38,7 @@ IDENTITY_ORDER = list(range(N_JOINTS))
 DEFAULT_DAMPING = [0.0]          # Bq = DAMPING_RATIO Kq
 
 
-class ImpedanceControllerNode(LifecycleNode):
+class ImpedanceControllerNode(ServingNode):
     """The impedance law as a managed node, answering joint states in a loop of its own."""
 
     def __init__(self, **node_options):
@@ -64,7 +65,6 @@ class ImpedanceControllerNode(LifecycleNode):
         self._poll_window = self.get_parameter('poll_window').value
         self._answer_delay = self.get_parameter('answer_delay').value
         self.controller = None
-        self._active = False
         self._lock = threading.Lock()       # the law is swapped while the loop runs
 
     # -- lifecycle ------------------------------------------------------------------------
@@ -82,27 +82,6 @@ class ImpedanceControllerNode(LifecycleNode):
         self._stop = threading.Event()
         self._loop = threading.Thread(target=self._control_loop, daemon=True)
         self._loop.start()
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_activate(self, state) -> TransitionCallbackReturn:
-        """Answer joint states."""
-        self._active = True
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_deactivate(self, state) -> TransitionCallbackReturn:
-        """Stop answering joint states."""
-        self._active = False
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_cleanup(self, state) -> TransitionCallbackReturn:
-        """Stop the loop and release the controller, its topics and its service."""
-        self._release()
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_shutdown(self, state) -> TransitionCallbackReturn:
-        """Release everything, from whatever state."""
-        self._active = False
-        self._release()
         return TransitionCallbackReturn.SUCCESS
 
     def _release(self):

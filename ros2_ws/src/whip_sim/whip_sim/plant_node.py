@@ -19,12 +19,13 @@ import time
 import rclpy
 from geometry_msgs.msg import Point
 from rclpy.executors import ExternalShutdownException
-from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+from rclpy.lifecycle import TransitionCallbackReturn
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 from whip_common import study
 from whip_common.lockstep import LOCKSTEP_QOS, DirectSubscription, set_stamp, to_stamp
+from whip_common.managed import ServingNode
 from whip_common.movement import Movement
 from whip_common.parameters import accept, declare, refuse, values
 from whip_common.tick_loop import run_ticks
@@ -48,7 +49,7 @@ class EpisodeFailed(Exception):
     """An episode could not be run to its end (no controller, a malformed command)."""
 
 
-class PlantNode(LifecycleNode):
+class PlantNode(ServingNode):
     """The plant as a managed node: lockstep episodes served by `~/run_episode`.
 
     configure builds the plant from the parameters and creates its topics and service;
@@ -84,7 +85,6 @@ class PlantNode(LifecycleNode):
                 value_range=(1, study.WHIP_NODES))
         self.add_on_set_parameters_callback(self._check_parameters)
         self.plant = None
-        self._active = False
 
     # -- lifecycle ------------------------------------------------------------------------
     def on_configure(self, state) -> TransitionCallbackReturn:
@@ -98,27 +98,6 @@ class PlantNode(LifecycleNode):
         self._marker_pub = self.create_publisher(MarkerArray, 'whip_markers', 10)
         self._commands = DirectSubscription(self, TorqueCommand, 'torque_command')
         self._service = self.create_service(RunEpisode, '~/run_episode', self._run_episode)
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_activate(self, state) -> TransitionCallbackReturn:
-        """Serve episodes."""
-        self._active = True
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_deactivate(self, state) -> TransitionCallbackReturn:
-        """Refuse episodes (the running one has ended: transitions wait for it)."""
-        self._active = False
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_cleanup(self, state) -> TransitionCallbackReturn:
-        """Release the plant, its topics and its service."""
-        self._release()
-        return TransitionCallbackReturn.SUCCESS
-
-    def on_shutdown(self, state) -> TransitionCallbackReturn:
-        """Release everything, from whatever state."""
-        self._active = False
-        self._release()
         return TransitionCallbackReturn.SUCCESS
 
     def _release(self):

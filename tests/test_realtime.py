@@ -26,16 +26,20 @@ def client(isolated_ros_domain, tmp_path_factory):
 
 
 def test_whip_episode_in_real_time_reports_deadlines_and_keeps_the_wall_clock(client):
+    # A held posture runs the whole 2.1 s whatever the misses (a strike can end early or,
+    # with late torques, go unstable: row 6 does at times).
+    held = [*TABLE1[6][:4], *TABLE1[6][:4], 1.0]
     run = subprocess.run(['whip', 'episode', '--backend', 'nodes', '--realtime', '1.0',
                           '--control-period', str(PERIOD), '--target', '6', '--json',
-                          '--params', *map(str, TABLE1[6])],
+                          '--params', *map(str, held)],
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     result = json.loads(run.stdout)
     assert all(key in result for key in KEYS), result
-    assert result['steps'] == 21001 and result['latency_p50_us'] > 0
+    assert result['latency_p50_us'] > 0
     assert result['latency_p50_us'] <= result['latency_p99_us'] <= result['latency_max_us']
-    assert abs(result['wall_s'] - 2.1) <= 0.05 * 2.1, result['wall_s']       # within 5%
+    assert result['steps'] == 21001 and not result['unstable']
+    assert abs(result['wall_s'] - 2.1) <= 0.05 * 2.1, result                  # within 5%
     assert abs(result['real_time_factor'] - 1.0) <= 0.05
 
 

@@ -1,7 +1,6 @@
 """Bags from a real recorder process, reopened by independent readers; replay; crashes."""
 import signal
 import subprocess
-import time
 
 import pytest
 from geometry_msgs.msg import Point
@@ -52,7 +51,7 @@ def sample(topic, i, nodes=3):
     return message
 
 
-def publish_samples(node, count, nodes=3, pause=0.001, topics=tuple(TOPICS)):
+def publish_samples(node, count, nodes=3, topics=tuple(TOPICS)):
     publishers = {topic: node.create_publisher(TOPICS[topic], topic, QOS) for topic in topics}
     assert wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()),
                       15.0), 'the recorder never subscribed'
@@ -62,7 +61,6 @@ def publish_samples(node, count, nodes=3, pause=0.001, topics=tuple(TOPICS)):
             message = sample(topic, i, nodes)
             publisher.publish(message)
             sent[topic].append(message)
-        time.sleep(pause)                 # pacing, not synchronisation
     for publisher in publishers.values():     # the recorder has every message
         assert publisher.wait_for_all_acked(Duration(seconds=15))
         node.destroy_publisher(publisher)
@@ -152,7 +150,7 @@ def test_replay_delivers_the_recorded_messages(node, tmp_path):
 # runs out, which would make later tests publish before their recorder has subscribed.
 def test_sigkill_leaves_the_written_chunks_readable(node, tmp_path):
     recorder = start_recorder(tmp_path, 'killed', topics=('/whip_state',))
-    sent = publish_samples(node, 600, nodes=200, pause=0.0005,    # ~5 MiB: several chunks
+    sent = publish_samples(node, 600, nodes=200,    # ~5 MiB: several chunks
                            topics=('/whip_state',))
     recorder.send_signal(signal.SIGKILL)
     recorder.wait(timeout=10)

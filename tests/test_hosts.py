@@ -27,19 +27,30 @@ def ip(*arguments, check=True):
     return subprocess.run(['ip', *arguments], capture_output=True, text=True, check=check)
 
 
+def namespaces_refused() -> str:
+    """Why this machine refuses network namespaces ('' where it allows them)."""
+    probe = f'whip_probe_{os.getpid()}'
+    try:
+        ip('netns', 'add', probe)
+    except (OSError, subprocess.CalledProcessError) as error:
+        reason = (getattr(error, 'stderr', '') or str(error)).strip()
+        print(f'network namespaces refused here: {reason}')
+        return reason
+    ip('netns', 'del', probe, check=False)
+    return ''
+
+
+REFUSED = namespaces_refused()
+
+
 @pytest.fixture(scope='module')
 def hosts():
-    """Two namespaces (robot, planner) on one veth link; skipped where namespaces are refused."""
+    """Two namespaces (robot, planner) on one veth link."""
     tag = os.getpid() % 200 + 20
     names = (f'whip_robot_{tag}', f'whip_planner_{tag}')
     addresses = (SUBNET.format(tag, 1), SUBNET.format(tag, 2))
     try:
         ip('netns', 'add', names[0])
-    except (OSError, subprocess.CalledProcessError) as error:
-        reason = getattr(error, 'stderr', '') or error
-        print(f'network namespaces refused here: {reason}')
-        pytest.skip(f'network namespaces refused here: {reason}')
-    try:
         ip('netns', 'add', names[1])
         ip('link', 'add', f'wr{tag}', 'type', 'veth', 'peer', 'name', f'wp{tag}')
         for ns, link, address in zip(names, (f'wr{tag}', f'wp{tag}'), addresses):
@@ -90,6 +101,7 @@ def run_system(placement, client_ns, env_of, tmp_path):
     return json.loads(run.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.skipif(bool(REFUSED), reason=f'network namespaces refused here: {REFUSED}')
 def test_plant_and_controller_on_one_host_optimiser_on_another(hosts, isolated_ros_domain,
                                                                 tmp_path):
     addresses, (robot, planner) = hosts

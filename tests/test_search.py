@@ -3,9 +3,9 @@ import json
 import os
 import signal
 import subprocess
-import time
 
 import pytest
+from whip_common.lockstep import wait_until
 from whip_optimizer.search import LOWER_BOUNDS, UPPER_BOUNDS, direct_l, start_point
 from whip_analysis.table1 import TABLE1
 
@@ -50,10 +50,9 @@ def test_a_killed_target_3_search_resumes_to_table_1_row_3_in_39_evaluations(tmp
     log = tmp_path / 'target3.jsonl'
     first = reproduce('--log', str(log))
     try:
-        deadline = time.monotonic() + 120
-        while not (log.exists() and len(evaluation_lines_safe(log)) >= 10):
-            assert time.monotonic() < deadline and first.poll() is None, first.stderr.read()
-            time.sleep(0.05)
+        assert wait_until(lambda: first.poll() is not None or (
+            log.exists() and len(evaluation_lines_safe(log)) >= 10), 120.0)
+        assert first.poll() is None, first.stderr.read()
         first.send_signal(signal.SIGKILL)
         first.wait(timeout=10)
     finally:

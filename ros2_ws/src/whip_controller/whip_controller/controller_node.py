@@ -65,7 +65,6 @@ class ImpedanceControllerNode(ServingNode):
         self._poll_window = self.get_parameter('poll_window').value
         self._answer_delay = self.get_parameter('answer_delay').value
         self.controller = None
-        self._lock = threading.Lock()       # the law is swapped while the loop runs
 
     # -- lifecycle ------------------------------------------------------------------------
     def on_configure(self, state) -> TransitionCallbackReturn:
@@ -133,9 +132,7 @@ class ImpedanceControllerNode(ServingNode):
         except ValueError as error:
             response.success, response.message = False, f'movement refused: {error}'
             return response
-        controller = self._law(movement)          # the live Kq and Bq, from this movement on
-        with self._lock:
-            self.controller = controller
+        self.controller = self._law(movement)    # the live Kq and Bq, from this movement on
         response.success, response.message = True, 'following the new movement'
         if not self._active:
             response.message += ' (inactive: activate the node to answer joint states)'
@@ -148,8 +145,7 @@ class ImpedanceControllerNode(ServingNode):
                 self._answer(state)
 
     def _answer(self, state: JointState):
-        with self._lock:
-            controller = self.controller
+        controller = self.controller               # one read: a swap may happen meanwhile
         if controller is None or controller.movement is None:
             self.get_logger().warning('joint state received before any movement was set',
                                       throttle_duration_sec=5.0)

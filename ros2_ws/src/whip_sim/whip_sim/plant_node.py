@@ -205,7 +205,8 @@ class PlantNode(ServingNode):
                 self._clock_pub.publish(Clock(clock=to_stamp(stamp_ns)))
             timeout = settings['start_timeout'] if tick == 0 else settings['command_timeout']
             effort = self._await_command(stamp_ns, q, dq, effort, timeout, poll, movement_id)
-            clock['start'] = clock['answered'] = self._heard = time.perf_counter()
+            if tick == 0:                     # real time (if asked) runs from here
+                clock['start'] = clock['answered'] = self._heard = time.perf_counter()
             return effort
 
         def realtime_command(tick, stamp_ns, q, dq):
@@ -254,15 +255,28 @@ class PlantNode(ServingNode):
             if command is None:
                 return None
             self._heard = time.perf_counter()     # the controller is alive, if late
-            if to_nanoseconds(command.header.stamp) != stamp_ns:
-                continue                          # an answer that came too late: dropped
-            if command.movement_id != movement_id:
-                raise EpisodeFailed('the controller follows another movement: give it the '
-                                    'movement with impedance_controller/set_movement first')
-            effort = list(command.effort)
-            if len(effort) != study.N_JOINTS or not all(math.isfinite(v) for v in effort):
-                raise EpisodeFailed(f'malformed torque command at t = {stamp_ns / 1e9:.4f} s')
-            return effort
+            effort = self._effort_of(command, stamp_ns, movement_id)
+            if effort is not None:
+                return effort
+
+    def _effort_of(self, command, stamp_ns, movement_id):
+        """The effort of a command answering the state stamped `stamp_ns`.
+
+        None for an answer to an earlier state (late or duplicate); EpisodeFailed for a
+        command of another movement or a malformed one.
+        """
+        if to_nanoseconds(command.header.stamp) != stamp_ns:
+            return None
+        if command.movement_id != movement_id:
+            raise EpisodeFailed(
+                f'the controller follows another movement (id {command.movement_id}), '
+                f"not this episode's (id {movement_id}): give it the movement with "
+                'impedance_controller/set_movement first')
+        effort = list(command.effort)
+        if len(effort) != study.N_JOINTS or not all(math.isfinite(v) for v in effort):
+            raise EpisodeFailed(f'malformed torque command at t = {stamp_ns / 1e9:.4f} s: '
+                                f'{effort}')
+        return effort
 
     def _publish_state(self, stamp_ns, q, dq, effort):
         state = self._state
@@ -290,18 +304,9 @@ class PlantNode(ServingNode):
                     f'no torque command answered the joint state at t = {stamp_ns / 1e9:.4f} s '
                     f'within {timeout_s} s: is the impedance controller running '
                     'and following a movement?')
-            if to_nanoseconds(command.header.stamp) != stamp_ns:
-                continue                     # a late or duplicate answer to an earlier state
-            if command.movement_id != movement_id:
-                raise EpisodeFailed(
-                    f'the controller follows another movement (id {command.movement_id}), '
-                    f"not this episode's (id {movement_id}): give it the movement with "
-                    'impedance_controller/set_movement first')
-            effort = list(command.effort)
-            if len(effort) != study.N_JOINTS or not all(math.isfinite(v) for v in effort):
-                raise EpisodeFailed(f'malformed torque command at t = {stamp_ns / 1e9:.4f} s: '
-                                    f'{effort}')
-            return effort
+            effort = self._effort_of(command, stamp_ns, movement_id)
+            if effort is not None:
+                return effort
 
     def _publish_whip(self, stamp_ns):
         message = WhipState()

@@ -49,18 +49,17 @@ LOCKSTEP_PAIR = tuple(node for node in NODES if node.lockstep)
 
 def running_duplicates(namespace: str = '', nodes=NODES, wait_s: float = DISCOVERY_WAIT):
     """Names of the system's nodes that already run on this ROS domain (in `namespace`)."""
+    from whip_common.lockstep import wait_until
     from .ros_client import ros_node
     wanted = {(n.name, namespace or '/') for n in nodes}
+    found = set()
     with ros_node('whip_up_check') as client:
-        found = set()
 
         def look():
             found.update(wanted & set(client.get_node_names_and_namespaces()))
             return found == wanted
 
-        deadline = time.monotonic() + wait_s
-        while not look() and time.monotonic() < deadline:
-            time.sleep(0.1)
+        wait_until(look, wait_s, poll_s=0.1)
     return sorted(name for name, _ in found)
 
 

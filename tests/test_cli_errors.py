@@ -18,6 +18,9 @@ def files(tmp_path_factory):
     good = root / 'good.jsonl'
     good.write_text(json.dumps({'evaluation': 1, 'params': [0.0] * 9, 'l_star': 1.0,
                                 'hit': False, 'wall_s': 0.1}) + '\n')
+    (root / 'movement.json').write_text('{"initial": [0, 0, 0, 0], "final": [0, 0, 0, 0], '
+                                        '"duration": 0.5, "stiffness_scale": [8, 1]}')
+    (root / 'broken.json').write_text('{"initial": [0, 0')
     (root / 'killed').mkdir()
     (root / 'killed' / 'killed.mcap').write_bytes(b'\x89MCAP0\r\n' + b'\0' * 40)
     (root / 'truncated').mkdir()
@@ -53,6 +56,16 @@ CASES = [
     (['up', '--lockstep-cpu', '99'], 2, 'CPU 99'),
     (['replay', '{root}/not-a-bag', '--rate', 'nan'], 2, 'finite'),
     (['bag', 'repair', '{root}/not-a-bag'], 1, 'no .mcap'),
+    (['episode', '--target', '6', '--movement', '{root}/movement.json'], 2, 'stability guard'),
+    (['episode', '--target', '6', '--movement', '{root}/broken.json'], 2, 'not JSON'),
+    (['episode', '--target', '6', '--movement', '{root}/none.json'], 2, 'No such file'),
+    (['episode', '--target', '6', '--movement', '{root}/movement.json', *PARAMS], 2,
+     'not allowed with'),
+    (['reproduce', '--target', '3', '--optimiser', 'nelder-mead'], 2, 'invalid choice'),
+    (['reproduce', '--target', '3', '--optimiser', 'cma-es', '--seed', '0'], 2, '1..2147483647'),
+    (['reproduce', '--target', '3', '--primitive', 'quadruple'], 2, 'invalid choice'),
+    (['optimise', '--optimiser', 'cma-es', '--seed', 'x'], 2, 'invalid'),
+    (['beyond', '--workers', '0'], 2, '1..100000'),
     (['frobnicate'], 2, 'invalid choice'),
 ]
 

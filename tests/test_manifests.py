@@ -107,5 +107,6 @@ def test_plant_and_controller_do_not_know_each_other_or_the_optimiser():
 def test_the_optimiser_imports_no_analysis_or_plots_and_the_analysis_no_ros():
     assert not {'whip_analysis', 'matplotlib'} & set(imported_modules('whip_optimizer'))
     assert 'rclpy' not in imported_modules('whip_analysis')
+    # whip_common stands on the interfaces alone (whip_msgs, the layer below it)
     assert not [m for m in imported_modules('whip_common') if m.startswith('whip_')
-                and m != 'whip_common']
+                and m not in ('whip_common', 'whip_msgs')]

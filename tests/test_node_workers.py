@@ -1,26 +1,47 @@
 """Several plant and controller pairs in their own namespaces, episodes spread over them."""
+import json
 import time
+from pathlib import Path
 
 import pytest
 from whip_common.movement import Movement
 from whip_optimizer.episode import EpisodeRunner
-from whip_tools.launcher import LOCKSTEP_PAIR, NodeProcesses
+from whip_msgs.srv import Optimise
+from whip_tools.launcher import LOCKSTEP_PAIR, NODES, NodeProcesses
 from whip_optimizer.node_episodes import NodeEpisodePool
-from whip_tools.ros_client import ros_node
+from whip_optimizer.reproduce import SearchSpec, search_in_process
+from whip_tools.ros_client import optimise, ros_node
 from whip_analysis.table1 import TABLE1
 from whip_optimizer.targets import target_position
 
 NAMESPACES = ('/worker0', '/worker1')
 
 
+OPTIMISER = tuple(node for node in NODES if node.name == 'whip_optimizer')
+
+
 @pytest.fixture(scope='module')
-def pairs(isolated_ros_domain, tmp_path_factory):
+def output_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp('optimiser-output')
+
+
+@pytest.fixture(scope='module')
+def pairs(isolated_ros_domain, tmp_path_factory, output_dir):
     logs = tmp_path_factory.mktemp('worker-logs')
-    started = [NodeProcesses(nodes=LOCKSTEP_PAIR, namespace=ns, log_dir=logs).start()
-               for ns in NAMESPACES]
-    yield started
-    for processes in started:
-        processes.stop()
+    started = []
+    try:
+        for ns in NAMESPACES:
+            started.append(NodeProcesses(nodes=LOCKSTEP_PAIR, namespace=ns, log_dir=logs))
+            started[-1].start()
+        # An optimiser that spreads each CMA-ES generation over both pairs.
+        parameters = {'whip_optimizer': {'worker_namespaces': f'[{", ".join(NAMESPACES)}]',
+                                         'output_dir': str(output_dir)}}
+        started.append(NodeProcesses(parameters, nodes=OPTIMISER, log_dir=logs))
+        started[-1].start()
+        yield started
+    finally:
+        for processes in started:
+            processes.stop()
 
 
 def test_episodes_spread_over_namespaced_pairs_equal_a_serial_run(pairs):
@@ -37,3 +58,20 @@ def test_episodes_spread_over_namespaced_pairs_equal_a_serial_run(pairs):
               for p, xyz in jobs]
     strip = lambda r: {k: v for k, v in r.as_dict().items() if k != 'wall_s'}  # noqa: E731
     assert [strip(r) for r in spread] == [strip(r) for r in serial]
+
+
+def test_the_optimiser_spreads_cma_es_generations_over_the_pairs_as_a_serial_search(
+        pairs, tmp_path):
+    request = Optimise.Request(target=6, max_evaluations=12, backend='nodes',
+                               control_period=1e-3, optimiser='cma-es', seed=4,
+                               log_name='spread.jsonl')
+    with ros_node('whip_workers_optimise') as node:
+        answer = optimise(node, request, timeout_s=300.0)
+    assert answer.success, answer.message
+    serial = search_in_process(6, 12, tmp_path / 'serial.jsonl', control_period=1e-3,
+                               spec=SearchSpec('cma-es', 4))
+    logged = [[json.loads(line) for line in Path(path).read_text().splitlines()[1:]]
+              for path in (answer.log_path, tmp_path / 'serial.jsonl')]
+    assert [(r['params'], r['l_star']) for r in logged[0]] == \
+        [(r['params'], r['l_star']) for r in logged[1]]
+    assert answer.evaluations == serial.evaluations == 12

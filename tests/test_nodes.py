@@ -1,4 +1,5 @@
 """The real ROS graph: plant, controller and optimiser nodes in separate processes."""
+import json
 import signal
 import subprocess
 import threading
@@ -11,6 +12,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from whip_common.movement import Movement
+from whip_msgs.msg import Submovement
 from whip_msgs.srv import Optimise, RunEpisode, SetMovement
 from whip_bag.bag import decode_messages
 from whip_optimizer.episode import EpisodeRunner
@@ -20,13 +22,19 @@ from whip_common.lockstep import wait_until
 from whip_common.services import call
 from whip_common.timing import to_nanoseconds
 from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes
-from whip_optimizer.reproduce import search_in_process
+from whip_optimizer.primitives import primitive
+from whip_optimizer.reproduce import SearchSpec, search_in_process
 from whip_tools.ros_client import optimise, ros_node
 from whip_analysis.table1 import TABLE1
 from whip_optimizer.targets import target_position
 
 COMMAND_TIMEOUT = 1.0
 ROW3, ROW6 = Movement.from_params(TABLE1[3]), Movement.from_params(TABLE1[6])
+# Richer movements: a second submovement overlapping the first; a stiffness that varies.
+TWO_SUBMOVEMENTS = primitive('double').movement(
+    [*TABLE1[6], 1.2, -0.6, 0.4, 0.8, 0.35, 0.3])
+VARYING_STIFFNESS = primitive('impedance').movement([*TABLE1[6], 0.8, -1.2, 1.5])
+BEYOND_MOVEMENT = Path(__file__).parents[1] / 'docs' / 'beyond' / 'target6-movement.json'
 
 
 @pytest.fixture(scope='module')
@@ -72,6 +80,44 @@ def test_distributed_episode_equals_in_process_bit_for_bit(client, period, targe
     in_process = EpisodeRunner(control_period=period).run(movement, xyz).as_dict()
     distributed.pop('wall_s'), in_process.pop('wall_s')
     assert distributed == in_process       # exact floats: L*, time of closest approach, steps
+
+
+@pytest.mark.parametrize('period', [1e-4, 1e-3])
+@pytest.mark.parametrize('movement', [TWO_SUBMOVEMENTS, VARYING_STIFFNESS],
+                         ids=['two-submovements', 'varying-stiffness'])
+def test_richer_movements_through_the_nodes_equal_in_process_bit_for_bit(client, period,
+                                                                         movement):
+    xyz = target_position(6)
+    distributed = NodeEpisodes(client, control_period=period).run(movement, xyz).as_dict()
+    in_process = EpisodeRunner(control_period=period).run(movement, xyz).as_dict()
+    distributed.pop('wall_s'), in_process.pop('wall_s')
+    assert distributed == in_process
+    # and the extension changed the episode (it is not the study's movement in disguise)
+    study = EpisodeRunner(control_period=period).run(ROW6, xyz).as_dict()
+    study.pop('wall_s')
+    assert study != in_process
+
+
+def test_the_stored_target6_movement_hits_through_the_nodes(client):
+    result = subprocess.run(['whip', 'episode', '--target', '6', '--movement',
+                             str(BEYOND_MOVEMENT), '--backend', 'nodes', '--json'],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout.splitlines()[-1])['l_star'] == 0.0
+
+
+def test_optimise_service_runs_cma_es_on_a_richer_primitive_as_in_process(client, tmp_path):
+    request = Optimise.Request(target=6, max_evaluations=3, backend='nodes', control_period=1e-3,
+                               optimiser='cma-es', seed=2, primitive='double')
+    answer = optimise(client, request, timeout_s=120.0)
+    assert answer.success, answer.message
+    local = search_in_process(6, 3, tmp_path / 'local.jsonl', control_period=1e-3,
+                              spec=SearchSpec('cma-es', 2, 'double'))
+    assert answer.evaluations == local.evaluations == 3 and len(answer.params) == 15
+    assert list(answer.params) == local.params and answer.l_star == local.l_star
+    settings = json.loads(Path(answer.log_path).read_text().splitlines()[0])['settings']
+    assert (settings['optimiser'], settings['seed'], settings['primitive']) == \
+        ('pycma CMA-ES', 2, 'double')
 
 
 def test_optimise_service_matches_the_in_process_search(client, tmp_path):
@@ -141,16 +187,22 @@ def test_whip_report_renders_the_recorded_throw_to_video(bag_dir, tmp_path):
     (dict(target=0, target_xyz=[1.0, float('nan'), 0.0]), 'three finite'),
     (dict(target=3, backend='gpu'), 'unknown backend'),
     (dict(target=3, control_period=float('nan')), 'control_period'),
+    (dict(target=3, optimiser='nelder-mead'), 'unknown optimiser'),
+    (dict(target=3, primitive='quadruple'), 'unknown primitive'),
 ])
 def test_optimise_refuses_malformed_requests_and_keeps_serving(client, fields, reason):
     answer = optimise(client, Optimise.Request(**fields), timeout_s=30.0)
     assert not answer.success and reason in answer.message
 
 
-def movement_request(initial, final, duration, target=(2.0, 0.0, 0.0), period=1e-3):
+def movement_request(initial, final, duration, target=(2.0, 0.0, 0.0), period=1e-3,
+                     scale=(), later=()):
     request = RunEpisode.Request(target=list(target), control_period=period)
     request.movement.initial, request.movement.final = initial, final
     request.movement.duration = duration
+    request.movement.stiffness_scale = list(scale)
+    request.movement.submovements = [Submovement(target=g, duration=d, onset=t)
+                                     for g, d, t in later]
     return request
 
 
@@ -163,6 +215,9 @@ def movement_request(initial, final, duration, target=(2.0, 0.0, 0.0), period=1e
     (movement_request([0.0] * 4, [0.0] * 4, -1.0), 'positive'),
     (movement_request([0.0] * 4, [0.0] * 4, 0.5, target=(1.0, 2.0)), 'three finite'),
     (movement_request([0.0] * 4, [0.0] * 4, 0.5, period=1.5e-4), 'multiple'),
+    (movement_request([0.0] * 4, [0.0] * 4, 0.5, scale=[9.0, 1.0]), 'stability guard'),
+    (movement_request([0.0] * 4, [0.0] * 4, 0.5, later=[([0.0] * 3, 0.5, 0.1)]),
+     '4 joint angles'),
 ])
 def test_plant_refuses_malformed_episodes_and_keeps_serving(client, request_, reason):
     plant = client.create_client(RunEpisode, '/whip_plant/run_episode')

@@ -6,7 +6,8 @@ import subprocess
 
 import pytest
 from whip_common.lockstep import wait_until
-from whip_optimizer.search import LOWER_BOUNDS, UPPER_BOUNDS, direct_l, start_point
+from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
+from whip_optimizer.search import direct_l, start_point
 from whip_analysis.table1 import TABLE1
 
 

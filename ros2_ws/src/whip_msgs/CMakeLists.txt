@@ -9,6 +9,7 @@ find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/Movement.msg"
+  "msg/Submovement.msg"
   "msg/TorqueCommand.msg"
   "msg/WhipState.msg"
   "msg/EpisodeResult.msg"

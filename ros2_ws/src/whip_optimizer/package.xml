@@ -14,6 +14,7 @@
   <exec_depend>whip_sim</exec_depend>
   <exec_depend>whip_controller</exec_depend>
   <exec_depend>whip_bag</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
@@ -22,5 +23,6 @@
          in the repository's requirements.txt (see README, "Dependencies"). -->
     <pip_requirement>nlopt</pip_requirement>
     <pip_requirement>mujoco</pip_requirement>
+    <pip_requirement>cma</pip_requirement>
   </export>
 </package>

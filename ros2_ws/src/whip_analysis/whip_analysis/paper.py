@@ -12,7 +12,7 @@ from .analysis import (contributions, eigenmovement_weights, miss_deviation,
                        sampled_hand_path, task_velocity_weights)
 from whip_optimizer.evaluation_log import read_log
 from whip_optimizer.reproduce import run_search
-from whip_optimizer.search import LOWER_BOUNDS, UPPER_BOUNDS
+from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from whip_optimizer.targets import target_position
 
 # The paper's Table 2: PSD (m), normal, centroid.
@@ -42,14 +42,15 @@ class Trace:
 
 
 def trace_episode(runner, params, target) -> Trace:
-    movement = Movement.from_params(params)
+    """The trace of a movement (a Movement, or the 9 params) until the episode ends."""
+    movement = params if isinstance(params, Movement) else Movement.from_params(params)
     samples = []
     runner.run(movement, target_position(target),
                observer=lambda t, q, dq: samples.append((t, *q, *dq)))
     data = np.array(samples)
     q0 = np.array([minimum_jerk(movement, t)[0] for t in data[:, 0]])
     n = N_JOINTS
-    return Trace(data[:, 0], data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n], q0, movement.duration)
+    return Trace(data[:, 0], data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n], q0, movement.end)
 
 
 def hand_path(trace: Trace, arm: ArmModel = ArmModel()) -> np.ndarray:

@@ -71,7 +71,8 @@ class RecordedEpisode:
 
 def plot_log(log_path, out_png) -> Path:
     """L* against evaluation, as the paper's Figure 2."""
-    _, records = read_log(log_path)
+    settings, records = read_log(log_path)
+    optimiser = (settings or {}).get('optimiser', 'NLopt GN_DIRECT_L').split()[-1]
     numbers = [r['evaluation'] for r in records]
     values = [r['l_star'] for r in records]
     fig, ax = plt.subplots(figsize=(7, 3.5))
@@ -80,7 +81,8 @@ def plot_log(log_path, out_png) -> Path:
     hits = [n for n, r in zip(numbers, records) if r['hit']]
     if hits:
         ax.axvline(hits[0], color='tab:green', ls='--', label=f'first hit (evaluation {hits[0]})')
-    ax.set(xlabel='evaluation', ylabel='L* (m)', title=f'DIRECT-L search ({Path(log_path).name})')
+    ax.set(xlabel='evaluation', ylabel='L* (m)',
+           title=f'{optimiser} search ({Path(log_path).name})')
     ax.legend()
     return _save(fig, out_png)
 

@@ -1,4 +1,15 @@
-"""The movement primitive's parameters: two postures and a duration (the study's 9 numbers)."""
+"""A movement: the study's minimum-jerk primitive (9 numbers), optionally richer.
+
+The study's movement is one minimum-jerk virtual trajectory from an initial to a final
+posture in a duration D. Two extensions answer the paper's open questions and stay empty
+by default, so a 9-parameter movement is exactly the study's:
+- later submovements, each a minimum-jerk step from the previous submovement's target to
+  its own, with its own duration and onset, overlapping and added to the first (the
+  virtual trajectory is the first plus the increments of the later ones);
+- a stiffness scale: Kq(t) = s(t) Kq with Bq(t) = s(t) Bq (the study's damping ratio kept),
+  s piecewise linear through the given values spaced evenly over the movement, held after.
+The JSON file format (`to_json`/`from_json`) is documented in docs/beyond/README.md.
+"""
 import math
 import struct
 import zlib
@@ -8,6 +19,25 @@ from functools import cached_property
 from .study import N_JOINTS
 
 MAX_DURATION = 60.0     # s: the longest movement accepted (an episode lasts 10 s at most)
+# The stiffness scale's range: Kq(t) stays positive definite and within 4x the study's, so
+# the impedance stays stable at the control periods the system runs (the plant's
+# instability guard ends an episode that still diverges).
+MIN_STIFFNESS_SCALE = 0.25
+MAX_STIFFNESS_SCALE = 4.0
+
+
+@dataclass(frozen=True)
+class Submovement:
+    """A later minimum-jerk submovement: to `target` (rad) in `duration` s from `onset` s."""
+
+    target: tuple
+    duration: float
+    onset: float
+
+    @property
+    def numbers(self) -> list:
+        """[target(4), duration, onset]."""
+        return [*self.target, self.duration, self.onset]
 
 
 @dataclass(frozen=True)
@@ -17,6 +47,8 @@ class Movement:
     initial: tuple
     final: tuple
     duration: float
+    later: tuple = ()              # Submovements after the first
+    stiffness_scale: tuple = ()    # s(t) at evenly spaced times over the movement; () = 1
 
     @classmethod
     def from_params(cls, params) -> 'Movement':
@@ -40,26 +72,91 @@ class Movement:
         movement.validate()
         return movement
 
+    @classmethod
+    def from_json(cls, data: dict) -> 'Movement':
+        """Build from the JSON file format; ValueError if malformed."""
+        if not isinstance(data, dict):
+            raise ValueError('a movement is a JSON object with initial, final and duration')
+        unknown = set(data) - {'initial', 'final', 'duration', 'submovements',
+                               'stiffness_scale', 'note'}
+        if unknown:
+            raise ValueError(f'unknown movement fields: {", ".join(sorted(unknown))}')
+        try:
+            later = tuple(Submovement(tuple(float(v) for v in s['target']),
+                                      float(s['duration']), float(s['onset']))
+                          for s in data.get('submovements', ()))
+            movement = cls.from_parts(data['initial'], data['final'], data['duration'])
+            scale = tuple(float(v) for v in data.get('stiffness_scale', ()))
+        except (KeyError, TypeError) as error:
+            raise ValueError(f'malformed movement: {error!r}') from None
+        movement = cls(movement.initial, movement.final, movement.duration, later, scale)
+        movement.validate()
+        return movement
+
+    def to_json(self) -> dict:
+        """The JSON file format: the study's three fields, and the extensions if used."""
+        data = {'initial': list(self.initial), 'final': list(self.final),
+                'duration': self.duration}
+        if self.later:
+            data['submovements'] = [{'target': list(s.target), 'duration': s.duration,
+                                     'onset': s.onset} for s in self.later]
+        if self.stiffness_scale:
+            data['stiffness_scale'] = list(self.stiffness_scale)
+        return data
+
     @property
     def params(self) -> list:
-        """The 9-vector [q0i(4), q0f(4), D]."""
+        """The 9-vector [q0i(4), q0f(4), D] of the first submovement."""
         return [*self.initial, *self.final, self.duration]
+
+    @property
+    def is_single(self) -> bool:
+        """Whether this is the study's movement: one primitive, constant impedance."""
+        return not self.later and not self.stiffness_scale
+
+    @property
+    def numbers(self) -> list:
+        """Every number of the movement: params, then each later submovement, then s."""
+        return [*self.params, *(v for s in self.later for v in s.numbers),
+                *self.stiffness_scale]
+
+    @property
+    def end(self) -> float:
+        """When the virtual trajectory (and the stiffness scale) stops changing (s)."""
+        return max([self.duration, *(s.onset + s.duration for s in self.later)])
 
     @cached_property
     def movement_id(self) -> int:
-        """A 32-bit id of the exact parameters.
+        """A 32-bit id of the exact numbers (for the study's movement, of its 9 params).
 
         The controller's commands carry it, so the plant can tell that the controller
         follows the movement of its episode.
         """
-        return zlib.crc32(struct.pack(f'<{len(self.params)}d', *self.params))
+        numbers = self.params if self.is_single else \
+            [*self.numbers, len(self.later), len(self.stiffness_scale)]
+        return zlib.crc32(struct.pack(f'<{len(numbers)}d', *numbers))
 
     def validate(self) -> None:
-        """Raise ValueError unless both postures have 4 finite angles and D is positive."""
+        """Raise ValueError unless the numbers make a movement the controller can follow.
+
+        Every posture has 4 finite angles, durations are positive, onsets non-negative and
+        stiffness scales in range.
+        """
         if len(self.initial) != N_JOINTS or len(self.final) != N_JOINTS:
             raise ValueError(f'postures need {N_JOINTS} joint angles each')
-        if not all(math.isfinite(v) for v in self.params):
+        if any(len(s.target) != N_JOINTS for s in self.later):
+            raise ValueError(f'a submovement target needs {N_JOINTS} joint angles')
+        if not all(math.isfinite(v) for v in self.numbers):
             raise ValueError('movement parameters must be finite numbers')
-        if not 0.0 < self.duration <= MAX_DURATION:
-            raise ValueError(f'duration must be positive, at most {MAX_DURATION} s, '
-                             f'got {self.duration}')
+        for duration in [self.duration, *(s.duration for s in self.later)]:
+            if not 0.0 < duration <= MAX_DURATION:
+                raise ValueError(f'duration must be positive, at most {MAX_DURATION} s, '
+                                 f'got {duration}')
+        if any(not 0.0 <= s.onset <= MAX_DURATION for s in self.later):
+            raise ValueError(f'a submovement onset must be in [0, {MAX_DURATION}] s')
+        if len(self.stiffness_scale) == 1:
+            raise ValueError('a stiffness scale needs at least 2 values (or none)')
+        if any(not MIN_STIFFNESS_SCALE <= v <= MAX_STIFFNESS_SCALE
+               for v in self.stiffness_scale):
+            raise ValueError(f'stiffness scales must be in [{MIN_STIFFNESS_SCALE}, '
+                             f'{MAX_STIFFNESS_SCALE}] (stability guard)')

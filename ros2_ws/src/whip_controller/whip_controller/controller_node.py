@@ -20,7 +20,7 @@ from rclpy.lifecycle import TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from whip_common.lockstep import LOCKSTEP_QOS, DirectSubscription
 from whip_common.managed import ServingNode
-from whip_common.movement import Movement
+from whip_common.movement_message import from_message
 from whip_common.parameters import accept, declare, refuse
 from whip_common.study import JOINT_NAMES, N_JOINTS
 from whip_common.timing import seconds, to_nanoseconds
@@ -127,8 +127,7 @@ class ImpedanceControllerNode(ServingNode):
     # -- serving --------------------------------------------------------------------------
     def _set_movement(self, request, response):
         try:
-            m = request.movement
-            movement = Movement.from_parts(m.initial, m.final, m.duration)
+            movement = from_message(request.movement)
         except ValueError as error:
             response.success, response.message = False, f'movement refused: {error}'
             return response

@@ -1,13 +1,15 @@
-"""Constant joint impedance about a virtual trajectory, with gravity compensation.
+"""Joint impedance about a virtual trajectory, with gravity compensation.
 
 tau = Kq (q0 - q) + Bq (dq0 - dq) + tau_G(q), computed from measured joint angles and
-rates only, as a real robot's controller would.
+rates only, as a real robot's controller would. Kq and Bq are the study's constants unless
+the movement carries a stiffness scale s(t): then tau = s(t) [Kq (q0 - q) + Bq (dq0 - dq)]
++ tau_G(q), the damping ratio kept.
 """
 from whip_common.movement import Movement
 from whip_common.study import N_JOINTS
 
 from .arm_model import ArmModel
-from .trajectory import minimum_jerk
+from .trajectory import minimum_jerk, stiffness_scale
 
 # Symmetric part of the measured joint stiffness used by the study (N m / rad).
 STIFFNESS = (
@@ -70,6 +72,18 @@ class ImpedanceController:
             - (b41 * w1 + b42 * w2 + b43 * w3 + b44 * w4) + g4,
         ]
 
+    def scaled_feedback_torque(self, reference, scale, q, dq):
+        """Scale (reference - Kq q - Bq dq) + tau_G(q): the law with a stiffness scale."""
+        gravity = self.arm.gravity_torque(q)
+        return [
+            scale * (r - (k[0] * q[0] + k[1] * q[1] + k[2] * q[2] + k[3] * q[3])
+                     - (b[0] * dq[0] + b[1] * dq[1] + b[2] * dq[2] + b[3] * dq[3])) + g
+            for r, k, b, g in zip(reference, self.stiffness, self.damping, gravity)
+        ]
+
     def torque(self, t: float, q, dq):
         """The full law at time t for the measured q, dq."""
+        if self.movement.stiffness_scale:
+            return self.scaled_feedback_torque(self.reference_torque(t),
+                                               stiffness_scale(self.movement, t), q, dq)
         return self.feedback_torque(self.reference_torque(t), q, dq)

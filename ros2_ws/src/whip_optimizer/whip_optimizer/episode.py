@@ -7,6 +7,7 @@ from whip_common.study import EPISODE_DURATION
 from whip_common.tick_loop import run_ticks
 from whip_common.timing import TickSchedule
 from whip_controller.impedance import ImpedanceController
+from whip_controller.trajectory import stiffness_scale
 from whip_sim.plant import Approach, WhipPlant
 
 
@@ -63,20 +64,29 @@ class EpisodeRunner:
         controller.set_movement(movement)
         self.plant.reset(movement.initial, target)
         # The reference torque depends on time only: precomputed while the virtual
-        # trajectory moves, one constant value once it holds q0f.
+        # trajectory moves, one constant value once it holds its last target.
         times = [schedule.time(i) for i in range(schedule.count)]
-        moving = [controller.reference_torque(t) for t in times if t < movement.duration]
-        holding = controller.reference_torque(movement.duration)
+        moving = [controller.reference_torque(t) for t in times if t < movement.end]
+        holding = controller.reference_torque(movement.end)
         references = moving + [holding] * (schedule.count - len(moving))
         feedback = controller.feedback_torque
 
-        if observer is None:
-            def command(tick, q, dq):
+        if movement.stiffness_scale:
+            scales = [stiffness_scale(movement, t) for t in times]
+            scaled = controller.scaled_feedback_torque
+
+            def torque(tick, q, dq):
+                return scaled(references[tick], scales[tick], q, dq)
+        else:
+            def torque(tick, q, dq):
                 return feedback(references[tick], q, dq)
+
+        if observer is None:
+            command = torque
         else:
             def command(tick, q, dq):
                 observer(times[tick], q, dq)
-                return feedback(references[tick], q, dq)
+                return torque(tick, q, dq)
 
         approach, _ = run_ticks(self.plant, schedule, command)
         return EpisodeResult.from_approach(approach, time.perf_counter() - start)

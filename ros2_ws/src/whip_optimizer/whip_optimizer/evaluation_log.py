@@ -17,17 +17,33 @@ import nlopt
 from whip_sim.model import build_mjcf
 
 LOG_FORMAT = 2
-OPTIMISER = 'NLopt GN_DIRECT_L'
+OPTIMISER_NAMES = {'direct-l': 'NLopt GN_DIRECT_L', 'crs2-lm': 'NLopt GN_CRS2_LM',
+                   'cma-es': 'pycma CMA-ES'}
 
 
-def search_settings(target_xyz, backend: str, control_period: float, budget: int) -> dict:
-    """What a search's evaluations depend on, as its log's first line records it."""
+def search_settings(target_xyz, backend: str, control_period: float, budget: int,
+                    optimiser: str = 'direct-l', seed: int = None,
+                    primitive: str = 'single') -> dict:
+    """What a search's evaluations depend on, as its log's first line records it.
+
+    The study's search (DIRECT-L, single primitive) has no seed or primitive key, so its
+    logs read as they did before the other searches existed.
+    """
     model = hashlib.sha256(build_mjcf().encode()).hexdigest()[:16]
-    return {'format': LOG_FORMAT, 'target': [float(v) for v in target_xyz],
-            'backend': backend, 'control_period': float(control_period),
-            'max_evaluations': int(budget), 'optimiser': OPTIMISER,
-            'nlopt': f'{nlopt.version_major()}.{nlopt.version_minor()}.{nlopt.version_bugfix()}',
-            'mujoco': mujoco.__version__, 'model_sha256': model}
+    settings = {'format': LOG_FORMAT, 'target': [float(v) for v in target_xyz],
+                'backend': backend, 'control_period': float(control_period),
+                'max_evaluations': int(budget), 'optimiser': OPTIMISER_NAMES[optimiser],
+                'nlopt': f'{nlopt.version_major()}.{nlopt.version_minor()}.'
+                         f'{nlopt.version_bugfix()}',
+                'mujoco': mujoco.__version__, 'model_sha256': model}
+    if optimiser == 'cma-es':
+        import cma
+        settings['cma'] = cma.__version__.split()[0]
+    if seed is not None:
+        settings['seed'] = int(seed)
+    if primitive != 'single':
+        settings['primitive'] = primitive
+    return settings
 
 
 class LogError(ValueError):

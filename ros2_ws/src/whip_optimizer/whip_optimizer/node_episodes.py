@@ -12,6 +12,7 @@ from rcl_interfaces.srv import GetParameters
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.parameter import parameter_value_to_python
 from whip_common.movement import Movement
+from whip_common.movement_message import to_message
 from whip_common.services import ServiceFailed, call, lifecycle_state, resolve
 from whip_msgs.srv import RunEpisode, SetMovement
 from whip_sim.plant import Approach
@@ -50,9 +51,9 @@ class NodeEpisodes:
 
     def check_active(self, timeout_s: float = 10.0) -> None:
         """Raise EpisodeFailed naming the plant or controller that is not active."""
-        for name in (PLANT, CONTROLLER):
+        for name in self._names.values():
             try:
-                state = lifecycle_state(self._node, self._names[name], timeout_s)
+                state = lifecycle_state(self._node, name, timeout_s)
             except ServiceFailed as error:
                 raise EpisodeFailed(f'{name} is not running ({error})') from None
             if state != 'active':
@@ -71,14 +72,14 @@ class NodeEpisodes:
 
     def run(self, movement, xyz) -> EpisodeResult:
         set_movement = SetMovement.Request()
-        _fill_movement(set_movement.movement, movement)
+        to_message(movement, set_movement.movement)
         answer = _call(self._controller, set_movement, SET_MOVEMENT_TIMEOUT, resend_every=2.0)
         if not answer.success:
             raise EpisodeFailed(f'controller refused the movement: {answer.message}')
         request = RunEpisode.Request(target=[float(v) for v in xyz], duration=self.duration,
                                      control_period=self.control_period,
                                      realtime_factor=self.realtime_factor)
-        _fill_movement(request.movement, movement)
+        to_message(movement, request.movement)
         answer = _call(self._plant, request, self.timeout_s)
         if not answer.success:
             raise EpisodeFailed(f'plant episode failed: {answer.message}')
@@ -98,12 +99,6 @@ def _call(client, request, timeout_s, resend_every=None):
         raise EpisodeFailed(str(error)) from None
 
 
-def _fill_movement(message, movement) -> None:
-    message.initial = list(movement.initial)
-    message.final = list(movement.final)
-    message.duration = movement.duration
-
-
 class NodeEpisodePool:
     """Spread independent episodes over plant and controller pairs in `namespaces`.
 
@@ -113,6 +108,11 @@ class NodeEpisodePool:
     def __init__(self, node, namespaces, control_period: float = 0.0):
         self._workers = [NodeEpisodes(node, control_period=control_period, namespace=ns)
                          for ns in namespaces]
+
+    def check_active(self) -> None:
+        """EpisodeFailed naming the first pair whose plant or controller is not active."""
+        for worker in self._workers:
+            worker.check_active()
 
     def map(self, jobs):
         from concurrent.futures import ThreadPoolExecutor
@@ -126,8 +126,10 @@ class NodeEpisodePool:
                 with lock:
                     if not queue:
                         return
-                    index, (params, xyz) = queue.pop(0)
-                results[index] = episodes.run(Movement.from_params(params), xyz)
+                    index, (movement, xyz) = queue.pop(0)
+                if not isinstance(movement, Movement):
+                    movement = Movement.from_params(movement)
+                results[index] = episodes.run(movement, xyz)
 
         with ThreadPoolExecutor(len(self._workers)) as threads:
             for future in [threads.submit(work, w) for w in self._workers]:

@@ -1,4 +1,9 @@
-"""whip_optimizer: DIRECT-L over episodes of the plant and controller, as an action and a service.
+"""whip_optimizer: searches over episodes of the plant and controller, as an action and a service.
+
+DIRECT-L over the study's 9-parameter movement unless a request names another optimiser
+(cma-es, crs2-lm, with a seed) or primitive. With `worker_namespaces` naming several plant
+and controller pairs, each CMA-ES generation is spread over them (the results are a serial
+search's); single episodes go to the first.
 
 The action `optimise` (whip_msgs/action/Optimise) gives feedback per evaluation and can be
 cancelled: the search stops before its next episode and returns the best so far. The
@@ -20,15 +25,15 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from whip_bag.bag import bag_path
 from whip_bag.recorder import Recorder
-from whip_common.movement import Movement
 from whip_common.output import runs_directory
 from whip_common.parameters import declare, values
 from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
 
-from .node_episodes import NodeEpisodes
-from .reproduce import SearchFinished, default_log_path, run_search, search_in_process
+from .node_episodes import NodeEpisodePool, NodeEpisodes
+from .primitives import primitive
+from .reproduce import SearchFinished, SearchSpec, default_log_path, run_search, search_in_process
 from .search import MAX_BUDGET, MAX_EVALUATIONS
 from .targets import target_position
 
@@ -49,6 +54,10 @@ class OptimiserNode(Node):
         declare(self, 'output_dir', str(runs_directory()), 'where evaluation logs and bags '
                 'are written (requests name a bag inside it, never a path); applies from the '
                 'next search')
+        declare(self, 'worker_namespaces', [''], 'namespaces of the plant and controller '
+                'pairs of the nodes backend: episodes go to the first, a CMA-ES generation is '
+                'spread over all ([""]: the pair beside this node); applies from the next '
+                'search')
         self._progress = self.create_publisher(OptimiseProgress, 'optimise/progress', 10)
         group = ReentrantCallbackGroup()
         self.create_service(Optimise, 'optimise', self._optimise_service, callback_group=group)
@@ -121,9 +130,9 @@ class OptimiserNode(Node):
     # -- the search both serve -------------------------------------------------------------
     def _search(self, request, answer, feedback=None, cancelled=None):
         """Run the search `request` asks for; fill `answer` (service response or result)."""
-        settings = values(self, ('episode_timeout', 'output_dir'))
+        settings = values(self, ('episode_timeout', 'output_dir', 'worker_namespaces'))
         try:
-            target, budget, backend, period = _check(request)
+            target, budget, backend, period, spec = _check(request)
             bag = self._bag_request(request, backend, settings['output_dir'])
             _check_log_name(request)
         except ValueError as error:
@@ -133,21 +142,28 @@ class OptimiserNode(Node):
                     else default_log_path(target, settings['output_dir']))
         answer.log_path = str(log_path)
         progress = _Progress(self._progress, budget, feedback)
-        self.get_logger().info(f'optimising target {target} ({backend}, budget {budget}), '
-                               f'log {log_path}')
+        self.get_logger().info(f'optimising target {target} ({backend}, {spec.optimiser}, '
+                               f'{spec.primitive}, budget {budget}), log {log_path}')
         try:
             if backend == 'inprocess':
                 result = search_in_process(target, budget, log_path, progress,
                                            control_period=period or None,
-                                           should_stop=cancelled, resume=request.resume)
+                                           should_stop=cancelled, resume=request.resume,
+                                           spec=spec)
             else:
-                episodes = self._episodes(period, settings['episode_timeout'])
+                namespaces = [n for n in settings['worker_namespaces'] if n] or ['']
+                timeout = settings['episode_timeout']
+                episodes = self._episodes(period, timeout, namespaces[0])
                 episodes.check_active()
                 if not period:            # the plant's parameter, fixed for this search
                     period = episodes.plant_parameter('control_period')
-                    episodes = self._episodes(period, settings['episode_timeout'])
+                    episodes = self._episodes(period, timeout, namespaces[0])
+                pool = None
+                if spec.optimiser == 'cma-es' and len(namespaces) > 1:
+                    pool = self._pool(namespaces, period)
+                    pool.check_active()
                 result = self._search_nodes(episodes, request, bag, target, budget, log_path,
-                                            progress, cancelled)
+                                            progress, cancelled, spec, pool)
                 answer.bag_path = str(bag or '')
         except SearchFinished as finished:
             result = finished.result
@@ -169,25 +185,36 @@ class OptimiserNode(Node):
         self.get_logger().info(answer.message)
 
     def _search_nodes(self, episodes, request, bag, target, budget, log_path, progress,
-                      cancelled):
+                      cancelled, spec, pool):
         recorder = Recorder(self, bag, use_sim_time=True) if request.record == 'all' else None
         if recorder:
             recorder.wait_for_publishers(PLANT_AND_CONTROLLER_TOPICS)
         try:
+            run_batch = None if pool is None else \
+                (lambda movements, xyz: pool.map([(m, xyz) for m in movements]))
             result = run_search(episodes.run, target, budget, log_path, progress, cancelled,
-                                'nodes', episodes.control_period, request.resume)
+                                'nodes', episodes.control_period, request.resume, spec,
+                                run_batch)
         finally:
             if recorder:
                 recorder.stop()
         if request.record == 'best' and result.evaluations:
-            self._record_episode(bag, episodes, result.params, target)
+            movement = primitive(spec.primitive).movement(result.params)
+            self._record_episode(bag, episodes, movement, target)
         return result
 
-    def _episodes(self, control_period: float, timeout_s: float) -> NodeEpisodes:
-        key = (control_period, timeout_s)
+    def _pool(self, namespaces, control_period: float) -> NodeEpisodePool:
+        key = (tuple(namespaces), control_period)
+        if key not in self._episode_clients:
+            self._episode_clients[key] = NodeEpisodePool(self, namespaces, control_period)
+        return self._episode_clients[key]
+
+    def _episodes(self, control_period: float, timeout_s: float,
+                  namespace: str = '') -> NodeEpisodes:
+        key = (control_period, timeout_s, namespace)
         if key not in self._episode_clients:
             self._episode_clients[key] = NodeEpisodes(self, control_period=control_period,
-                                                      timeout_s=timeout_s)
+                                                      timeout_s=timeout_s, namespace=namespace)
         return self._episode_clients[key]
 
     def _bag_request(self, request, backend, output_dir):
@@ -200,7 +227,7 @@ class OptimiserNode(Node):
             raise ValueError('recording needs the nodes backend (it records their topics)')
         return bag_path(output_dir, request.bag_name or None)
 
-    def _record_episode(self, bag, episodes, params, target):
+    def _record_episode(self, bag, episodes, movement, target):
         """Run the best movement once more with the recorder on.
 
         Episodes are deterministic, so this is the best evaluation's episode again. Log
@@ -209,7 +236,7 @@ class OptimiserNode(Node):
         recorder = Recorder(self, bag, use_sim_time=True)
         try:
             recorder.wait_for_publishers(PLANT_AND_CONTROLLER_TOPICS)
-            episodes.run(Movement.from_params(params), target_position(target))
+            episodes.run(movement, target_position(target))
             time.sleep(0.2)                      # the last messages in flight
         finally:
             recorder.stop()
@@ -224,7 +251,7 @@ def _check_log_name(request) -> None:
 
 
 def _check(request):
-    """(target, budget, backend, control period) of a request, or ValueError with a reason."""
+    """(target, budget, backend, control period, SearchSpec) of a request, or ValueError."""
     target = tuple(request.target_xyz) if request.target == 0 else int(request.target)
     target_position(target)                  # ValueError with the reason if it is not one
     budget = request.max_evaluations or MAX_EVALUATIONS
@@ -236,7 +263,9 @@ def _check(request):
     period = request.control_period
     if not (math.isfinite(period) and period >= 0):
         raise ValueError(f'control_period must be positive (or 0 for the default), got {period}')
-    return target, budget, backend, period
+    spec = SearchSpec(request.optimiser or 'direct-l', request.seed or 1,
+                      request.primitive or 'single').check()
+    return target, budget, backend, period, spec
 
 
 class _Progress:

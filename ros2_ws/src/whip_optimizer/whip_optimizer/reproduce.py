@@ -1,17 +1,20 @@
-"""A DIRECT-L search of one target over any episode runner, logged evaluation by evaluation."""
+"""A search of one target over any episode runner, logged evaluation by evaluation."""
 import dataclasses
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
-from whip_common.movement import Movement
 from whip_common.output import runs_directory
 from whip_common.study import TIMESTEP
 
 from .evaluation_log import EvaluationLog, LogError, read_log, search_settings
-from .search import (MAX_BUDGET, MAX_EVALUATIONS, Evaluation, SearchResult, best_of,
-                     direct_l)
+from .primitives import DEFAULT_PRIMITIVE, primitive as primitive_named
+from .search import (DEFAULT_OPTIMISER, MAX_BUDGET, MAX_EVALUATIONS, OPTIMISERS, STOCHASTIC,
+                     Evaluation, SearchResult, best_of, optimise)
 from .targets import target_position
+
+MAX_SEED = 2**31 - 1
 
 
 def default_log_path(target, directory=None) -> Path:
@@ -21,23 +24,53 @@ def default_log_path(target, directory=None) -> Path:
     return Path(directory or runs_directory()) / f'{name}-{stamp}.jsonl'
 
 
+@dataclass(frozen=True)
+class SearchSpec:
+    """Which search: the optimiser, its seed (stochastic ones only) and the primitive."""
+
+    optimiser: str = DEFAULT_OPTIMISER
+    seed: int = 1
+    primitive: str = DEFAULT_PRIMITIVE
+
+    def check(self) -> 'SearchSpec':
+        """Self, or ValueError naming what is wrong."""
+        if self.optimiser not in OPTIMISERS:
+            raise ValueError(f'unknown optimiser {self.optimiser!r}: use one of '
+                             f'{", ".join(OPTIMISERS)}')
+        primitive_named(self.primitive)
+        if not 1 <= self.seed <= MAX_SEED:
+            raise ValueError(f'seed must be in 1..{MAX_SEED}, got {self.seed}')
+        return self
+
+    @property
+    def logged_seed(self):
+        """The seed as the log records it: None for DIRECT-L, which has none."""
+        return self.seed if self.optimiser in STOCHASTIC else None
+
+
 def run_search(run_episode, target, max_evaluations: int = MAX_EVALUATIONS, log_path=None,
                on_evaluation=None, should_stop=None, backend: str = 'inprocess',
-               control_period: float = None, resume: bool = False) -> SearchResult:
+               control_period: float = None, resume: bool = False,
+               spec: SearchSpec = SearchSpec(), run_batch=None) -> SearchResult:
     """Search movements for `target` (1-6 or xyz), logging every evaluation.
 
-    `run_episode(movement, xyz)` returns an EpisodeResult. With `resume`, the log of an
-    interrupted search with the same settings is continued: DIRECT-L is deterministic, so
-    its logged evaluations are fed back to NLopt without simulating them again, and the
-    search goes on from where it stopped; the result equals an uninterrupted run's.
+    `run_episode(movement, xyz)` returns an EpisodeResult; `run_batch(movements, xyz)`, if
+    given, a list of them for a CMA-ES generation (in order, from a worker pool). With
+    `resume`, the log of an interrupted search with the same settings is continued: every
+    search is deterministic for its seed, so its logged evaluations are fed back to the
+    optimiser without simulating them again, and the search goes on from where it stopped;
+    the result equals an uninterrupted run's.
     """
     if not 1 <= max_evaluations <= MAX_BUDGET:
         raise ValueError(f'max_evaluations must be in 1..{MAX_BUDGET}, got {max_evaluations}')
+    spec.check()
+    primitive = primitive_named(spec.primitive)
     xyz = target_position(target)
     log_path = Path(log_path or default_log_path(target))
     if log_path.is_dir():
         raise ValueError(f'{log_path} is a directory, not a log file')
-    settings = search_settings(xyz, backend, control_period or TIMESTEP, max_evaluations)
+    settings = search_settings(xyz, backend, control_period or TIMESTEP, max_evaluations,
+                               spec.optimiser, spec.logged_seed, spec.primitive)
     logged = _resumable(log_path, settings) if resume else []
     if logged and (logged[-1]['hit'] or len(logged) >= max_evaluations):
         best = best_of([_evaluation(r) for r in logged], 0.0)
@@ -45,16 +78,36 @@ def run_search(run_episode, target, max_evaluations: int = MAX_EVALUATIONS, log_
     log_path.parent.mkdir(parents=True, exist_ok=True)
     log = EvaluationLog(log_path, settings, append=resume and log_path.exists())
 
+    def replay(params):
+        """The logged (l_star, hit) of the next evaluation, or None past the log's end."""
+        if len(replayed) >= len(logged):
+            return None
+        record = logged[len(replayed)]
+        if record['params'] != params:
+            raise LogError(f'{log_path}: evaluation {record["evaluation"]} differs from '
+                           'what the search asks now; the log is not of this search')
+        replayed.append(record)
+        return record['l_star'], record['hit']
+
     def evaluate(params):
-        if len(replayed) < len(logged):            # a logged evaluation: no episode
-            record = logged[len(replayed)]
-            if record['params'] != params:
-                raise LogError(f'{log_path}: evaluation {record["evaluation"]} differs from '
-                               'what the search asks now; the log is not of this search')
-            replayed.append(record)
-            return record['l_star'], record['hit']
-        result = run_episode(Movement.from_params(params), xyz)
-        return result.l_star, result.hit
+        answer = replay(params)
+        if answer is None:
+            result = run_episode(primitive.movement(params), xyz)
+            answer = result.l_star, result.hit
+        return answer
+
+    def evaluate_batch(batch):
+        answers = []
+        for params in batch:
+            answer = replay(params)
+            if answer is None:
+                break
+            answers.append(answer)
+        rest = batch[len(answers):]
+        if rest:
+            results = run_batch([primitive.movement(p) for p in rest], xyz)
+            answers += [(r.l_star, r.hit) for r in results]
+        return answers
 
     def record(evaluation):
         if evaluation.number > len(logged):
@@ -67,8 +120,10 @@ def run_search(run_episode, target, max_evaluations: int = MAX_EVALUATIONS, log_
 
     replayed = []
     try:
-        result = direct_l(evaluate, max_evaluations=max_evaluations, on_evaluation=record,
-                          should_stop=should_stop)
+        result = optimise(evaluate, spec.optimiser, spec.seed, primitive.lower,
+                          primitive.upper, max_evaluations, on_evaluation=record,
+                          should_stop=should_stop,
+                          evaluate_batch=evaluate_batch if run_batch else None)
     finally:
         log.close()
     return dataclasses.replace(result, replayed=len(replayed))
@@ -104,9 +159,21 @@ def _evaluation(record) -> Evaluation:
 
 def search_in_process(target, max_evaluations: int = MAX_EVALUATIONS, log_path=None,
                       on_evaluation=None, control_period: float = None,
-                      should_stop=None, resume: bool = False) -> SearchResult:
-    """run_search over an in-process EpisodeRunner."""
+                      should_stop=None, resume: bool = False,
+                      spec: SearchSpec = SearchSpec(), workers: int = 1) -> SearchResult:
+    """run_search over an in-process EpisodeRunner, or over `workers` processes.
+
+    With more than one worker a CMA-ES generation is spread over a pool of episode
+    processes; the result is the serial one (the searches are serial by construction).
+    """
     from .episode import EpisodeRunner
     runner = EpisodeRunner(control_period=control_period)
-    return run_search(runner.run, target, max_evaluations, log_path, on_evaluation,
-                      should_stop, 'inprocess', control_period, resume)
+    if workers <= 1 or spec.optimiser != 'cma-es':
+        return run_search(runner.run, target, max_evaluations, log_path, on_evaluation,
+                          should_stop, 'inprocess', control_period, resume, spec)
+    from .workers import EpisodePool
+    with EpisodePool(workers, control_period) as pool:
+        return run_search(runner.run, target, max_evaluations, log_path, on_evaluation,
+                          should_stop, 'inprocess', control_period, resume, spec,
+                          run_batch=lambda movements, xyz: pool.map(
+                              [(m, xyz) for m in movements]))

@@ -1,20 +1,39 @@
-"""DIRECT-L over the 9 movement parameters, with the study's settings, through NLopt."""
+"""The searches over movement parameters: DIRECT-L (the study's), CMA-ES and CRS2-LM.
+
+- `direct-l`: NLopt's GN_DIRECT_L from the bounds' midpoint, the study's settings;
+  deterministic (no seed).
+- `cma-es`: pycma's CMA-ES in the box scaled to [0, 1], from the midpoint with step 0.25,
+  the default population (4 + 3 ln n), restarted with a doubled population (IPOP) when it
+  converges before the budget; each generation can be evaluated in parallel.
+- `crs2-lm`: NLopt's controlled random search with local mutation (Kaelo and Ali 2006), a
+  global population method from the same library as DIRECT-L; it proposes one point at a
+  time, each from the last, so it runs serially (its seeds run in parallel instead).
+Every search stops at the first hit (L* = 0) or at its budget, and `should_stop` (checked
+before each evaluation, or before each generation when it is evaluated in parallel) ends it
+early with the best so far. The evaluations and their order depend only on the objective
+and the seed, so a parallel generation gives exactly the serial run's results.
+"""
 import math
 import time
 from dataclasses import dataclass
 
 import nlopt
 
-PI = math.pi
-LOWER_BOUNDS = (-0.5 * PI, -0.5 * PI, -0.5 * PI, 0.0, 0.1 * PI, -0.5 * PI, -0.5 * PI, 0.0, 0.4)
-UPPER_BOUNDS = (-0.1 * PI, 0.5 * PI, 0.5 * PI, 0.9 * PI, PI, 0.5 * PI, 0.5 * PI, 0.9 * PI, 1.5)
+from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
+
 MAX_EVALUATIONS = 600
 MAX_BUDGET = 100_000     # the largest evaluation budget a search accepts
 STOP_VALUE = 1e-5        # any hit (L* = 0) stops the search
+OPTIMISERS = ('direct-l', 'cma-es', 'crs2-lm')
+DEFAULT_OPTIMISER = 'direct-l'
+STOCHASTIC = ('cma-es', 'crs2-lm')
+CMA_STEP = 0.25          # initial step of CMA-ES in the box scaled to [0, 1]
+CMA_RESTART_SEED = 7919  # restart r of CMA-ES is seeded with seed + r * 7919
+UNSCORED = 10.0          # what a population method is told for a non-finite L* (m)
 
 
-def start_point():
-    return [(lo + hi) / 2 for lo, hi in zip(LOWER_BOUNDS, UPPER_BOUNDS)]
+def start_point(lower=LOWER_BOUNDS, upper=UPPER_BOUNDS):
+    return [(lo + hi) / 2 for lo, hi in zip(lower, upper)]
 
 
 @dataclass(frozen=True)
@@ -43,22 +62,78 @@ class SearchStopped(Exception):
     """Raised by `should_stop` users: the search was asked to stop (a cancelled goal)."""
 
 
-def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float = STOP_VALUE,
-             on_evaluation=None, should_stop=None) -> SearchResult:
-    """Minimise `evaluate(params) -> (l_star, hit)` by DIRECT-L from the bounds' midpoint.
+class _Ledger:
+    """The evaluations of a search so far, and whether it must end (hit, budget, stop)."""
+
+    def __init__(self, max_evaluations, stop_value, on_evaluation, should_stop):
+        if max_evaluations < 1:
+            raise ValueError('the evaluation budget must be at least 1')
+        self.budget, self.stop_value = max_evaluations, stop_value
+        self.on_evaluation, self.should_stop = on_evaluation, should_stop
+        self.history, self.stop_requested = [], False
+        self.start = time.perf_counter()
+
+    @property
+    def finished(self) -> bool:
+        """A hit, the whole budget, or a requested stop."""
+        return (self.stop_requested or len(self.history) >= self.budget
+                or (bool(self.history) and self.history[-1].l_star <= self.stop_value))
+
+    def asked_to_stop(self) -> bool:
+        if self.should_stop is not None and self.should_stop():
+            self.stop_requested = True
+        return self.stop_requested
+
+    def record(self, params, value, hit, wall_s) -> Evaluation:
+        evaluation = Evaluation(len(self.history) + 1, [float(v) for v in params],
+                                float(value), bool(hit), wall_s)
+        self.history.append(evaluation)
+        if self.on_evaluation:
+            self.on_evaluation(evaluation)
+        return evaluation
+
+    def result(self) -> SearchResult:
+        return best_of(self.history, time.perf_counter() - self.start, self.stop_requested)
+
+
+def optimise(evaluate, optimiser: str = DEFAULT_OPTIMISER, seed: int = 1,
+             lower=LOWER_BOUNDS, upper=UPPER_BOUNDS, max_evaluations: int = MAX_EVALUATIONS,
+             stop_value: float = STOP_VALUE, on_evaluation=None, should_stop=None,
+             evaluate_batch=None, start=None, step: float = CMA_STEP) -> SearchResult:
+    """Minimise `evaluate(params) -> (l_star, hit)` over the box with `optimiser`.
 
     `on_evaluation(Evaluation)` is called after each evaluation (progress, logging);
-    `should_stop()`, checked before each evaluation, ends the search early with the best
-    so far. An exception raised by `evaluate` or `on_evaluation` ends the search and is
-    raised again as it was (NLopt's callback would otherwise replace it by a SystemError).
+    `should_stop()` ends the search early with the best so far. `evaluate_batch(list of
+    params) -> list of (l_star, hit)`, if given, evaluates a CMA-ES generation at once (a
+    worker pool). `start` (a parameter vector) and `step` (in the box scaled to [0, 1])
+    replace CMA-ES's midpoint and initial step, for a local search about a known movement.
+    An exception raised by an evaluation or by `on_evaluation` ends the search and is raised
+    again as it was.
     """
-    if max_evaluations < 1:
-        raise ValueError('the evaluation budget must be at least 1')
-    start = time.perf_counter()
-    history = []
+    if optimiser not in OPTIMISERS:
+        raise ValueError(f'unknown optimiser {optimiser!r}: use one of {", ".join(OPTIMISERS)}')
+    ledger = _Ledger(max_evaluations, stop_value, on_evaluation, should_stop)
+    if optimiser == 'cma-es':
+        _cma_es(evaluate, evaluate_batch, lower, upper, seed, ledger, start, step)
+    else:
+        algorithm = nlopt.GN_DIRECT_L if optimiser == 'direct-l' else nlopt.GN_CRS2_LM
+        if optimiser == 'crs2-lm':
+            nlopt.srand(seed)
+        _nlopt(algorithm, evaluate, lower, upper, ledger)
+    return ledger.result()
+
+
+def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float = STOP_VALUE,
+             on_evaluation=None, should_stop=None) -> SearchResult:
+    """The study's search: DIRECT-L over the study's bounds from their midpoint."""
+    return optimise(evaluate, 'direct-l', max_evaluations=max_evaluations,
+                    stop_value=stop_value, on_evaluation=on_evaluation,
+                    should_stop=should_stop)
+
+
+def _nlopt(algorithm, evaluate, lower, upper, ledger) -> None:
     failure = []
-    requested = []                 # a stop asked by should_stop (not the budget's own)
-    opt = nlopt.opt(nlopt.GN_DIRECT_L, len(LOWER_BOUNDS))
+    opt = nlopt.opt(algorithm, len(lower))
 
     def objective(x, grad):
         # Stopping goes through opt.force_stop() and a normal return, never an exception
@@ -66,43 +141,78 @@ def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float
         # may call again before it sees the stop, so every later call returns at once.
         if failure or opt.get_force_stop():
             return math.inf
-        if len(history) >= max_evaluations:     # NLopt's DIRECT may ask one more (budget 1)
-            opt.force_stop()
-            return math.inf
-        if should_stop is not None and should_stop():
-            requested.append(True)
+        if ledger.finished or ledger.asked_to_stop():   # DIRECT may ask one more (budget 1)
             opt.force_stop()
             return math.inf
         t0 = time.perf_counter()
-        params = [float(v) for v in x]
         try:
-            value, hit = evaluate(params)
-            record = Evaluation(len(history) + 1, params, float(value), bool(hit),
-                                time.perf_counter() - t0)
-            history.append(record)
-            if on_evaluation:
-                on_evaluation(record)
+            value, hit = evaluate([float(v) for v in x])
+            return ledger.record(x, value, hit, time.perf_counter() - t0).l_star
         except Exception as error:       # raised again after optimize()
             failure.append(error)
             opt.force_stop()
             return math.inf
-        return record.l_star
 
-    opt.set_lower_bounds(list(LOWER_BOUNDS))
-    opt.set_upper_bounds(list(UPPER_BOUNDS))
-    opt.set_maxeval(max_evaluations)
-    opt.set_stopval(stop_value)
+    opt.set_lower_bounds(list(lower))
+    opt.set_upper_bounds(list(upper))
+    opt.set_maxeval(ledger.budget)
+    opt.set_stopval(ledger.stop_value)
     opt.set_min_objective(objective)
-    stopped = False
     try:
-        opt.optimize(start_point())
-    except nlopt.RoundoffLimited:
-        pass   # DIRECT-L may end this way; the best point so far stands
-    except nlopt.ForcedStop:
-        stopped = bool(requested)
+        opt.optimize(start_point(lower, upper))
+    except (nlopt.RoundoffLimited, nlopt.ForcedStop):
+        pass   # DIRECT-L may end on round-off; the best point so far stands
     if failure:
         raise failure[0]
-    return best_of(history, time.perf_counter() - start, stopped)
+
+
+def _cma_es(evaluate, evaluate_batch, lower, upper, seed, ledger, start, step) -> None:
+    import cma
+    import numpy
+    low, span = numpy.asarray(lower, float), numpy.asarray(upper, float) - lower
+    unit_start = [0.5] * len(lower) if start is None else \
+        list((numpy.asarray(start, float) - low) / span)
+    restart = 0
+    while not ledger.finished:
+        options = {'bounds': [0.0, 1.0], 'seed': seed + restart * CMA_RESTART_SEED,
+                   'verbose': -9}
+        if restart:
+            options['popsize'] = (4 + int(3 * math.log(len(lower)))) * 2 ** restart
+        strategy = cma.CMAEvolutionStrategy(unit_start, step, options)
+        while not strategy.stop() and not ledger.finished:
+            unit = strategy.ask()
+            points = [list(low + span * numpy.clip(u, 0.0, 1.0)) for u in unit]
+            values = _generation(evaluate, evaluate_batch, points, ledger)
+            if ledger.finished:
+                return
+            strategy.tell(unit, [v if math.isfinite(v) else UNSCORED for v in values])
+        restart += 1
+
+
+def _generation(evaluate, evaluate_batch, points, ledger) -> list:
+    """Evaluate a generation in order up to the budget, a hit or a stop; its L* values."""
+    points = points[:ledger.budget - len(ledger.history)]
+    values = []
+    if evaluate_batch is not None:
+        if ledger.asked_to_stop():
+            return values
+        t0 = time.perf_counter()
+        results = evaluate_batch(points)
+        wall_s = (time.perf_counter() - t0) / max(len(points), 1)
+        for params, (value, hit) in zip(points, results):
+            values.append(ledger.record(params, value, hit, wall_s).l_star)
+            if ledger.finished:          # a hit: the rest of the generation is not counted
+                break
+        return values
+    for params in points:
+        if ledger.asked_to_stop():
+            break
+        t0 = time.perf_counter()
+        value, hit = evaluate(params)
+        values.append(ledger.record(params, value, hit, time.perf_counter() - t0).l_star)
+        if ledger.finished:
+            break
+    return values
 
 
 def best_of(history, wall_s: float, stopped: bool = False) -> SearchResult:

@@ -18,8 +18,10 @@ def _start_worker(control_period):
 
 
 def _run_job(job):
-    params, xyz = job
-    return _runner.run(Movement.from_params(params), xyz)
+    movement, xyz = job
+    if not isinstance(movement, Movement):
+        movement = Movement.from_params(movement)
+    return _runner.run(movement, xyz)
 
 
 def _call_job(job):
@@ -28,7 +30,7 @@ def _call_job(job):
 
 
 class EpisodePool:
-    """`map(jobs)`: [(params, xyz)] -> [EpisodeResult], over `workers` processes."""
+    """`map(jobs)`: [(movement or 9 params, xyz)] -> [EpisodeResult], over `workers` processes."""
 
     def __init__(self, workers: int = None, control_period: float = None):
         self.workers = workers or os.cpu_count() or 1

@@ -26,7 +26,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from whip_common import study
 from whip_common.lockstep import LOCKSTEP_QOS, DirectSubscription, set_stamp, to_stamp
 from whip_common.managed import ServingNode
-from whip_common.movement import Movement
+from whip_common.movement_message import from_message
 from whip_common.parameters import accept, declare, refuse, values
 from whip_common.tick_loop import run_ticks
 from whip_common.timing import DeadlineStats, TickSchedule, period_steps, to_nanoseconds
@@ -161,8 +161,7 @@ class PlantNode(ServingNode):
         return response
 
     def _episode_request(self, request, settings):
-        m = request.movement
-        movement = Movement.from_parts(m.initial, m.final, m.duration)
+        movement = from_message(request.movement)
         target = [float(v) for v in request.target]
         if len(target) != 3 or not all(math.isfinite(v) for v in target):
             raise ValueError('target must be three finite coordinates x, y, z (m)')

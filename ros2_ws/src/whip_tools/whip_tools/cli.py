@@ -16,7 +16,8 @@ from whip_common.movement import Movement
 from whip_common.study import TIMESTEP
 from whip_common.timing import period_steps
 from whip_optimizer.episode import EpisodeRunner
-from whip_optimizer.search import MAX_BUDGET, MAX_EVALUATIONS
+from whip_optimizer.primitives import DEFAULT_PRIMITIVE, PRIMITIVES
+from whip_optimizer.search import DEFAULT_OPTIMISER, MAX_BUDGET, MAX_EVALUATIONS, OPTIMISERS
 from whip_optimizer.targets import target_position
 
 from .progress import SearchProgress
@@ -84,6 +85,14 @@ def _budget(text: str) -> int:
     return value
 
 
+def _seed(text: str) -> int:
+    from whip_optimizer.reproduce import MAX_SEED
+    value = int(text)
+    if not 1 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f'must be in 1..{MAX_SEED}, got {value}')
+    return value
+
+
 def _cpu(text: str) -> int:
     value = int(text)
     if value != -1 and value not in os.sched_getaffinity(0):
@@ -94,10 +103,7 @@ def _cpu(text: str) -> int:
 
 def cmd_episode(args) -> int:
     """Score one movement, in-process or through the running nodes."""
-    try:
-        movement = Movement.from_params(args.params)
-    except ValueError as error:
-        raise UsageError(error) from None
+    movement = _movement(args)
     if args.backend == 'nodes':
         from whip_optimizer.node_episodes import NodeEpisodes
         from .ros_client import ros_node
@@ -125,17 +131,47 @@ def cmd_episode(args) -> int:
     return 0
 
 
+def _movement(args) -> Movement:
+    """The movement of --params or --movement FILE; UsageError if it is malformed."""
+    if args.movement is None:
+        try:
+            return Movement.from_params(args.params)
+        except ValueError as error:
+            raise UsageError(error) from None
+    try:
+        data = json.loads(Path(args.movement).read_text())
+    except OSError as error:
+        raise UsageError(f'--movement {args.movement}: {error.strerror}') from None
+    except json.JSONDecodeError as error:
+        raise UsageError(f'--movement {args.movement} is not JSON: {error}') from None
+    try:
+        return Movement.from_json(data)
+    except ValueError as error:
+        raise UsageError(f'--movement {args.movement}: {error}') from None
+
+
+def _search_spec(args):
+    """The SearchSpec of --optimiser, --seed and --primitive."""
+    from whip_optimizer.reproduce import SearchSpec
+    try:
+        return SearchSpec(args.optimiser, args.seed, args.primitive).check()
+    except ValueError as error:
+        raise UsageError(error) from None
+
+
 def cmd_reproduce(args) -> int:
-    """The DIRECT-L search in-process, or the rest of an interrupted one (--resume)."""
+    """A search in-process (DIRECT-L by default), or the rest of an interrupted one."""
     from whip_optimizer.reproduce import SearchFinished, search_in_process
     if args.resume and not args.log:
         raise UsageError('--resume needs the --log of the search to continue')
     if args.log and Path(args.log).is_dir():
         raise UsageError(f'--log {args.log} is a directory; name a log file')
+    spec = _search_spec(args)
     progress = SearchProgress(args.max_evaluations)
     try:
         result = search_in_process(args.target, args.max_evaluations, args.log,
-                                   on_evaluation=progress, resume=args.resume)
+                                   on_evaluation=progress, resume=args.resume, spec=spec,
+                                   workers=args.workers)
     except SearchFinished as finished:
         print(f'whip reproduce: {finished}', file=sys.stderr)
         result = finished.result
@@ -155,7 +191,8 @@ def _report_search(args, result) -> None:
         print(f'target {args.target}: {result.evaluations} evaluations, '
               f'L* = {result.l_star:.4f} m ({"hit" if result.hit else "miss"}), '
               f'{result.wall_s:.1f} s')
-        print('params (' + PARAM_NAMES + '):')
+        primitive = PRIMITIVES[getattr(args, 'primitive', DEFAULT_PRIMITIVE)]
+        print('params (' + ' '.join(primitive.names) + '):')
         print('  ' + ' '.join(f'{v:.3f}' for v in result.params))
 
 
@@ -167,7 +204,8 @@ def _optimise_goal(args):
                          control_period=args.control_period or 0.0,
                          record='' if args.record == 'none' else args.record,
                          bag_name=args.bag_name or '', log_name=args.log_name or '',
-                         resume=args.resume)
+                         resume=args.resume, optimiser=args.optimiser, seed=args.seed,
+                         primitive=args.primitive)
     if isinstance(target, int):
         goal.target = target
     else:
@@ -343,6 +381,13 @@ def cmd_paper(args) -> int:
     return 0
 
 
+def cmd_beyond(args) -> int:
+    from whip_analysis.beyond_report import write_report
+    write_report(args.out, args.paper_logs, workers=args.workers,
+                 report=lambda line: print(line, file=sys.stderr))
+    return 0
+
+
 def cmd_bench(args) -> int:
     from . import bench
     if args.what == 'episode':
@@ -373,9 +418,12 @@ def build_parser() -> argparse.ArgumentParser:
         description='Simulate one movement (2.1 s or until a hit) and report L*.')
     episode.add_argument('--target', type=_target, required=True,
                          help='study target 1-6, or x,y,z in metres (shoulder frame)')
-    episode.add_argument('--params', type=float, nargs=9, required=True,
-                         metavar='P', help=f'the 9 movement parameters: {PARAM_NAMES} '
-                         '(rad, rad, s)')
+    which = episode.add_mutually_exclusive_group(required=True)
+    which.add_argument('--params', type=float, nargs=9, metavar='P',
+                       help=f'the 9 movement parameters: {PARAM_NAMES} (rad, rad, s)')
+    which.add_argument('--movement', metavar='FILE',
+                       help='a movement JSON file: initial, final, duration and optionally '
+                       'submovements and stiffness_scale (format: docs/beyond/README.md)')
     episode.add_argument('--control-period', type=_control_period, default=None,
                          metavar='SECONDS', help='controller period, a multiple of the '
                          '0.1 ms physics step (default: every physics step)')
@@ -391,11 +439,25 @@ def build_parser() -> argparse.ArgumentParser:
                          help='print one JSON object (l_star at full precision)')
     episode.set_defaults(func=cmd_episode)
 
+    def optimiser_options(command):
+        command.add_argument('--optimiser', choices=OPTIMISERS, default=DEFAULT_OPTIMISER,
+                             help="direct-l: the study's NLopt DIRECT-L (deterministic); "
+                             'cma-es: pycma CMA-ES; crs2-lm: NLopt controlled random search '
+                             f'(default {DEFAULT_OPTIMISER})')
+        command.add_argument('--seed', type=_seed, default=1,
+                             help='seed of cma-es and crs2-lm, 1.. (default 1; direct-l has '
+                             'none)')
+        command.add_argument('--primitive', choices=list(PRIMITIVES), default=DEFAULT_PRIMITIVE,
+                             help='the movement family searched: ' + '; '.join(
+                                 f'{p.name} ({p.size} parameters): {p.description}'
+                                 for p in PRIMITIVES.values()) + f' (default {DEFAULT_PRIMITIVE})')
+
     reproduce = sub.add_parser(
-        'reproduce', help='run the DIRECT-L search in-process',
+        'reproduce', help="run a search in-process (DIRECT-L, the study's, by default)",
         description="Search the 9 movement parameters with NLopt DIRECT-L and the study's "
-        'bounds, start point, stopval and budget. Every evaluation is appended to a JSON-lines '
-        'log (default runs/). Progress goes to stderr.')
+        'bounds, start point, stopval and budget, or with another optimiser (CMA-ES, CRS2-LM, '
+        'seeded) or primitive (more submovements, a time-varying stiffness). Every evaluation '
+        'is appended to a JSON-lines log (default runs/). Progress goes to stderr.')
     reproduce.add_argument('--target', type=_target, required=True,
                            help='study target 1-6, or x,y,z in metres')
     reproduce.add_argument('--max-evaluations', type=_budget, default=MAX_EVALUATIONS,
@@ -410,6 +472,10 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument('--json', action='store_true',
                            help='end with one JSON line: target, evaluations, params, '
                            'l_star, hit, wall_s')
+    optimiser_options(reproduce)
+    reproduce.add_argument('--workers', type=_budget, default=1,
+                           help='episode processes for a CMA-ES generation (default 1; the '
+                           'result is the same with any number)')
     reproduce.set_defaults(func=cmd_reproduce)
 
     def search_options(command, default_period_help, record='none'):
@@ -432,6 +498,7 @@ def build_parser() -> argparse.ArgumentParser:
                              help='continue the interrupted search of --log-name')
         command.add_argument('--json', action='store_true',
                              help='end with one JSON line with the keys of `whip reproduce`')
+        optimiser_options(command)
 
     optimise = sub.add_parser(
         'optimise', help="send a goal to the running optimiser node's `optimise` action",
@@ -528,6 +595,21 @@ def build_parser() -> argparse.ArgumentParser:
     paper.add_argument('--no-sensitivity', action='store_true',
                        help='skip Figure 7 (its ~1,000 episodes are the longest part)')
     paper.set_defaults(func=cmd_paper)
+
+    beyond = sub.add_parser(
+        'beyond', help="answer the paper's open questions: optimisers, primitives, robustness",
+        description='Run the searches whose logs are missing from OUT/logs (all of them from '
+        'nothing: about an hour on 2 cores; minutes with the committed logs), then write '
+        'OUT/README.md: evaluations to the first hit per optimiser and target, target 6 per '
+        "primitive (storing the simplest hitting movement), the new strikes' planarity and "
+        'duration sensitivity, their robustness to whip model error, and robust searches.')
+    beyond.add_argument('--out', default='docs/beyond', help='report directory (default '
+                        'docs/beyond)')
+    beyond.add_argument('--paper-logs', default='docs/paper/logs', metavar='DIR',
+                        help='the DIRECT-L logs of `whip paper` (default docs/paper/logs; '
+                        'searched again if missing)')
+    beyond.add_argument('--workers', type=_budget, default=2, help='worker processes (default 2)')
+    beyond.set_defaults(func=cmd_beyond)
 
     bench = sub.add_parser('bench', help='benchmarks (ratios measured side by side)')
     bench.add_argument('what', choices=['episode', 'nodes', 'workers', 'realtime'],

@@ -1,0 +1,237 @@
+"""The study beyond the paper (`whip beyond`): its runs, model perturbations, robust search.
+
+No ROS. Every search is a worker job (EpisodePool.starmap_runner) that writes its own log,
+so a run found complete in the log directory is read, not searched again, and an
+interrupted one is resumed from its log.
+"""
+import json
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+from whip_common.movement import Movement
+from whip_optimizer.episode import EpisodeRunner
+from whip_optimizer.evaluation_log import EvaluationLog, LogError, read_log
+from whip_optimizer.primitives import primitive
+from whip_optimizer.reproduce import SearchFinished, SearchSpec, run_search
+from whip_optimizer.search import STOCHASTIC, optimise
+from whip_optimizer.targets import target_position
+from whip_sim.model import ModelParams
+from whip_sim.plant import WhipPlant
+
+TARGETS = (1, 2, 3, 4, 5, 6)
+SEEDS = (1, 2, 3, 4, 5)
+BUDGET = 200                 # evaluations per stochastic search (DIRECT-L: its 600)
+DIRECT_L_BUDGET = 600
+RICHER_PRIMITIVES = ('double', 'impedance')
+# Model error a real whip has: these WhipParams fields, scaled one at a time or jointly.
+PERTURBED = ('node_mass', 'stiffness', 'damping', 'link_length')
+ONE_AT_A_TIME = (0.8, 0.9, 1.1, 1.2)
+JOINT_MODELS = 24            # jointly sampled models, each factor uniform in +-JOINT_RANGE
+JOINT_RANGE = 0.2
+JOINT_SEED = 2026
+# Robust search: CMA-ES about the nominal optimum, L* averaged over training models.
+ROBUST_MODELS = 8
+ROBUST_SEED = 7
+ROBUST_BUDGET = 40
+ROBUST_STEP = 0.03           # initial CMA-ES step in the box scaled to [0, 1]
+
+
+@dataclass(frozen=True)
+class Run:
+    """One search of the study: target, optimiser, seed and primitive, and its budget."""
+
+    target: int
+    optimiser: str
+    seed: int
+    primitive: str
+    budget: int
+
+    @property
+    def name(self) -> str:
+        seed = f'-s{self.seed}' if self.optimiser in STOCHASTIC else ''
+        return f'{self.optimiser}-{self.primitive}-t{self.target}{seed}'
+
+    @property
+    def spec(self) -> SearchSpec:
+        return SearchSpec(self.optimiser, self.seed, self.primitive)
+
+
+def optimiser_runs():
+    """The optimiser table: CMA-ES and CRS2-LM, 5 seeds each, every target, single primitive.
+
+    DIRECT-L's runs are the paper's (docs/paper/logs), read to the same budget. CMA-ES gets
+    DIRECT-L's 600 on target 6, the one DIRECT-L misses; the table reads its first 200 (the
+    same as a 200 run: a budget only cuts a search short).
+    """
+    return [Run(t, o, s, 'single', budget(t, o)) for t in TARGETS for o in STOCHASTIC
+            for s in SEEDS]
+
+
+def budget(target: int, optimiser: str) -> int:
+    """The budget of a single-primitive search of the study."""
+    if optimiser == 'direct-l' or (target == 6 and optimiser == 'cma-es'):
+        return DIRECT_L_BUDGET
+    return BUDGET
+
+
+def primitive_runs():
+    """Target 6 with the richer primitives: DIRECT-L (600) and CMA-ES (5 seeds).
+
+    CRS2-LM is left out here: its first 10 (n + 1) points are uniform random (160 of the
+    200 for the 15-parameter primitive), so at this budget it is a random search.
+    """
+    runs = []
+    for name in RICHER_PRIMITIVES:
+        runs.append(Run(6, 'direct-l', 1, name, DIRECT_L_BUDGET))
+        runs += [Run(6, 'cma-es', s, name, BUDGET) for s in SEEDS]
+    return runs
+
+
+def search_job(runner, job):
+    """Worker job: one Run into its log (resumed if interrupted); returns the log path."""
+    run, log_path = job
+    try:
+        run_search(runner.run, run.target, run.budget, log_path, resume=True, spec=run.spec)
+    except SearchFinished:
+        pass
+    return log_path
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a search log says: evaluations, the first hit, the best movement."""
+
+    evaluations: int
+    first_hit: int           # evaluation number of the first hit, 0 if none
+    best_l_star: float
+    best_params: list
+
+
+def read_run(log_path, budget=None) -> tuple:
+    """(RunResult, records) of a log, read up to `budget` evaluations."""
+    _, records = read_log(log_path)
+    records = records[:budget] if budget else records
+    if not records:
+        raise LogError(f'{log_path}: no evaluations')
+    hits = [r['evaluation'] for r in records if r['hit']]
+    best = min(records, key=lambda r: r['l_star'])
+    return RunResult(len(records), hits[0] if hits else 0, best['l_star'],
+                     best['params']), records
+
+
+def log_complete(log_path, budget) -> bool:
+    """Whether a log holds a finished search (a hit, or the whole budget)."""
+    try:
+        _, records = read_log(log_path)
+    except LogError:
+        return False
+    return bool(records) and (records[-1]['hit'] or len(records) >= budget)
+
+
+# -- model error -----------------------------------------------------------------------------
+def one_at_a_time_models():
+    """[(label, factors)]: each perturbed field scaled by each of ONE_AT_A_TIME."""
+    return [(f'{name} x{factor}', {name: factor})
+            for name in PERTURBED for factor in ONE_AT_A_TIME]
+
+
+def joint_models(count=JOINT_MODELS, seed=JOINT_SEED, spread=JOINT_RANGE):
+    """[(label, factors)]: every field scaled at once, uniform in 1 +- spread."""
+    rng = np.random.default_rng(seed)
+    return [(f'joint {k + 1}', {name: float(v) for name, v in
+                                zip(PERTURBED, rng.uniform(1 - spread, 1 + spread,
+                                                           len(PERTURBED)))})
+            for k in range(count)]
+
+
+def perturbed_params(factors: dict) -> ModelParams:
+    """The study's model with the whip's fields scaled by `factors`."""
+    nominal = ModelParams()
+    return replace(nominal, whip=replace(nominal.whip, **{
+        name: getattr(nominal.whip, name) * factor for name, factor in factors.items()}))
+
+
+class PerturbedRunners:
+    """An EpisodeRunner per perturbed model; the controller keeps its nominal model.
+
+    The controller's gravity compensation uses the nominal whip mass, as a robot's would:
+    it does not know the real whip.
+    """
+
+    def __init__(self):
+        self._runners = {}
+
+    def run(self, factors: dict, movement: Movement, xyz):
+        key = tuple(sorted(factors.items()))
+        if key not in self._runners:
+            self._runners[key] = EpisodeRunner(WhipPlant(perturbed_params(factors)))
+        return self._runners[key].run(movement, xyz)
+
+
+_perturbed = PerturbedRunners()
+
+
+def perturbed_job(_runner, job):
+    """Worker job: (movement JSON, target, factors) -> (L*, hit) on the perturbed model."""
+    movement, target, factors = job
+    result = _perturbed.run(factors, Movement.from_json(movement), target_position(target))
+    return result.l_star, result.hit
+
+
+def robustness_jobs(movements: dict, models):
+    """Jobs for every (movement key, model): {key: (Movement, target)} x [(label, f)]."""
+    return [(key, label, (movement.to_json(), target, factors))
+            for key, (movement, target) in movements.items() for label, factors in models]
+
+
+# -- robust search -----------------------------------------------------------------------------
+def robust_search_job(_runner, job):
+    """Worker job: CMA-ES about a nominal optimum, minimising L* averaged over models.
+
+    The objective is the mean L* over ROBUST_MODELS jointly perturbed models (0 when all of
+    them hit); the search starts at the nominal movement with a small step and stops when
+    every training model is hit or after ROBUST_BUDGET evaluations. Returns the log path.
+    """
+    target, params, prim, log_path = job
+    log_path = Path(log_path)
+    models = [f for _, f in joint_models(ROBUST_MODELS, ROBUST_SEED)]
+    settings = {'robust_search': True, 'target': target, 'start': list(params),
+                'primitive': prim, 'models': models, 'budget': ROBUST_BUDGET,
+                'step': ROBUST_STEP, 'seed': 1}
+    if log_path.exists():
+        logged_settings, records = read_log(log_path)
+        if logged_settings == settings and (len(records) >= ROBUST_BUDGET
+                                            or (records and records[-1]['hit'])):
+            return log_path
+        log_path.unlink()
+    family = primitive(prim)
+    xyz = target_position(target)
+    log = EvaluationLog(log_path, settings)
+
+    def evaluate(candidate):
+        movement = family.movement(candidate)
+        scores = [_perturbed.run(f, movement, xyz).l_star for f in models]
+        return sum(scores) / len(scores), all(s == 0.0 for s in scores)
+
+    def record(evaluation):
+        log.write({'evaluation': evaluation.number, 'params': evaluation.params,
+                   'l_star': evaluation.l_star, 'hit': evaluation.hit,
+                   'wall_s': evaluation.wall_s})
+
+    try:
+        optimise(evaluate, 'cma-es', 1, family.lower, family.upper, ROBUST_BUDGET,
+                 on_evaluation=record, start=params, step=ROBUST_STEP)
+    finally:
+        log.close()
+    return log_path
+
+
+def write_movement(path, movement: Movement, note: str) -> None:
+    """A movement JSON file (docs/beyond/README.md documents the format)."""
+    Path(path).write_text(json.dumps({**movement.to_json(), 'note': note}, indent=2) + '\n')
+
+
+def hit_rate(results) -> float:
+    return sum(hit for _, hit in results) / len(results) if results else math.nan

@@ -1,0 +1,28 @@
+"""A Movement to and from its whip_msgs/Movement message (what every node sends or reads)."""
+from whip_msgs.msg import Movement as MovementMessage
+from whip_msgs.msg import Submovement as SubmovementMessage
+
+from .movement import Movement, Submovement
+
+
+def to_message(movement: Movement, message: MovementMessage = None) -> MovementMessage:
+    """Fill `message` (or a new one) with `movement`."""
+    message = message if message is not None else MovementMessage()
+    message.initial = list(movement.initial)
+    message.final = list(movement.final)
+    message.duration = movement.duration
+    message.submovements = [SubmovementMessage(target=list(s.target), duration=s.duration,
+                                               onset=s.onset) for s in movement.later]
+    message.stiffness_scale = list(movement.stiffness_scale)
+    return message
+
+
+def from_message(message: MovementMessage) -> Movement:
+    """The Movement a message carries; ValueError with the reason if it is malformed."""
+    first = Movement.from_parts(message.initial, message.final, message.duration)
+    later = tuple(Submovement(tuple(float(v) for v in s.target), float(s.duration),
+                              float(s.onset)) for s in message.submovements)
+    movement = Movement(first.initial, first.final, first.duration, later,
+                        tuple(float(v) for v in message.stiffness_scale))
+    movement.validate()
+    return movement

@@ -33,4 +33,4 @@ ros:
 # but noble ships NLopt 2.7, and Table 1 is reproduced bit for bit with 2.11): pip installs
 # them from requirements.txt's pins, in a venv (see docker/Dockerfile). Each package names
 # its own as <pip_requirement> in package.xml.
-pip: [mujoco, nlopt, rosbags, mcap]
+pip: [mujoco, nlopt, cma, rosbags, mcap]

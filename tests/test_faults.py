@@ -73,7 +73,9 @@ def start_search(client, output_dir, log_name, budget=600, resume=False):
 
 
 @pytest.mark.parametrize('victim, words, within', [
-    ('impedance_controller', 'impedance controller', COMMAND_TIMEOUT + 10.0),
+    # killed mid-episode: "no torque command ... impedance controller"; killed between
+    # episodes: "impedance_controller/set_movement did not answer"
+    ('impedance_controller', 'impedance', COMMAND_TIMEOUT + 10.0),
     ('whip_plant', 'whip_plant', LEASE),
 ])
 def test_a_node_killed_mid_search_is_reported_and_the_system_serves_again(

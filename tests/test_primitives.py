@@ -2,6 +2,7 @@
 import json
 import struct
 import zlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.primitives import PRIMITIVES, primitive
 from whip_optimizer.targets import target_position
 
+BEYOND_MOVEMENT = Path(__file__).parents[1] / 'docs' / 'beyond' / 'target6-movement.json'
 ROW3 = Movement.from_params(TABLE1[3])
 LATER = Submovement((1.2, -0.5, 0.3, 0.9), 0.4, 0.3)
 
@@ -115,3 +117,10 @@ def test_a_vector_of_the_wrong_length_is_refused():
         primitive('double').movement([0.0] * 9)
     with pytest.raises(ValueError, match='unknown primitive'):
         primitive('quadruple')
+
+
+def test_the_stored_target6_movement_hits_in_process(capsys):
+    from whip_tools.cli import main
+    assert main(['episode', '--target', '6', '--movement', str(BEYOND_MOVEMENT), '--json']) == 0
+    result = json.loads(capsys.readouterr().out.splitlines()[-1])
+    assert result['l_star'] == 0.0 and result['hit']

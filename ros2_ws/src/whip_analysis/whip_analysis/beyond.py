@@ -22,6 +22,7 @@ from whip_sim.plant import WhipPlant
 
 TARGETS = (1, 2, 3, 4, 5, 6)
 SEEDS = (1, 2, 3, 4, 5)
+PRIMITIVE_SEEDS = (1, 2, 3)  # CMA-ES seeds of the richer primitives on target 6
 BUDGET = 200                 # evaluations per stochastic search (DIRECT-L: its 600)
 DIRECT_L_BUDGET = 600
 RICHER_PRIMITIVES = ('double', 'impedance')
@@ -77,15 +78,16 @@ def budget(target: int, optimiser: str) -> int:
 
 
 def primitive_runs():
-    """Target 6 with the richer primitives: DIRECT-L (600) and CMA-ES (5 seeds).
+    """Target 6 with the richer primitives: DIRECT-L (600) and CMA-ES (3 seeds, 200).
 
     CRS2-LM is left out here: its first 10 (n + 1) points are uniform random (160 of the
-    200 for the 15-parameter primitive), so at this budget it is a random search.
+    200 for the 15-parameter primitive), so at this budget it is a random search. The
+    budgets keep the whole study near an hour on 2 cores.
     """
     runs = []
     for name in RICHER_PRIMITIVES:
         runs.append(Run(6, 'direct-l', 1, name, DIRECT_L_BUDGET))
-        runs += [Run(6, 'cma-es', s, name, BUDGET) for s in SEEDS]
+        runs += [Run(6, 'cma-es', s, name, BUDGET) for s in PRIMITIVE_SEEDS]
     return runs
 
 
@@ -137,7 +139,7 @@ def one_at_a_time_models():
             for name in PERTURBED for factor in ONE_AT_A_TIME]
 
 
-def joint_models(count=JOINT_MODELS, seed=JOINT_SEED, spread=JOINT_RANGE):
+def joint_models(count: int, seed=JOINT_SEED, spread=JOINT_RANGE):
     """[(label, factors)]: every field scaled at once, uniform in 1 +- spread."""
     rng = np.random.default_rng(seed)
     return [(f'joint {k + 1}', {name: float(v) for name, v in
@@ -190,19 +192,18 @@ def robustness_jobs(movements: dict, models):
 def robust_search_job(_runner, job):
     """Worker job: CMA-ES about a nominal optimum, minimising L* averaged over models.
 
-    The objective is the mean L* over ROBUST_MODELS jointly perturbed models (0 when all of
+    The objective is the mean L* over the training `models` (factor dicts; 0 when all of
     them hit); the search starts at the nominal movement with a small step and stops when
-    every training model is hit or after ROBUST_BUDGET evaluations. Returns the log path.
+    every training model is hit or after `budget` evaluations. Returns the log path.
     """
-    target, params, prim, log_path = job
+    target, params, prim, log_path, models, budget = job
     log_path = Path(log_path)
-    models = [f for _, f in joint_models(ROBUST_MODELS, ROBUST_SEED)]
     settings = {'robust_search': True, 'target': target, 'start': list(params),
-                'primitive': prim, 'models': models, 'budget': ROBUST_BUDGET,
+                'primitive': prim, 'models': models, 'budget': budget,
                 'step': ROBUST_STEP, 'seed': 1}
     if log_path.exists():
         logged_settings, records = read_log(log_path)
-        if logged_settings == settings and (len(records) >= ROBUST_BUDGET
+        if logged_settings == settings and (len(records) >= budget
                                             or (records and records[-1]['hit'])):
             return log_path
         log_path.unlink()
@@ -221,11 +222,16 @@ def robust_search_job(_runner, job):
                    'wall_s': evaluation.wall_s})
 
     try:
-        optimise(evaluate, 'cma-es', 1, family.lower, family.upper, ROBUST_BUDGET,
+        optimise(evaluate, 'cma-es', 1, family.lower, family.upper, budget,
                  on_evaluation=record, start=params, step=ROBUST_STEP)
     finally:
         log.close()
     return log_path
+
+
+def robust_search_settings():
+    """(training models, budget) of the robust searches."""
+    return [f for _, f in joint_models(ROBUST_MODELS, ROBUST_SEED)], ROBUST_BUDGET
 
 
 def write_movement(path, movement: Movement, note: str) -> None:

@@ -72,6 +72,16 @@ class Study:
         return beyond.read_run(self.log(run), budget or run.budget)[0]
 
 
+def machine_time(study: Study):
+    """How many episodes the study's searches took and their summed wall time."""
+    records = [r for run in study.all_runs for r in beyond.read_run(study.log(run))[1]]
+    hours = sum(r.get('wall_s', 0.0) for r in records) / 3600
+    return [f'The searches: {len(study.all_runs)} runs, {len(records)} episodes, '
+            f"{hours:.2f} h of episode wall time (summed over the workers; DIRECT-L's "
+            "single-primitive runs are the paper reproduction's). The analyses after them "
+            'take minutes.', '']
+
+
 def optimiser_section(study: Study, out_dir: Path):
     lines = ['## 1. Evaluations to the first hit, per optimiser (single primitive)', '',
              f'Budget {beyond.BUDGET} evaluations per stochastic search, seeds '
@@ -128,11 +138,13 @@ def target6_section(study: Study, out_dir: Path):
     """Target 6 per primitive and optimiser; stores the simplest hitting movement."""
     lines = ['## 2. Target 6: is a single primitive sufficient?', '',
              'The paper: "a single primitive movement may not be sufficient to reach all '
-             'targets"; DIRECT-L ended target 6 at L* = 0.102 m after 600 evaluations. Each '
-             'primitive is searched by each optimiser (DIRECT-L budget '
-             f'{beyond.DIRECT_L_BUDGET}, stochastic ones {beyond.BUDGET} with 5 seeds).', '',
-             '| primitive (parameters) | optimiser | budget | hits | first hit | best L* (m) |',
-             '|---|---|---|---|---|---|']
+             'targets"; DIRECT-L ended target 6 at L* = 0.102 m after 600 evaluations. The '
+             "single primitive is searched as in section 1 (CMA-ES with DIRECT-L's budget "
+             'here), the richer ones by DIRECT-L and by CMA-ES (seeds '
+             f'{", ".join(map(str, beyond.PRIMITIVE_SEEDS))}); "best L* at '
+             f'{beyond.BUDGET}" compares the primitives at one budget.', '',
+             '| primitive (parameters) | optimiser | budget | hits | first hit | best L* (m) '
+             f'| best L* at {beyond.BUDGET} (m) |', '|---|---|---|---|---|---|---|']
     hitting = []          # (parameters, first hit, run)
     for name in ('single', *beyond.RICHER_PRIMITIVES):
         size = primitive(name).size
@@ -143,9 +155,11 @@ def target6_section(study: Study, out_dir: Path):
             results = [study.result(r) for r in runs]
             hits = [r.first_hit for r in results if r.first_hit]
             hitting += [(size, r.first_hit, run) for r, run in zip(results, runs) if r.first_hit]
+            early = [study.result(r, beyond.BUDGET).best_l_star for r in runs]
             lines.append(f'| {name} ({size}) | {OPTIMISER_LABELS[optimiser]} | '
                          f'{runs[0].budget} | {len(hits)}/{len(results)} | {_spread(hits)} | '
-                         f'{_spread([r.best_l_star for r in results], 3)} |')
+                         f'{_spread([r.best_l_star for r in results], 3)} | '
+                         f'{_spread(early, 3)} |')
     lines.append('')
     if not hitting:
         lines += ['No movement hit target 6 within these budgets.', '']
@@ -157,12 +171,11 @@ def target6_section(study: Study, out_dir: Path):
                           f'target 6, {run.primitive} primitive, found by '
                           f'{OPTIMISER_LABELS[run.optimiser]} (seed {run.seed}) at evaluation '
                           f'{first}; score it with whip episode --target 6 --movement FILE')
-    lines += ['Verdict: **a single primitive is sufficient for target 6** '
-              if run.primitive == 'single' else
-              'Verdict: target 6 needs more than one primitive here; ',
-              f'the simplest hit ({size} parameters) is {run.primitive}, found by '
-              f'{OPTIMISER_LABELS[run.optimiser]} seed {run.seed} at evaluation {first}, stored '
-              f'in [{MOVEMENT_FILE}]({MOVEMENT_FILE}):', '',
+    verdict = ('**a single primitive is sufficient for target 6**' if run.primitive == 'single'
+               else 'target 6 needs more than the single primitive within these budgets')
+    lines += [f'Verdict: {verdict}. The simplest hit ({size} parameters) is {run.primitive}, '
+              f'found by {OPTIMISER_LABELS[run.optimiser]} seed {run.seed} at evaluation '
+              f'{first}, stored in [{MOVEMENT_FILE}]({MOVEMENT_FILE}):', '',
               f'    {_fmt(movement.numbers)}', '',
               '```sh', f'whip episode --target 6 --movement docs/beyond/{MOVEMENT_FILE} --json',
               '```', '']
@@ -208,7 +221,8 @@ def duration_job(runner, job):
 
 
 def strikes_section(study: Study, strikes: dict):
-    table1 = {f'T{t} Table 1': (Movement.from_params(TABLE1[t]), t) for t in range(1, 6)}
+    table1 = {f'T{t} Table 1': (Movement.from_params(TABLE1[t]), t)
+              for t in beyond.TARGETS if t != 6}          # Table 1's hits
     everything = {**table1, **strikes}
     runner = EpisodeRunner()
     jobs = [(m.to_json(), t, up) for m, t in everything.values() for up in (False, True)]
@@ -236,8 +250,8 @@ def _ms(value):
 def robustness_section(study: Study, movements: dict, out_dir: Path):
     """Every strike re-scored on perturbed whips; returns {label: joint hit rate}."""
     single = beyond.one_at_a_time_models()
-    joint = beyond.joint_models()
-    jobs = beyond.robustness_jobs(movements, single + joint)
+    joint = beyond.joint_models(beyond.JOINT_MODELS)
+    jobs = beyond.robustness_jobs(movements, [('nominal', {})] + single + joint)
     study.report(f'robustness: {len(jobs)} perturbed episodes ...')
     scores = study.pool.starmap_runner(beyond.perturbed_job, [j[2] for j in jobs])
     table = {}
@@ -245,21 +259,25 @@ def robustness_section(study: Study, movements: dict, out_dir: Path):
         table.setdefault(key, {})[label] = score
     lines = ['## 4. Robustness: the strikes on whips that differ from the model', '',
              "Each strike re-scored with the whip's node mass, joint stiffness, joint damping "
-             'or link length scaled by 0.8, 0.9, 1.1, 1.2 one at a time, and on '
+             f'or link length scaled by {", ".join(map(str, beyond.ONE_AT_A_TIME))} one at a '
+             'time, and on '
              f'{beyond.JOINT_MODELS} whips with all four scaled at once (uniform in '
              f'1 +- {beyond.JOINT_RANGE}, seed {beyond.JOINT_SEED}). The controller keeps the '
              'nominal model (its gravity compensation does not know the real whip). Cells of '
-             'the one-at-a-time columns: hits out of 4 (x0.8, x0.9, x1.1, x1.2).', '',
-             '| strike | ' + ' | '.join(beyond.PERTURBED) + ' | joint hit rate '
-             '| joint L* median / max (m) |', '|---' * (len(beyond.PERTURBED) + 3) + '|']
-    joint_rates = {}
+             'the one-at-a-time columns: hits out of the scalings.', '',
+             '| strike | nominal L* (m) | ' + ' | '.join(beyond.PERTURBED) + ' | joint hit rate '
+             '| joint L* median / max (m) |', '|---' * (len(beyond.PERTURBED) + 4) + '|']
+    joint_rates = {}             # of the strikes that hit the nominal whip
     for key, results in table.items():
-        cells = [f'{sum(results[f"{n} x{f}"][1] for f in beyond.ONE_AT_A_TIME)}/4'
-                 for n in beyond.PERTURBED]
+        cells = [f'{sum(results[f"{n} x{f}"][1] for f in beyond.ONE_AT_A_TIME)}/'
+                 f'{len(beyond.ONE_AT_A_TIME)}' for n in beyond.PERTURBED]
         joint_scores = [results[label] for label, _ in joint]
-        joint_rates[key] = beyond.hit_rate(joint_scores)
+        rate = beyond.hit_rate(joint_scores)
+        if results['nominal'][1]:
+            joint_rates[key] = rate
         l_values = [s[0] for s in joint_scores]
-        lines.append(f'| {key} | ' + ' | '.join(cells) + f' | {joint_rates[key]:.0%} | '
+        lines.append(f'| {key} | {results["nominal"][0]:.3f} | ' + ' | '.join(cells)
+                     + f' | {rate:.0%} | '
                      f'{statistics.median(l_values):.3f} / {max(l_values):.3f} |')
     _plot_robustness(table, single, out_dir / 'robustness.png')
     lines += ['', '![hit or miss per strike and model](robustness.png)', '']
@@ -299,11 +317,12 @@ def robust_search_section(study: Study, movements: dict, joint_rates: dict):
         movement, target = movements[key]
         name = 'single' if movement.is_single else _primitive_of(movement)
         params = movement.numbers if name == 'single' else _vector_of(movement)
-        jobs.append((target, params, name, str(study.log_dir / f'robust-{_slug(key)}.jsonl')))
+        jobs.append((target, params, name, str(study.log_dir / f'robust-{_slug(key)}.jsonl'),
+                     *beyond.robust_search_settings()))
     study.report(f'robust search for {", ".join(k for _, k in fragile)} ...')
     logs = study.pool.starmap_runner(beyond.robust_search_job, jobs)
-    joint = beyond.joint_models()
-    for (_, key), (target, _, name, _), log in zip(fragile, jobs, logs):
+    joint = beyond.joint_models(beyond.JOINT_MODELS)
+    for (_, key), (target, _, name, *_), log in zip(fragile, jobs, logs):
         best = beyond.read_run(log)[0]
         robust = primitive(name).movement(best.best_params)
         for label, movement in (('nominal', movements[key][0]), ('robust', robust)):
@@ -337,6 +356,25 @@ def _slug(text: str) -> str:
     return ''.join(c if c.isalnum() else '-' for c in text).strip('-').lower()
 
 
+FORMAT_SECTION = [
+    '## Movement files', '',
+    "A movement file (`whip episode --movement FILE`) is one JSON object: the study's "
+    '`initial` (q0i, 4 joint angles in rad, J1..J4), `final` (q0f) and `duration` (D, s) '
+    'alone are the 9-parameter movement; two optional fields extend it:', '',
+    '- `submovements`: a list of `{"target": [4 angles], "duration": s, "onset": s}`. Each '
+    "adds a minimum-jerk step from the previous target (the first's is `final`) to its own, "
+    "starting at its onset (from the movement's start): q0(t) = q0i + (q0f - q0i) s(t / D) "
+    '+ sum_k (g_k - g_(k-1)) s((t - T_k) / D_k), s the minimum-jerk shape.',
+    '- `stiffness_scale`: 2 or more values in [0.25, 4]; Kq(t) = s(t) Kq and Bq(t) = s(t) Bq '
+    "(the study's damping ratio kept), s linear between the values, spaced evenly from 0 to "
+    'the end of the last submovement, then held. The range keeps Kq positive definite and '
+    "within 4x the study's; the plant's instability guard ends any episode that still "
+    'diverges.', '',
+    "An optional `note` is ignored. A search's log holds the primitive's parameter vector: "
+    'the 9 numbers, then per later submovement target(4), duration, onset, then log2 of '
+    'each stiffness scale value (`whip reproduce --help` lists the primitives).', '']
+
+
 def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
                  report=print) -> Path:
     """Run what is missing, then write OUT/README.md with its figures."""
@@ -350,6 +388,7 @@ def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
                  'Made by `whip beyond` from the logs in [logs/](logs/) (and the DIRECT-L logs '
                  'of [docs/paper](../paper/README.md)); delete them to search again. Same model, '
                  'bounds, objective (L*) and stop rule (the first hit) as the paper.', '']
+        lines += machine_time(study)
         section, first_hits = optimiser_section(study, out_dir)
         lines += section
         section, target6 = target6_section(study, out_dir)
@@ -361,6 +400,7 @@ def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
         section, joint_rates = robustness_section(study, movements, out_dir)
         lines += section
         lines += robust_search_section(study, movements, joint_rates)
+    lines += FORMAT_SECTION
     lines += [f'Regenerated in {time.perf_counter() - start:.0f} s on {workers} workers.', '']
     path = out_dir / 'README.md'
     path.write_text('\n'.join(lines))

@@ -13,7 +13,9 @@ _runner = None
 
 def _start_worker(control_period):
     global _runner
+    from whip_common.processes import die_with_parent
     from .episode import EpisodeRunner
+    die_with_parent()          # a killed search leaves no workers running on
     _runner = EpisodeRunner(control_period=control_period)
 
 

@@ -120,6 +120,27 @@ def workers_speedup(episodes: int = 16, report=print) -> dict:
     return speedups
 
 
+def cma_es_speedup(evaluations: int = 30, report=print) -> float:
+    """A CMA-ES search of target 6 serial and with its generations over 2 workers."""
+    import tempfile
+    from pathlib import Path
+    from whip_optimizer.reproduce import SearchSpec, search_in_process
+    spec, times, results = SearchSpec('cma-es', 1), {}, {}
+    with tempfile.TemporaryDirectory() as directory:
+        for workers in (1, 2):
+            start = time.perf_counter()
+            results[workers] = search_in_process(6, evaluations,
+                                                 Path(directory) / f'w{workers}.jsonl',
+                                                 spec=spec, workers=workers)
+            times[workers] = time.perf_counter() - start
+            report(f'CMA-ES, {evaluations} evaluations of target 6 on {workers} worker(s): '
+                   f'{times[workers]:.1f} s (pool start included)')
+    _check(results[1].params == results[2].params and results[1].l_star == results[2].l_star,
+           'the parallel CMA-ES search differs from the serial one')
+    report(f'speedup of 2 workers: {times[1] / times[2]:.2f}')
+    return times[1] / times[2]
+
+
 def _node_workers_speedup(jobs, report, period=1e-3) -> float:
     """The same with plant and controller pairs in namespaces, pair k pinned to CPU k."""
     import os

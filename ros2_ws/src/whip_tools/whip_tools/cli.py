@@ -396,6 +396,8 @@ def cmd_bench(args) -> int:
         bench.workers_speedup()
     elif args.what == 'realtime':
         bench.realtime()
+    elif args.what == 'cma':
+        bench.cma_es_speedup()
     else:
         bench.nodes_vs_inprocess(repeats=args.repeats)
     return 0
@@ -612,12 +614,13 @@ def build_parser() -> argparse.ArgumentParser:
     beyond.set_defaults(func=cmd_beyond)
 
     bench = sub.add_parser('bench', help='benchmarks (ratios measured side by side)')
-    bench.add_argument('what', choices=['episode', 'nodes', 'workers', 'realtime'],
+    bench.add_argument('what', choices=['episode', 'nodes', 'workers', 'realtime', 'cma'],
                        help='episode: in-process episode vs a bare mj_step loop; '
                        'nodes: distributed episode vs in-process, at 0.1 ms and 1 ms periods; '
                        'workers: speedup of a pool of episode workers, 1 vs 2 (and more); '
                        'realtime: the plant on the wall clock, misses and latency at 1 kHz '
-                       'and 500 Hz over the Table 1 movements')
+                       'and 500 Hz over the Table 1 movements; cma: a CMA-ES search serial '
+                       'and with its generations over 2 workers')
     bench.add_argument('--repeats', type=_budget, default=5, help='runs per ratio (default 5)')
     bench.set_defaults(func=cmd_bench)
     return parser

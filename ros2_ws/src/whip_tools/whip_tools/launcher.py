@@ -4,7 +4,6 @@ The pip-based stand-in for `ros2 launch whip_bringup whip.launch.py`: it reads t
 system table (whip_bringup/config/system.yaml) and runs the executables `ros2 run` would
 (install/<pkg>/lib/<pkg>/<exe>) with each node's YAML.
 """
-import ctypes
 import os
 import signal
 import subprocess
@@ -14,6 +13,7 @@ from pathlib import Path
 
 import yaml
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
+from whip_common.processes import die_with_parent
 
 
 @dataclass(frozen=True)
@@ -39,8 +39,6 @@ def system_nodes() -> tuple:
     return tuple(SystemNode(**entry) for entry in table)
 
 
-PR_SET_PDEATHSIG = 1            # prctl(2): the signal a child gets when its parent dies
-_LIBC = ctypes.CDLL(None, use_errno=True)
 DISCOVERY_WAIT = 4.0    # s to look for running nodes before starting new ones (slow when loaded)
 
 NODES = system_nodes()
@@ -130,8 +128,7 @@ class NodeProcesses:
         cpu = self.lockstep_cpu if node.lockstep else None
 
         def prepare_child():
-            # The node dies with its launcher, even when that is SIGKILLed.
-            _LIBC.prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+            die_with_parent()           # even when the launcher is SIGKILLed
             if cpu is not None:
                 os.sched_setaffinity(0, {cpu})
         self.processes[name] = subprocess.Popen(

@@ -117,10 +117,14 @@ def read_run(log_path, budget=None) -> tuple:
     records = records[:budget] if budget else records
     if not records:
         raise LogError(f'{log_path}: no evaluations')
+    return summarise(records), records
+
+
+def summarise(records) -> RunResult:
+    """The RunResult of a search's evaluation records (at least one)."""
     hits = [r['evaluation'] for r in records if r['hit']]
     best = min(records, key=lambda r: r['l_star'])
-    return RunResult(len(records), hits[0] if hits else 0, best['l_star'],
-                     best['params']), records
+    return RunResult(len(records), hits[0] if hits else 0, best['l_star'], best['params'])
 
 
 def log_complete(log_path, budget) -> bool:

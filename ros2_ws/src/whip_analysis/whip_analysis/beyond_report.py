@@ -11,7 +11,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from whip_common.movement import Movement  # noqa: E402
 from whip_optimizer.episode import EpisodeRunner  # noqa: E402
-from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS, primitive  # noqa: E402
+from whip_optimizer.primitives import (LOWER_BOUNDS, UPPER_BOUNDS, primitive,  # noqa: E402
+                                       primitive_of)
 from whip_optimizer.search import STOCHASTIC  # noqa: E402
 from whip_optimizer.targets import target_position  # noqa: E402
 from whip_optimizer.workers import EpisodePool  # noqa: E402
@@ -45,6 +46,7 @@ class Study:
     def __init__(self, out_dir: Path, paper_logs: Path, pool, report):
         self.out_dir, self.paper_logs, self.pool, self.report = out_dir, paper_logs, pool, report
         self.log_dir = out_dir / 'logs'
+        self._records = {}
         self.all_runs = ([beyond.Run(t, 'direct-l', 1, 'single', beyond.DIRECT_L_BUDGET)
                           for t in beyond.TARGETS]
                          + beyond.optimiser_runs() + beyond.primitive_runs())
@@ -68,13 +70,20 @@ class Study:
             self.report(f'{len(todo)} searches on {self.pool.workers} workers ...')
             self.pool.starmap_runner(beyond.search_job, todo)
 
-    def result(self, run: beyond.Run, budget=None):
-        return beyond.read_run(self.log(run), budget or run.budget)[0]
+    def records(self, run: beyond.Run) -> list:
+        """The evaluations a run's log holds, read once (after the searches)."""
+        path = self.log(run)
+        if path not in self._records:
+            self._records[path] = beyond.read_run(path)[1]
+        return self._records[path]
+
+    def result(self, run: beyond.Run, budget=None) -> beyond.RunResult:
+        return beyond.summarise(self.records(run)[:budget or run.budget])
 
 
 def machine_time(study: Study):
     """How many episodes the study's searches took and their summed wall time."""
-    records = [r for run in study.all_runs for r in beyond.read_run(study.log(run))[1]]
+    records = [r for run in study.all_runs for r in study.records(run)]
     hours = sum(r.get('wall_s', 0.0) for r in records) / 3600
     return [f'The searches: {len(study.all_runs)} runs, {len(records)} episodes, '
             f"{hours:.2f} h of episode wall time (summed over the workers; DIRECT-L's "
@@ -111,7 +120,7 @@ def optimiser_section(study: Study, out_dir: Path):
         lines.append(f'| {t} | ' + ' | '.join(cells) + ' |')
     _plot_first_hits(first_hits, out_dir / 'first-hits.png')
     lines += ['', '![evaluations to the first hit](first-hits.png)', '']
-    return lines, first_hits
+    return lines
 
 
 def _plot_first_hits(first_hits, path):
@@ -182,7 +191,7 @@ def target6_section(study: Study, out_dir: Path):
     return lines, (run, movement)
 
 
-def new_strikes(study: Study, first_hits, target6):
+def new_strikes(study: Study, target6):
     """{label: (Movement, target)}: per target CMA-ES's earliest hit, and target 6's."""
     strikes = {}
     for t in beyond.TARGETS:
@@ -281,7 +290,7 @@ def robustness_section(study: Study, movements: dict, out_dir: Path):
                      f'{statistics.median(l_values):.3f} / {max(l_values):.3f} |')
     _plot_robustness(table, single, out_dir / 'robustness.png')
     lines += ['', '![hit or miss per strike and model](robustness.png)', '']
-    return lines, joint_rates
+    return lines, table, joint_rates
 
 
 def _plot_robustness(table, single, path):
@@ -298,8 +307,12 @@ def _plot_robustness(table, single, path):
     plt.close(fig)
 
 
-def robust_search_section(study: Study, movements: dict, joint_rates: dict):
-    """A robust search for the most fragile nominal hits; compared on held-out models."""
+def robust_search_section(study: Study, movements: dict, table: dict, joint_rates: dict):
+    """A robust search for the most fragile nominal hits; compared on held-out models.
+
+    `table` holds section 4's scores ({strike: {model label: (L*, hit)}}), the nominal
+    movements' rows.
+    """
     fragile = sorted((rate, key) for key, rate in joint_rates.items() if rate < 1.0)[:2]
     lines = ['## 5. Robust strikes: searching for the movement that hits the most whips', '',
              f'For the {len(fragile)} most fragile strikes: CMA-ES (seed 1, step '
@@ -315,41 +328,29 @@ def robust_search_section(study: Study, movements: dict, joint_rates: dict):
     jobs = []
     for _, key in fragile:
         movement, target = movements[key]
-        name = 'single' if movement.is_single else _primitive_of(movement)
-        params = movement.numbers if name == 'single' else _vector_of(movement)
-        jobs.append((target, params, name, str(study.log_dir / f'robust-{_slug(key)}.jsonl'),
+        family = primitive_of(movement)
+        jobs.append((target, family.vector(movement), family.name,
+                     str(study.log_dir / f'robust-{_slug(key)}.jsonl'),
                      *beyond.robust_search_settings()))
     study.report(f'robust search for {", ".join(k for _, k in fragile)} ...')
     logs = study.pool.starmap_runner(beyond.robust_search_job, jobs)
     joint = beyond.joint_models(beyond.JOINT_MODELS)
+    robust_params = []
     for (_, key), (target, _, name, *_), log in zip(fragile, jobs, logs):
         best = beyond.read_run(log)[0]
+        robust_params.append(f'{key}: {_fmt(best.best_params)}')
         robust = primitive(name).movement(best.best_params)
-        for label, movement in (('nominal', movements[key][0]), ('robust', robust)):
-            models = [{}] + [f for _, f in joint]
-            scores = study.pool.starmap_runner(
-                beyond.perturbed_job, [(movement.to_json(), target, f) for f in models])
-            held_out = scores[1:]
+        scores = study.pool.starmap_runner(
+            beyond.perturbed_job,
+            [(robust.to_json(), target, f) for f in [{}] + [f for _, f in joint]])
+        nominal = [table[key]['nominal']] + [table[key][label] for label, _ in joint]
+        for label, (on_nominal, *held_out) in (('nominal', nominal), ('robust', scores)):
             l_values = [s[0] for s in held_out]
-            lines.append(f'| {key} | {label} | {"hit" if scores[0][1] else "miss"} '
-                         f'(L* {scores[0][0]:.3f}) | {beyond.hit_rate(held_out):.0%} | '
+            lines.append(f'| {key} | {label} | {"hit" if on_nominal[1] else "miss"} '
+                         f'(L* {on_nominal[0]:.3f}) | {beyond.hit_rate(held_out):.0%} | '
                          f'{statistics.median(l_values):.3f} / {max(l_values):.3f} |')
-    lines += ['', 'The robust movements: ' + '; '.join(
-        f'{key}: {_fmt(beyond.read_run(log)[0].best_params)}'
-        for (_, key), log in zip(fragile, logs)) + '.', '']
+    lines += ['', 'The robust movements: ' + '; '.join(robust_params) + '.', '']
     return lines
-
-
-def _primitive_of(movement: Movement) -> str:
-    later, scaled = len(movement.later), bool(movement.stiffness_scale)
-    return {(1, False): 'double', (2, False): 'triple', (0, True): 'impedance',
-            (1, True): 'double-impedance'}[(later, scaled)]
-
-
-def _vector_of(movement: Movement) -> list:
-    """The primitive vector of a movement (log2 of its stiffness scale)."""
-    return [*movement.params, *(v for s in movement.later for v in s.numbers),
-            *(float(np.log2(v)) for v in movement.stiffness_scale)]
 
 
 def _slug(text: str) -> str:
@@ -389,17 +390,16 @@ def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
                  'of [docs/paper](../paper/README.md)); delete them to search again. Same model, '
                  'bounds, objective (L*) and stop rule (the first hit) as the paper.', '']
         lines += machine_time(study)
-        section, first_hits = optimiser_section(study, out_dir)
-        lines += section
+        lines += optimiser_section(study, out_dir)
         section, target6 = target6_section(study, out_dir)
         lines += section
-        section, movements = strikes_section(study, new_strikes(study, first_hits, target6))
+        section, movements = strikes_section(study, new_strikes(study, target6))
         lines += section
         # Table 1's target 6 misses; its L* on perturbed whips is scored all the same.
         movements['T6 Table 1 (a miss)'] = (Movement.from_params(TABLE1[6]), 6)
-        section, joint_rates = robustness_section(study, movements, out_dir)
+        section, table, joint_rates = robustness_section(study, movements, out_dir)
         lines += section
-        lines += robust_search_section(study, movements, joint_rates)
+        lines += robust_search_section(study, movements, table, joint_rates)
     lines += FORMAT_SECTION
     lines += [f'Regenerated in {time.perf_counter() - start:.0f} s on {workers} workers.', '']
     path = out_dir / 'README.md'

@@ -61,14 +61,20 @@ class Movement:
         return movement
 
     @classmethod
-    def from_parts(cls, initial, final, duration) -> 'Movement':
-        """Build from the two postures and D, each checked on its own; ValueError if malformed."""
+    def from_parts(cls, initial, final, duration, later=(), stiffness_scale=()) -> 'Movement':
+        """Build from the two postures and D, each checked on its own; ValueError if malformed.
+
+        `later` holds (target, duration, onset) of each later submovement.
+        """
         initial, final = tuple(float(v) for v in initial), tuple(float(v) for v in final)
         for name, posture in (('initial', initial), ('final', final)):
             if len(posture) != N_JOINTS:
                 raise ValueError(f'{name} posture needs {N_JOINTS} joint angles, '
                                  f'got {len(posture)}')
-        movement = cls(initial, final, float(duration))
+        later = tuple(Submovement(tuple(float(v) for v in target), float(length), float(onset))
+                      for target, length, onset in later)
+        movement = cls(initial, final, float(duration), later,
+                       tuple(float(v) for v in stiffness_scale))
         movement.validate()
         return movement
 
@@ -82,16 +88,12 @@ class Movement:
         if unknown:
             raise ValueError(f'unknown movement fields: {", ".join(sorted(unknown))}')
         try:
-            later = tuple(Submovement(tuple(float(v) for v in s['target']),
-                                      float(s['duration']), float(s['onset']))
-                          for s in data.get('submovements', ()))
-            movement = cls.from_parts(data['initial'], data['final'], data['duration'])
-            scale = tuple(float(v) for v in data.get('stiffness_scale', ()))
+            return cls.from_parts(data['initial'], data['final'], data['duration'],
+                                  [(s['target'], s['duration'], s['onset'])
+                                   for s in data.get('submovements', ())],
+                                  data.get('stiffness_scale', ()))
         except (KeyError, TypeError) as error:
             raise ValueError(f'malformed movement: {error!r}') from None
-        movement = cls(movement.initial, movement.final, movement.duration, later, scale)
-        movement.validate()
-        return movement
 
     def to_json(self) -> dict:
         """The JSON file format: the study's three fields, and the extensions if used."""
@@ -120,9 +122,12 @@ class Movement:
         return [*self.params, *(v for s in self.later for v in s.numbers),
                 *self.stiffness_scale]
 
-    @property
+    @cached_property
     def end(self) -> float:
-        """When the virtual trajectory (and the stiffness scale) stops changing (s)."""
+        """When the virtual trajectory (and the stiffness scale) stops changing (s).
+
+        Cached: the controller node reads it every control tick.
+        """
         return max([self.duration, *(s.onset + s.duration for s in self.later)])
 
     @cached_property

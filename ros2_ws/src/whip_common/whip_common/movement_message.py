@@ -2,7 +2,7 @@
 from whip_msgs.msg import Movement as MovementMessage
 from whip_msgs.msg import Submovement as SubmovementMessage
 
-from .movement import Movement, Submovement
+from .movement import Movement
 
 
 def to_message(movement: Movement, message: MovementMessage = None) -> MovementMessage:
@@ -19,10 +19,6 @@ def to_message(movement: Movement, message: MovementMessage = None) -> MovementM
 
 def from_message(message: MovementMessage) -> Movement:
     """The Movement a message carries; ValueError with the reason if it is malformed."""
-    first = Movement.from_parts(message.initial, message.final, message.duration)
-    later = tuple(Submovement(tuple(float(v) for v in s.target), float(s.duration),
-                              float(s.onset)) for s in message.submovements)
-    movement = Movement(first.initial, first.final, first.duration, later,
-                        tuple(float(v) for v in message.stiffness_scale))
-    movement.validate()
-    return movement
+    return Movement.from_parts(message.initial, message.final, message.duration,
+                               [(s.target, s.duration, s.onset) for s in message.submovements],
+                               message.stiffness_scale)

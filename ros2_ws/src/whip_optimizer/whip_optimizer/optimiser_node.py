@@ -263,8 +263,9 @@ def _check(request):
     period = request.control_period
     if not (math.isfinite(period) and period >= 0):
         raise ValueError(f'control_period must be positive (or 0 for the default), got {period}')
-    spec = SearchSpec(request.optimiser or 'direct-l', request.seed or 1,
-                      request.primitive or 'single').check()
+    default = SearchSpec()
+    spec = SearchSpec(request.optimiser or default.optimiser, request.seed or default.seed,
+                      request.primitive or default.primitive).check()
     return target, budget, backend, period, spec
 
 

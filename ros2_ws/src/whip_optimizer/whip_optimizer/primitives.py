@@ -9,8 +9,7 @@ range, so DIRECT-L's first evaluation is the study's impedance).
 import math
 from dataclasses import dataclass
 
-from whip_common.movement import (MAX_STIFFNESS_SCALE, MIN_STIFFNESS_SCALE, Movement,
-                                  Submovement)
+from whip_common.movement import MAX_STIFFNESS_SCALE, MIN_STIFFNESS_SCALE, Movement
 from whip_common.study import N_JOINTS
 
 PI = math.pi
@@ -64,17 +63,20 @@ class Primitive:
         if len(values) != self.size:
             raise ValueError(f'a {self.name} movement has {self.size} parameters, '
                              f'got {len(values)}')
-        first = Movement.from_params(values[:len(LOWER_BOUNDS)])
+        n = len(LOWER_BOUNDS)
         if self.name == 'single':
-            return first
-        rest = values[len(LOWER_BOUNDS):]
-        later = tuple(Submovement(tuple(rest[i:i + N_JOINTS]), rest[i + N_JOINTS],
-                                  rest[i + N_JOINTS + 1])
-                      for i in range(0, 6 * (self.submovements - 1), 6))
-        scale = tuple(2.0 ** v for v in rest[6 * (self.submovements - 1):])
-        movement = Movement(first.initial, first.final, first.duration, later, scale)
-        movement.validate()
-        return movement
+            return Movement.from_params(values)
+        rest = values[n:]
+        later = [(rest[i:i + N_JOINTS], rest[i + N_JOINTS], rest[i + N_JOINTS + 1])
+                 for i in range(0, 6 * (self.submovements - 1), 6)]
+        scale = [2.0 ** v for v in rest[6 * (self.submovements - 1):]]
+        return Movement.from_parts(values[:N_JOINTS], values[N_JOINTS:n - 1], values[n - 1],
+                                   later, scale)
+
+    def vector(self, movement: Movement) -> list:
+        """The vector of a movement of this family (log2 of its stiffness scale)."""
+        return [*movement.params, *(v for s in movement.later for v in s.numbers),
+                *(math.log2(v) for v in movement.stiffness_scale)]
 
 
 PRIMITIVES = {p.name: p for p in (
@@ -86,6 +88,16 @@ PRIMITIVES = {p.name: p for p in (
               'two submovements, stiffness scaled in time'),
 )}
 DEFAULT_PRIMITIVE = 'single'
+
+
+def primitive_of(movement: Movement) -> Primitive:
+    """The family a movement belongs to; ValueError if none has its shape."""
+    shape = (len(movement.later) + 1, len(movement.stiffness_scale))
+    for family in PRIMITIVES.values():
+        if (family.submovements, family.scale_knots) == shape:
+            return family
+    raise ValueError(f'no primitive has {shape[0]} submovements and {shape[1]} stiffness '
+                     'values')
 
 
 def primitive(name: str) -> Primitive:

@@ -191,28 +191,33 @@ def _cma_es(evaluate, evaluate_batch, lower, upper, seed, ledger, start, step) -
 
 def _generation(evaluate, evaluate_batch, points, ledger) -> list:
     """Evaluate a generation in order up to the budget, a hit or a stop; its L* values."""
-    points = points[:ledger.budget - len(ledger.history)]
     values = []
-    if evaluate_batch is not None:
-        if ledger.asked_to_stop():
-            return values
-        t0 = time.perf_counter()
-        results = evaluate_batch(points)
-        wall_s = (time.perf_counter() - t0) / max(len(points), 1)
-        for params, (value, hit) in zip(points, results):
-            values.append(ledger.record(params, value, hit, wall_s).l_star)
-            if ledger.finished:          # a hit: the rest of the generation is not counted
-                break
-        return values
-    for params in points:
-        if ledger.asked_to_stop():
-            break
-        t0 = time.perf_counter()
-        value, hit = evaluate(params)
-        values.append(ledger.record(params, value, hit, time.perf_counter() - t0).l_star)
-        if ledger.finished:
+    points = points[:ledger.budget - len(ledger.history)]
+    for params, (value, hit), wall_s in _answers(evaluate, evaluate_batch, points, ledger):
+        values.append(ledger.record(params, value, hit, wall_s).l_star)
+        if ledger.finished:          # a hit: the rest of the generation is not counted
             break
     return values
+
+
+def _answers(evaluate, evaluate_batch, points, ledger):
+    """(params, (l_star, hit), wall_s) per point: all at once in a batch, else one by one.
+
+    A stop request is honoured before the batch, or before each serial evaluation.
+    """
+    if evaluate_batch is not None:
+        if not ledger.asked_to_stop():
+            t0 = time.perf_counter()
+            results = evaluate_batch(points)
+            wall_s = (time.perf_counter() - t0) / max(len(points), 1)
+            yield from ((params, answer, wall_s) for params, answer in zip(points, results))
+        return
+    for params in points:
+        if ledger.asked_to_stop():
+            return
+        t0 = time.perf_counter()
+        answer = evaluate(params)
+        yield params, answer, time.perf_counter() - t0
 
 
 def best_of(history, wall_s: float, stopped: bool = False) -> SearchResult:

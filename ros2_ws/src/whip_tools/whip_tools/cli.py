@@ -191,7 +191,7 @@ def _report_search(args, result) -> None:
         print(f'target {args.target}: {result.evaluations} evaluations, '
               f'L* = {result.l_star:.4f} m ({"hit" if result.hit else "miss"}), '
               f'{result.wall_s:.1f} s')
-        primitive = PRIMITIVES[getattr(args, 'primitive', DEFAULT_PRIMITIVE)]
+        primitive = PRIMITIVES[args.primitive]
         print('params (' + ' '.join(primitive.names) + '):')
         print('  ' + ' '.join(f'{v:.3f}' for v in result.params))
 

@@ -7,12 +7,12 @@ import json
 import sys
 import time
 
-from whip_analysis.table1 import TABLE1
+from whip_common.study import TABLE1
 from whip_common.movement import Movement
 from whip_common.services import bring_to_active
 from whip_msgs.action import Optimise
 from whip_optimizer.node_episodes import NodeEpisodes
-from whip_optimizer.targets import target_position
+from whip_common.targets import target_position
 from whip_tools.ros_client import OptimiseGoal, ros_node
 
 PERIOD = float(sys.argv[1])

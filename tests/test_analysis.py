@@ -6,8 +6,8 @@ from whip_analysis.analysis import (ascending_eigen, contributions, eigenmovemen
                                      task_velocity_weights)
 from whip_optimizer.episode import EpisodeRunner
 from whip_analysis.paper import hand_path, impedance_contributions, trace_episode
-from whip_analysis.table1 import TABLE1
-from whip_optimizer.targets import target_position
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
 from whip_optimizer.workers import EpisodePool
 from whip_common.movement import Movement
 

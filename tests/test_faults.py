@@ -15,7 +15,7 @@ import pytest
 from whip_common.lockstep import wait_until
 from whip_common.services import ServiceFailed
 from whip_msgs.action import Optimise
-from whip_optimizer.reproduce import search_in_process
+from helpers import local_search
 from whip_tools.launcher import NodeProcesses
 from whip_tools.ros_client import OptimiseGoal, ros_node
 
@@ -121,7 +121,7 @@ def test_a_killed_optimiser_is_reported_and_its_search_resumes(nodes, client, ou
     resumed.destroy()
     assert resumed.status == 'succeeded', result.message
     assert [e['evaluation'] for e in evaluations(log)] == list(range(1, budget + 1))
-    uninterrupted = search_in_process(6, budget, tmp_path / 'whole.jsonl',
+    uninterrupted = local_search(6, budget, tmp_path / 'whole.jsonl',
                                       control_period=PERIOD)
     assert result.evaluations == uninterrupted.evaluations == budget
     assert list(result.params) == uninterrupted.params

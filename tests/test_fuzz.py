@@ -6,14 +6,14 @@ node keeps serving.
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from whip_analysis.table1 import TABLE1
+from whip_common.study import TABLE1
 from whip_common.movement import Movement
 from whip_common.services import ServiceFailed, call
 from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.msg import Movement as MovementMsg
 from whip_msgs.srv import Optimise, RunEpisode, SetMovement
 from whip_optimizer.node_episodes import NodeEpisodes
-from whip_optimizer.targets import target_position
+from whip_common.targets import target_position
 from whip_tools.launcher import NodeProcesses
 from whip_tools.ros_client import OptimiseGoal, ros_node
 

@@ -11,11 +11,11 @@ import sys
 from pathlib import Path
 
 import pytest
-from whip_analysis.table1 import TABLE1
+from whip_common.study import TABLE1
 from whip_common.movement import Movement
 from whip_optimizer.episode import EpisodeRunner
-from whip_optimizer.reproduce import search_in_process
-from whip_optimizer.targets import target_position
+from helpers import local_search
+from whip_common.targets import target_position
 from whip_tools.launcher import NODES, bringup_config, executable
 
 PERIOD, BUDGET = 1e-3, 3
@@ -130,7 +130,7 @@ def test_plant_and_controller_on_one_host_optimiser_on_another(hosts, isolated_r
               f'{(run["episode_seconds"] - local["wall_s"]) / ticks * 1e6:.0f} us of it '
               f'messaging (in-process {local["wall_s"]:.3f} s)')
     local.pop('wall_s')
-    search = search_in_process(3, BUDGET, tmp_path / 'local.jsonl', control_period=PERIOD)
+    search = local_search(3, BUDGET, tmp_path / 'local.jsonl', control_period=PERIOD)
     for run in runs.values():
         remote = dict(run['episode'])
         remote.pop('wall_s')

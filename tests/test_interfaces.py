@@ -12,14 +12,14 @@ from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from whip_analysis.table1 import TABLE1
+from whip_common.study import TABLE1
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
 from whip_common.services import ServiceFailed, call, lifecycle_state
 from whip_common.timing import to_nanoseconds
 from whip_msgs.action import Optimise
 from whip_optimizer.node_episodes import NodeEpisodes
-from whip_optimizer.targets import target_position
+from whip_common.targets import target_position
 from whip_tools.launcher import NodeProcesses
 from whip_tools.ros_client import OptimiseGoal, ros_node
 

@@ -9,10 +9,11 @@ from whip_optimizer.episode import EpisodeRunner
 from whip_msgs.srv import Optimise
 from whip_tools.launcher import LOCKSTEP_PAIR, NODES, NodeProcesses
 from whip_optimizer.node_episodes import NodeEpisodePool
-from whip_optimizer.reproduce import SearchSpec, search_in_process
+from helpers import local_search
+from whip_optimizer.target_search import SearchSpec
 from whip_tools.ros_client import optimise, ros_node
-from whip_analysis.table1 import TABLE1
-from whip_optimizer.targets import target_position
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
 
 NAMESPACES = ('/worker0', '/worker1')
 
@@ -68,7 +69,7 @@ def test_the_optimiser_spreads_cma_es_generations_over_the_pairs_as_a_serial_sea
     with ros_node('whip_workers_optimise') as node:
         answer = optimise(node, request, timeout_s=300.0)
     assert answer.success, answer.message
-    serial = search_in_process(6, 12, tmp_path / 'serial.jsonl', control_period=1e-3,
+    serial = local_search(6, 12, tmp_path / 'serial.jsonl', control_period=1e-3,
                                spec=SearchSpec('cma-es', 4))
     logged = [[json.loads(line) for line in Path(path).read_text().splitlines()[1:]]
               for path in (answer.log_path, tmp_path / 'serial.jsonl')]

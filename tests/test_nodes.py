@@ -23,10 +23,11 @@ from whip_common.services import call
 from whip_common.timing import to_nanoseconds
 from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes
 from whip_optimizer.primitives import primitive
-from whip_optimizer.reproduce import SearchSpec, search_in_process
+from helpers import local_search
+from whip_optimizer.target_search import SearchSpec
 from whip_tools.ros_client import optimise, ros_node
-from whip_analysis.table1 import TABLE1
-from whip_optimizer.targets import target_position
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
 
 COMMAND_TIMEOUT = 1.0
 ROW3, ROW6 = Movement.from_params(TABLE1[3]), Movement.from_params(TABLE1[6])
@@ -111,7 +112,7 @@ def test_optimise_service_runs_cma_es_on_a_richer_primitive_as_in_process(client
                                optimiser='cma-es', seed=2, primitive='double')
     answer = optimise(client, request, timeout_s=120.0)
     assert answer.success, answer.message
-    local = search_in_process(6, 3, tmp_path / 'local.jsonl', control_period=1e-3,
+    local = local_search(6, 3, tmp_path / 'local.jsonl', control_period=1e-3,
                               spec=SearchSpec('cma-es', 2, 'double'))
     assert answer.evaluations == local.evaluations == 3 and len(answer.params) == 15
     assert list(answer.params) == local.params and answer.l_star == local.l_star
@@ -125,7 +126,7 @@ def test_optimise_service_matches_the_in_process_search(client, tmp_path):
     seen = []
     answer = optimise(client, request, on_progress=seen.append, timeout_s=120.0)
     assert answer.success, answer.message
-    local = search_in_process(3, 3, tmp_path / 'local.jsonl', control_period=1e-3)
+    local = local_search(3, 3, tmp_path / 'local.jsonl', control_period=1e-3)
     assert answer.evaluations == local.evaluations == 3
     assert list(answer.params) == local.params and answer.l_star == local.l_star
     assert answer.hit == local.hit

@@ -2,9 +2,9 @@
 import math
 
 import pytest
-from whip_optimizer.episode import l_star
+from whip_optimizer.episode_result import l_star
 from whip_common.timing import step_count
-from whip_optimizer.targets import target_position
+from whip_common.targets import target_position
 from whip_sim.plant import WhipPlant
 
 TIP_Z = -(0.294 + 0.291 + 25 * 0.072)
@@ -22,12 +22,12 @@ def test_miss_scores_the_centre_distance():
     approach = approach_at_rest((0.3, 0.0, TIP_Z))
     assert approach.distance == pytest.approx(0.3, abs=1e-12)
     assert (approach.node, approach.hit, approach.time) == (25, False, 0.0)
-    assert l_star(approach) == approach.distance
+    assert l_star(approach.hit, approach.distance) == approach.distance
 
 
 def test_hit_at_centre_distance_up_to_the_sum_of_radii():
     approach = approach_at_rest((0.0499, 0.0, TIP_Z))
-    assert approach.hit and l_star(approach) == 0.0
+    assert approach.hit and l_star(approach.hit, approach.distance) == 0.0
     assert not approach_at_rest((0.0501, 0.0, TIP_Z)).hit
 
 

@@ -4,7 +4,8 @@ import math
 
 import pytest
 from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
-from whip_optimizer.reproduce import SearchSpec, search_in_process
+from helpers import local_search
+from whip_optimizer.target_search import SearchSpec
 from whip_optimizer.search import optimise
 
 CENTRE = [lo + 0.3 * (hi - lo) for lo, hi in zip(LOWER_BOUNDS, UPPER_BOUNDS)]
@@ -85,9 +86,9 @@ def test_unknown_optimisers_primitives_and_seeds_are_refused():
 def test_cma_es_over_two_episode_workers_equals_the_serial_search(tmp_path):
     """Real episodes: one CMA-ES generation and a bit, serial and over a worker pool."""
     spec = SearchSpec('cma-es', 2, 'double')
-    serial = search_in_process(6, 14, tmp_path / 'serial.jsonl', control_period=1e-3,
+    serial = local_search(6, 14, tmp_path / 'serial.jsonl', control_period=1e-3,
                                spec=spec)
-    pooled = search_in_process(6, 14, tmp_path / 'pooled.jsonl', control_period=1e-3,
+    pooled = local_search(6, 14, tmp_path / 'pooled.jsonl', control_period=1e-3,
                                spec=spec, workers=2)
     logs = [[json.loads(line) for line in (tmp_path / name).read_text().splitlines()]
             for name in ('serial.jsonl', 'pooled.jsonl')]
@@ -100,12 +101,12 @@ def test_cma_es_over_two_episode_workers_equals_the_serial_search(tmp_path):
 
 def test_an_interrupted_cma_es_search_resumes_to_the_uninterrupted_result(tmp_path):
     spec = SearchSpec('cma-es', 3)
-    whole = search_in_process(2, 12, tmp_path / 'whole.jsonl', control_period=1e-3, spec=spec)
+    whole = local_search(2, 12, tmp_path / 'whole.jsonl', control_period=1e-3, spec=spec)
     calls = []
-    cut = search_in_process(2, 12, tmp_path / 'cut.jsonl', control_period=1e-3, spec=spec,
+    cut = local_search(2, 12, tmp_path / 'cut.jsonl', control_period=1e-3, spec=spec,
                             should_stop=lambda: calls.append(1) or len(calls) > 5)
     assert cut.stopped and cut.evaluations == 5
-    resumed = search_in_process(2, 12, tmp_path / 'cut.jsonl', control_period=1e-3, spec=spec,
+    resumed = local_search(2, 12, tmp_path / 'cut.jsonl', control_period=1e-3, spec=spec,
                                 resume=True)
     assert resumed.replayed == 5 and resumed.evaluations == whole.evaluations
     assert (resumed.params, resumed.l_star) == (whole.params, whole.l_star)

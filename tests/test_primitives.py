@@ -6,13 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from whip_analysis.table1 import TABLE1
+from whip_common.study import TABLE1
 from whip_common.movement import Movement, Submovement
 from whip_controller.impedance import ImpedanceController
 from whip_controller.trajectory import minimum_jerk, stiffness_scale
 from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.primitives import PRIMITIVES, primitive
-from whip_optimizer.targets import target_position
+from whip_common.targets import target_position
 
 BEYOND_MOVEMENT = Path(__file__).parents[1] / 'docs' / 'beyond' / 'target6-movement.json'
 ROW3 = Movement.from_params(TABLE1[3])

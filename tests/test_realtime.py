@@ -5,12 +5,12 @@ import subprocess
 import pytest
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
-from whip_analysis.table1 import TABLE1
+from whip_common.study import TABLE1
 from whip_common.movement import Movement
 from whip_common.services import call
 from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.node_episodes import NodeEpisodes
-from whip_optimizer.targets import target_position
+from whip_common.targets import target_position
 from whip_tools.launcher import LOCKSTEP_PAIR, NodeProcesses
 from whip_tools.ros_client import ros_node
 

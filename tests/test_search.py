@@ -8,7 +8,7 @@ import pytest
 from whip_common.lockstep import wait_until
 from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from whip_optimizer.search import direct_l, start_point
-from whip_analysis.table1 import TABLE1
+from whip_common.study import TABLE1
 
 
 def test_starts_at_the_midpoint_and_respects_the_budget():
@@ -93,13 +93,13 @@ def evaluation_lines_safe(log):
 
 def test_resume_refuses_a_log_of_other_settings(tmp_path):
     from whip_optimizer.evaluation_log import LogError
-    from whip_optimizer.reproduce import search_in_process
+    from helpers import local_search
     log = tmp_path / 'short.jsonl'
-    search_in_process(3, 2, log, control_period=1e-3)
+    local_search(3, 2, log, control_period=1e-3)
     with pytest.raises(LogError, match='control_period'):
-        search_in_process(3, 2, log, control_period=2e-3, resume=True)
+        local_search(3, 2, log, control_period=2e-3, resume=True)
     with pytest.raises(LogError, match='exists already'):
-        search_in_process(3, 2, log, control_period=1e-3)
+        local_search(3, 2, log, control_period=1e-3)
 
 
 def test_a_failing_episode_surfaces_its_own_reason():

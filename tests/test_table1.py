@@ -2,8 +2,8 @@
 import pytest
 from whip_common.movement import Movement
 from whip_optimizer.episode import EpisodeRunner
-from whip_analysis.table1 import TABLE1
-from whip_optimizer.targets import target_position
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
 
 
 @pytest.fixture(scope='module')

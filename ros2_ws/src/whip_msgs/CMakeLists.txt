@@ -14,10 +14,12 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/WhipState.msg"
   "msg/EpisodeResult.msg"
   "msg/OptimiseProgress.msg"
+  "msg/TargetResult.msg"
   "srv/SetMovement.srv"
   "srv/RunEpisode.srv"
   "srv/Optimise.srv"
   "action/Optimise.action"
+  "action/Campaign.action"
   DEPENDENCIES std_msgs geometry_msgs action_msgs
 )
 

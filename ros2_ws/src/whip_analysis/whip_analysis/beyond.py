@@ -14,9 +14,9 @@ from whip_common.movement import Movement
 from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.evaluation_log import EvaluationLog, LogError, read_log
 from whip_optimizer.primitives import primitive
-from whip_optimizer.reproduce import SearchFinished, SearchSpec, run_search
+from whip_optimizer.target_search import SearchFinished, SearchSpec, TargetSearch
 from whip_optimizer.search import STOCHASTIC, optimise
-from whip_optimizer.targets import target_position
+from whip_common.targets import target_position
 from whip_sim.model import ModelParams
 from whip_sim.plant import WhipPlant
 
@@ -95,7 +95,8 @@ def search_job(runner, job):
     """Worker job: one Run into its log (resumed if interrupted); returns the log path."""
     run, log_path = job
     try:
-        run_search(runner.run, run.target, run.budget, log_path, resume=True, spec=run.spec)
+        TargetSearch(target=run.target, episodes=runner, budget=run.budget, spec=run.spec,
+                     log_path=log_path, resume=True).run()
     except SearchFinished:
         pass
     return log_path

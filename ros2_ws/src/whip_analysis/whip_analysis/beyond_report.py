@@ -14,13 +14,13 @@ from whip_optimizer.episode import EpisodeRunner  # noqa: E402
 from whip_optimizer.primitives import (LOWER_BOUNDS, UPPER_BOUNDS, primitive,  # noqa: E402
                                        primitive_of)
 from whip_optimizer.search import STOCHASTIC  # noqa: E402
-from whip_optimizer.targets import target_position  # noqa: E402
+from whip_common.targets import target_position  # noqa: E402
 from whip_optimizer.workers import EpisodePool  # noqa: E402
 
 from . import beyond  # noqa: E402
 from .analysis import fit_plane, miss_deviation  # noqa: E402
 from .paper import SENSITIVITY_RESOLUTION, SENSITIVITY_STEP, hand_path, trace_episode  # noqa: E402
-from .table1 import TABLE1  # noqa: E402
+from whip_common.study import TABLE1  # noqa: E402
 
 OPTIMISER_LABELS = {'direct-l': 'DIRECT-L', 'cma-es': 'CMA-ES', 'crs2-lm': 'CRS2-LM'}
 MOVEMENT_FILE = 'target6-movement.json'

@@ -3,17 +3,16 @@ from dataclasses import dataclass
 
 import numpy as np
 from whip_controller.arm_model import ArmModel
-from whip_controller.impedance import STIFFNESS
 from whip_common.movement import Movement
-from whip_common.study import N_JOINTS
+from whip_common.study import N_JOINTS, STIFFNESS
 from whip_controller.trajectory import minimum_jerk
 
 from .analysis import (contributions, eigenmovement_weights, miss_deviation,
                        sampled_hand_path, task_velocity_weights)
 from whip_optimizer.evaluation_log import read_log
-from whip_optimizer.reproduce import run_search
+from whip_optimizer.target_search import TargetSearch
 from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
-from whip_optimizer.targets import target_position
+from whip_common.targets import target_position
 
 # The paper's Table 2: PSD (m), normal, centroid.
 PAPER_TABLE2 = {
@@ -74,7 +73,7 @@ def impedance_contributions(trace: Trace, stiffness=STIFFNESS, arm: ArmModel = A
 def search_job(runner, job):
     """Worker job: a whole DIRECT-L search of one target (for EpisodePool.starmap_runner)."""
     target, log_path = job
-    result = run_search(runner.run, target, log_path=log_path)
+    result = TargetSearch(target=target, episodes=runner, log_path=log_path).run()
     return target, result
 
 

@@ -15,7 +15,7 @@ from .paper import (PAPER_TABLE2, PARAMETER_NAMES, hand_path, impedance_contribu
 from .analysis import fit_plane  # noqa: E402
 from .report import plot_log  # noqa: E402
 from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS  # noqa: E402
-from .table1 import PAPER_EVALUATIONS, TABLE1, TABLE1_L_STAR  # noqa: E402
+from whip_common.study import PAPER_EVALUATIONS, TABLE1, TABLE1_L_STAR  # noqa: E402
 from whip_optimizer.workers import EpisodePool  # noqa: E402
 
 TARGETS = (1, 2, 3, 4, 5, 6)

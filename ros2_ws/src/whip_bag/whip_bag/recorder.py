@@ -11,11 +11,10 @@ import importlib
 import threading
 import time
 
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
-from whip_common.lockstep import NeverExecuted, wait_until
+from whip_common.lockstep import DirectSubscriptions, wait_until
 from whip_common.timing import to_nanoseconds
 
 from .bag import SYSTEM_TOPICS, BagWriter
@@ -60,20 +59,15 @@ class Recorder:
         if use_sim_time is None:
             use_sim_time = node.get_parameter('use_sim_time').value
         self._clock = SimulationClock() if use_sim_time else None
-        group = NeverExecuted()
         subscribed = dict(self.topics)
         if self._clock is not None:
             subscribed.setdefault(CLOCK_TOPIC, CLOCK_TYPE)    # for the time, recorded or not
         # /clock first: each batch's messages take the time of the clock before them.
         order = sorted(subscribed, key=lambda topic: topic != CLOCK_TOPIC)
-        self._subscriptions = [
-            (topic, node.create_subscription(message_class(subscribed[topic]), topic,
-                                             lambda _: None, RECORD_QOS,
-                                             callback_group=group, raw=True))
-            for topic in order]
-        self._node = node
-        self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0,
-                                        node.context.handle)
+        self._subscriptions = DirectSubscriptions(
+            node, [(topic, message_class(subscribed[topic])) for topic in order], RECORD_QOS,
+            raw=True)
+        self.counts = dict.fromkeys(self.topics, 0)      # messages recorded per topic
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._record, daemon=True)
         self._thread.start()
@@ -83,33 +77,34 @@ class Recorder:
 
         Then a recording started just before a run misses none of its first messages.
         """
-        wanted = [sub for topic, sub in self._subscriptions if topic in topics]
+        wanted = [sub for topic, sub in zip(self._subscriptions.topics,
+                                            self._subscriptions.subscriptions)
+                  if topic in topics]
         return wait_until(lambda: all(sub.get_publisher_count() > 0 for sub in wanted),
                           timeout_s)
 
+    def wait_for_counts(self, counts: dict, timeout_s: float = 5.0) -> bool:
+        """Wait until at least counts[topic] messages of each topic are recorded."""
+        return wait_until(lambda: all(self.counts.get(topic, 0) >= count
+                                      for topic, count in counts.items()), timeout_s,
+                          poll_s=0.005)
+
     def _take_all(self) -> int:
-        taken = 0
+        return self._subscriptions.take_all(self._write)
+
+    def _write(self, index: int, data: bytes) -> None:
+        topic = self._subscriptions.topics[index]
         clock = self._clock
-        for topic, subscription in self._subscriptions:
-            while True:
-                message = subscription.handle.take_message(subscription.msg_type, True)
-                if message is None:
-                    break
-                if clock is not None and topic == CLOCK_TOPIC:
-                    clock.tick(message[0])
-                    if topic not in self.topics:
-                        continue
-                self.writer.write(topic, clock.now_ns if clock else time.time_ns(), message[0])
-                taken += 1
-        return taken
+        if clock is not None and topic == CLOCK_TOPIC:
+            clock.tick(data)
+            if topic not in self.topics:
+                return
+        self.writer.write(topic, clock.now_ns if clock else time.time_ns(), data)
+        self.counts[topic] += 1
 
     def _record(self):
-        wait_set = self._wait_set
         while not self._stop.is_set():
-            wait_set.clear_entities()
-            for _, subscription in self._subscriptions:
-                wait_set.add_subscription(subscription.handle)
-            wait_set.wait(50_000_000)            # 50 ms, to notice stop()
+            self._subscriptions.wait(0.05)            # 50 ms, to notice stop()
             self._take_all()
 
     def stop(self) -> int:
@@ -118,6 +113,5 @@ class Recorder:
         self._thread.join(timeout=5.0)
         self._take_all()
         self.writer.close()
-        for _, subscription in self._subscriptions:
-            self._node.destroy_subscription(subscription)
+        self._subscriptions.destroy()
         return self.writer.count

@@ -18,3 +18,9 @@
     gravity: 9.81
     answer_delay: 0.0         # s before each answer (a slower controller, for studies)
     poll_window: 0.0          # s to busy-poll for a joint state before sleeping (0: never)
+    command_output: torque_command   # or forward: Float64MultiArray on effort_controller/commands
+    # A driver's real-time setup, applied at configure (`whip up --realtime` turns it on).
+    realtime_priority: 0      # SCHED_FIFO priority (0: normal scheduling)
+    cpu: -1                   # the CPU to run on (-1: any)
+    lock_memory: false
+    freeze_gc: false

@@ -55,62 +55,109 @@ class NeverExecuted(CallbackGroup):
         """Nothing to end."""
 
 
-class DirectSubscription:
-    """A subscription read directly through its own wait set, outside any executor."""
+class DirectSubscriptions:
+    """Subscriptions of one node read by take, never by callbacks, through one wait set.
+
+    The one take loop of the project: the lockstep plant and controller, the recorder and
+    the live view read their topics this way. `raw` takes the CDR bytes untouched.
+    """
+
+    def __init__(self, node, topics, qos=LOCKSTEP_QOS, raw: bool = False):
+        """Subscribe `node` to `topics`, [(topic, message type)], outside its executor."""
+        group = NeverExecuted()
+        self.subscriptions = [node.create_subscription(msg_type, topic, lambda _: None, qos,
+                                                       callback_group=group, raw=raw)
+                              for topic, msg_type in topics]
+        self.topics = [topic for topic, _ in topics]
+        self._raw = raw
+        self._node = node
+        self._interrupt = SignalHandlerGuardCondition(context=node.context)
+        self._wait_set = _rclpy.WaitSet(len(self.subscriptions), 1, 0, 0, 0, 0,
+                                        node.context.handle)
+        self._pointers = [sub.handle.pointer for sub in self.subscriptions]
+
+    def take_now(self, index: int = 0):
+        """The next queued message of subscription `index`, or None."""
+        sub = self.subscriptions[index]
+        taken = sub.handle.take_message(sub.msg_type, self._raw)
+        return None if taken is None else taken[0]
+
+    def wait(self, timeout_s: float) -> list:
+        """Wait up to `timeout_s` for a message; the indices of the ready subscriptions."""
+        wait_set = self._wait_set
+        wait_set.clear_entities()
+        for sub in self.subscriptions:
+            wait_set.add_subscription(sub.handle)
+        wait_set.add_guard_condition(self._interrupt.handle)
+        wait_set.wait(int(timeout_s * 1e9))
+        ready = set(wait_set.get_ready_entities('subscription'))
+        return [i for i, pointer in enumerate(self._pointers) if pointer in ready]
+
+    def take_any(self, timeout_s: float, poll_s: float = 0.0):
+        """(index, message) of the next message of any subscription, or None after `timeout_s`.
+
+        None also on an interrupt. For the first `poll_s` it polls instead of sleeping in the
+        wait set: in a lockstep loop the answer is usually microseconds away, and waking a
+        sleeping thread costs more than that.
+        """
+        found = self._first_queued()
+        if found is not None or timeout_s <= 0:
+            return found
+        if poll_s > 0.0:
+            give_up = time.perf_counter() + min(poll_s, timeout_s)
+            while time.perf_counter() < give_up:
+                found = self._first_queued()
+                if found is not None:
+                    return found
+        for index in self.wait(timeout_s):
+            message = self.take_now(index)
+            if message is not None:
+                return index, message
+        return None
+
+    def _first_queued(self):
+        for index in range(len(self.subscriptions)):
+            message = self.take_now(index)
+            if message is not None:
+                return index, message
+        return None
+
+    def take_all(self, handle) -> int:
+        """Take every queued message, subscription by subscription: handle(index, message)."""
+        taken = 0
+        for index in range(len(self.subscriptions)):
+            while True:
+                message = self.take_now(index)
+                if message is None:
+                    break
+                handle(index, message)
+                taken += 1
+        return taken
+
+    def drain(self) -> int:
+        """Discard everything queued (stale messages of an earlier episode)."""
+        return self.take_all(lambda index, message: None)
+
+    def destroy(self) -> None:
+        """Destroy the subscriptions and the guard condition."""
+        for sub in self.subscriptions:
+            self._node.destroy_subscription(sub)
+        self._interrupt.destroy()
+
+
+class DirectSubscription(DirectSubscriptions):
+    """One topic read directly: `take` gives its next message."""
 
     def __init__(self, node, msg_type, topic: str, qos=LOCKSTEP_QOS):
         """Subscribe `node` to `topic`; messages are read by take, never by callbacks."""
-        self._sub = node.create_subscription(msg_type, topic, lambda _: None, qos,
-                                             callback_group=NeverExecuted())
-        self._msg_type = msg_type
-        self._node = node
-        self._interrupt = SignalHandlerGuardCondition(context=node.context)
-        self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, node.context.handle)
-        self._sub_pointer = self._sub.handle.pointer
+        super().__init__(node, [(topic, msg_type)], qos)
 
     @property
     def subscription(self):
         """The rclpy Subscription (for graph queries such as its publisher count)."""
-        return self._sub
-
-    def take_now(self):
-        """The next queued message, or None."""
-        taken = self._sub.handle.take_message(self._msg_type, False)
-        return None if taken is None else taken[0]
+        return self.subscriptions[0]
 
     def take(self, timeout_s: float, poll_s: float = 0.0):
-        """The next message, waiting up to `timeout_s`; None on timeout or interrupt.
-
-        For the first `poll_s` it polls instead of sleeping in the wait set: in a lockstep
-        loop the answer is usually microseconds away, and waking a sleeping thread costs
-        more than that.
-        """
-        message = self.take_now()
-        if message is not None:
-            return message
-        if poll_s > 0.0:
-            give_up = time.perf_counter() + min(poll_s, timeout_s)
-            while time.perf_counter() < give_up:
-                message = self.take_now()
-                if message is not None:
-                    return message
-        wait_set = self._wait_set
-        wait_set.clear_entities()
-        wait_set.add_subscription(self._sub.handle)
-        wait_set.add_guard_condition(self._interrupt.handle)
-        wait_set.wait(int(timeout_s * 1e9))
-        if self._sub_pointer in wait_set.get_ready_entities('subscription'):
-            return self.take_now()
-        return None
-
-    def destroy(self) -> None:
-        """Destroy the subscription and its guard condition."""
-        self._node.destroy_subscription(self._sub)
-        self._interrupt.destroy()
-
-    def drain(self) -> int:
-        """Discard everything queued (stale messages of an earlier episode)."""
-        count = 0
-        while self.take_now() is not None:
-            count += 1
-        return count
+        """The next message, waiting up to `timeout_s`; None on timeout or interrupt."""
+        found = self.take_any(timeout_s, poll_s)
+        return None if found is None else found[1]

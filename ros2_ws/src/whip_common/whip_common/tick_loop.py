@@ -27,3 +27,19 @@ def run_ticks(plant, schedule, command, after_step=None):
         if tick % check_every == check_every - 1 and sensor.evaluate():
             break
     return sensor.approach(), tick + 1
+
+
+def delayed(command):
+    """`command` with each answer applied one tick later, from tick k + 1.
+
+    Tick 0 applies the answer to its own state (an episode starts from rest with the
+    controller's first answer); tick k >= 1 the answer to tick k - 1's state.
+    """
+    pending = []
+
+    def delayed_command(tick, q, dq):
+        answer = command(tick, q, dq)
+        applied = pending[0] if pending else answer
+        pending[:] = [answer]
+        return applied
+    return delayed_command

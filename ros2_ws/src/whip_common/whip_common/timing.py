@@ -42,11 +42,17 @@ class TickSchedule:
     tick for what remains).
     """
 
-    def __init__(self, steps: int, hold: int, timestep_ns: int):
-        """`steps` physics steps of `timestep_ns` each, `hold` steps per control tick."""
+    def __init__(self, steps: int, hold: int, timestep_ns: int, duration: float = None,
+                 period: float = None):
+        """`steps` physics steps of `timestep_ns` each, `hold` steps per control tick.
+
+        `duration` and `period` (s) are the episode length and control period asked for.
+        """
         self.steps, self.hold, self.timestep_ns = steps, hold, timestep_ns
         self.count = (steps + hold - 1) // hold
         self.check_every = max(1, EVALUATE_EVERY // hold)
+        self.duration = duration
+        self.period = period if period is not None else hold * timestep_ns / 1e9
 
     @classmethod
     def for_episode(cls, duration: float, control_period: float, timestep: float):
@@ -55,7 +61,7 @@ class TickSchedule:
         ValueError for a period that is not a whole number of physics steps.
         """
         return cls(step_count(duration, timestep), period_steps(control_period, timestep),
-                   round(timestep * 1e9))
+                   round(timestep * 1e9), duration, control_period)
 
     def stamp_ns(self, tick: int) -> int:
         """Simulation time of tick `tick` in integer nanoseconds."""
@@ -72,21 +78,3 @@ class TickSchedule:
     def check_due(self, tick: int) -> bool:
         """Whether to look for a hit after this tick (every ~EVALUATE_EVERY steps)."""
         return tick % self.check_every == self.check_every - 1
-
-
-class DeadlineStats:
-    """What a real-time episode measured: misses, command latencies, the real-time factor."""
-
-    def __init__(self):
-        """Nothing measured yet."""
-        self.misses = 0
-        self.latencies = []           # s, joint state published -> its command taken
-        self.real_time_factor = 0.0
-
-    def percentile_us(self, fraction: float) -> float:
-        """The latency below which `fraction` of the commands came (us); 0 if none came."""
-        if not self.latencies:
-            return 0.0
-        ordered = sorted(self.latencies)
-        index = min(len(ordered) - 1, max(0, math.ceil(fraction * len(ordered)) - 1))
-        return ordered[index] * 1e6

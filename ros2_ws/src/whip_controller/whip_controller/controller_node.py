@@ -1,7 +1,10 @@
 """impedance_controller: joint states in, torque commands out.
 
 Subscribes to sensor_msgs/JointState on `joint_states` and answers each one with a
-whip_msgs/TorqueCommand on `torque_command`, stamped with the state's stamp. The movement
+whip_msgs/TorqueCommand on `torque_command`, stamped with the state's stamp, or (parameter
+`command_output` = forward) with a std_msgs/Float64MultiArray on `effort_controller/commands`
+in the order of `joint_names`, as ros2_control's forward effort controller takes it: the same
+node drives this plant, mujoco_ros2_control or a real arm's ros2_control driver. The movement
 to follow is set with the `~/set_movement` service. Kq, Bq and the arm model are parameters
 (config/impedance_controller.yaml in whip_bringup).
 
@@ -18,22 +21,26 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import TransitionCallbackReturn
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 from whip_common.lockstep import LOCKSTEP_QOS, DirectSubscription
 from whip_common.managed import ServingNode
 from whip_common.movement_message import from_message
 from whip_common.parameters import accept, declare, refuse
-from whip_common.study import JOINT_NAMES, N_JOINTS
+from whip_common.realtime import SETUP_PARAMETERS, FrozenCollector, apply_setup, declare_setup
+from whip_common.study import JOINT_NAMES, N_JOINTS, STIFFNESS
 from whip_common.timing import seconds, to_nanoseconds
 from whip_msgs.msg import TorqueCommand
 from whip_msgs.srv import SetMovement
 
 from .arm_model import ArmModel
-from .impedance import STIFFNESS, ImpedanceController
+from .impedance import ImpedanceController
 
 # The ArmModel fields that are node parameters, under the same names.
 ARM_PARAMETERS = ('upper_arm_length', 'forearm_length', 'upper_arm_mass', 'forearm_mass',
                   'upper_arm_com', 'forearm_com', 'payload_mass', 'gravity')
-STRUCTURAL_PARAMETERS = ('joint_names', *ARM_PARAMETERS)
+STRUCTURAL_PARAMETERS = ('joint_names', 'command_output', *ARM_PARAMETERS, *SETUP_PARAMETERS)
+COMMAND_OUTPUTS = ('torque_command', 'forward')
+FORWARD_TOPIC = 'effort_controller/commands'     # ros2_control's forward effort controller
 IDENTITY_ORDER = list(range(N_JOINTS))
 DEFAULT_DAMPING = [0.0]          # Bq = DAMPING_RATIO Kq
 
@@ -60,11 +67,17 @@ class ImpedanceControllerNode(ServingNode):
         declare(self, 'answer_delay', 0.0, 'wall time (s) to wait before each answer: a '
                 'slower controller, to study deadline misses in real-time mode',
                 value_range=(0.0, 0.1))
+        declare(self, 'command_output', 'torque_command', 'torque_command: whip_msgs/'
+                'TorqueCommand stamped with the state it answers; forward: std_msgs/'
+                f'Float64MultiArray on {FORWARD_TOPIC} in the order of joint_names (ros2_control'
+                "'s forward effort controller); applies at configure")
+        declare_setup(self)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._poll_window = self.get_parameter('poll_window').value
         self._answer_delay = self.get_parameter('answer_delay').value
         self.controller = None
+        self._collector = FrozenCollector()
 
     # -- lifecycle ------------------------------------------------------------------------
     def on_configure(self, state) -> TransitionCallbackReturn:
@@ -74,13 +87,22 @@ class ImpedanceControllerNode(ServingNode):
         self.controller = self._law()
         self._order = None
         self._state_names = None
-        self._command = TorqueCommand(name=self.joint_names)
-        self._publisher = self.create_publisher(TorqueCommand, 'torque_command', LOCKSTEP_QOS)
+        self._forward = self.get_parameter('command_output').value == 'forward'
+        if self._forward:
+            self._command = Float64MultiArray()
+            self._publisher = self.create_publisher(Float64MultiArray, FORWARD_TOPIC,
+                                                    LOCKSTEP_QOS)
+        else:
+            self._command = TorqueCommand(name=self.joint_names)
+            self._publisher = self.create_publisher(TorqueCommand, 'torque_command',
+                                                    LOCKSTEP_QOS)
         self._states = DirectSubscription(self, JointState, 'joint_states')
         self._service = self.create_service(SetMovement, '~/set_movement', self._set_movement)
         self._stop = threading.Event()
         self._loop = threading.Thread(target=self._control_loop, daemon=True)
         self._loop.start()
+        apply_setup(self, self._collector)
+        self._collector.pause()          # the answer loop never collects (if frozen)
         return TransitionCallbackReturn.SUCCESS
 
     def _release(self):
@@ -88,6 +110,7 @@ class ImpedanceControllerNode(ServingNode):
             return
         self._stop.set()
         self._loop.join(timeout=1.0)
+        self._collector.resume()
         self.destroy_publisher(self._publisher)
         self._states.destroy()
         self.destroy_service(self._service)
@@ -109,6 +132,8 @@ class ImpedanceControllerNode(ServingNode):
             if parameter.name in STRUCTURAL_PARAMETERS and self.controller is not None:
                 return refuse(f'{parameter.name} shapes the controller: clean up the node, '
                               'set it, then configure again')
+            if parameter.name == 'command_output' and parameter.value not in COMMAND_OUTPUTS:
+                return refuse(f'command_output must be one of {", ".join(COMMAND_OUTPUTS)}')
             if parameter.name == 'stiffness' or (parameter.name == 'damping'
                                                  and list(parameter.value) != DEFAULT_DAMPING):
                 try:
@@ -133,6 +158,7 @@ class ImpedanceControllerNode(ServingNode):
             return response
         self.controller = self._law(movement)    # the live Kq and Bq, from this movement on
         response.success, response.message = True, 'following the new movement'
+        response.controller_sha256 = self.controller.gains_sha256
         if not self._active:
             response.message += ' (inactive: activate the node to answer joint states)'
         return response
@@ -153,10 +179,14 @@ class ImpedanceControllerNode(ServingNode):
         if q is None:
             return
         stamp = state.header.stamp
+        effort = controller.torque(seconds(to_nanoseconds(stamp)), q, dq)
         command = self._command
-        command.header.stamp = stamp
-        command.movement_id = controller.movement.movement_id
-        command.effort = controller.torque(seconds(to_nanoseconds(stamp)), q, dq)
+        if self._forward:
+            command.data = effort
+        else:
+            command.header.stamp = stamp
+            command.movement_id = controller.movement.movement_id
+            command.effort = effort
         if self._answer_delay:
             time.sleep(self._answer_delay)
         self._publisher.publish(command)

@@ -5,20 +5,15 @@ rates only, as a real robot's controller would. Kq and Bq are the study's consta
 the movement carries a stiffness scale s(t): then tau = s(t) [Kq (q0 - q) + Bq (dq0 - dq)]
 + tau_G(q), the damping ratio kept.
 """
+from dataclasses import asdict
+from functools import cached_property
+
+from whip_common.episodes import digest
 from whip_common.movement import Movement
-from whip_common.study import N_JOINTS
+from whip_common.study import DAMPING_RATIO, N_JOINTS, STIFFNESS
 
 from .arm_model import ArmModel
 from .trajectory import minimum_jerk, stiffness_scale
-
-# Symmetric part of the measured joint stiffness used by the study (N m / rad).
-STIFFNESS = (
-    (17.4, 6.85, -7.75, 8.40),
-    (6.85, 33.0, 3.70, 0.0),
-    (-7.75, 3.70, 27.7, 0.0),
-    (8.40, 0.0, 0.0, 23.2),
-)
-DAMPING_RATIO = 0.05   # Bq = 0.05 Kq (s)
 
 
 class ImpedanceController:
@@ -35,6 +30,12 @@ class ImpedanceController:
             raise ValueError('stiffness and damping must be 4x4 matrices')
         self.arm = arm
         self.movement = None
+
+    @cached_property
+    def gains_sha256(self) -> str:
+        """A hash of Kq, Bq and the arm model: the controller's part of a result's provenance."""
+        return digest({'stiffness': self.stiffness, 'damping': self.damping,
+                       'arm': asdict(self.arm)})
 
     def set_movement(self, movement: Movement) -> None:
         """Follow `movement` from now on."""

@@ -8,10 +8,20 @@ bool unstable             # stopped by the instability guard (|qacc| > 1e6)
 uint32 steps              # physics steps scored
 float64 wall_s            # wall-clock time of the episode (s)
 # Real-time mode only (0 in lockstep): torque commands that missed their tick's deadline
-# (the previous torque was held), command latency after the joint state was published,
-# and simulated time / wall time.
+# (the previous torque was held), the longest run of consecutive misses, command latency
+# after the joint state was published, and simulated time / wall time.
 uint32 deadline_misses
+uint32 longest_miss_run
 float64 latency_p50_us
 float64 latency_p99_us
+float64 latency_p999_us
 float64 latency_max_us
 float64 real_time_factor
+# Provenance: what produced this result, as the plant reports it (the controller's part,
+# controller_sha256, comes from its SetMovement answer).
+string simulator          # e.g. "MuJoCo 4.0.1"
+string model_sha256       # hash of the model the plant built (arm, whip, target)
+float64 duration          # s: the episode length used
+float64 control_period    # s: the control period used
+uint32 scored_nodes
+uint32 command_delay_ticks

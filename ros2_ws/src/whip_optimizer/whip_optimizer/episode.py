@@ -1,61 +1,44 @@
 """One episode in-process: the plant and the impedance law in the shared tick loop."""
 import time
-from dataclasses import asdict, dataclass
 
 from whip_common.movement import Movement
 from whip_common.study import EPISODE_DURATION
-from whip_common.tick_loop import run_ticks
+from whip_common.tick_loop import delayed, run_ticks
 from whip_common.timing import TickSchedule
 from whip_controller.impedance import ImpedanceController
 from whip_controller.trajectory import stiffness_scale
+from whip_sim.model import ModelParams, WhipParams
 from whip_sim.plant import Approach, WhipPlant
 
-
-def l_star(approach: Approach) -> float:
-    """The study's objective: 0 for a hit, else the closest centre distance."""
-    return 0.0 if approach.hit else approach.distance
-
-
-@dataclass(frozen=True)
-class EpisodeResult:
-    """What one episode scored, with its wall time."""
-
-    l_star: float
-    hit: bool
-    closest_node: int
-    closest_time: float
-    unstable: bool
-    steps: int
-    wall_s: float
-    # Real-time mode only (the nodes' wall clock); 0 in lockstep and in-process.
-    deadline_misses: int = 0
-    latency_p50_us: float = 0.0
-    latency_p99_us: float = 0.0
-    latency_max_us: float = 0.0
-    real_time_factor: float = 0.0
-
-    @classmethod
-    def from_approach(cls, approach: Approach, wall_s: float) -> 'EpisodeResult':
-        """Score a sensor's Approach."""
-        return cls(l_star=l_star(approach), hit=approach.hit, closest_node=approach.node,
-                   closest_time=approach.time, unstable=approach.unstable,
-                   steps=approach.steps, wall_s=wall_s)
-
-    def as_dict(self) -> dict:
-        """The fields as a dict (the `--json` keys of `whip episode`)."""
-        return asdict(self)
+from .episode_result import EpisodeResult, l_star
 
 
 class EpisodeRunner:
-    """Runs movements against targets; keeps its plant and controller between episodes."""
+    """Runs movements against targets; keeps its plant and controller between episodes.
+
+    `command_delay_ticks` 1 applies the torque answering tick k's state from tick k + 1
+    (tick 0 applies the answer to its own state), as a driver that overlaps the exchange
+    with the next cycle does; 0 is the study's.
+    """
+
+    backend = 'inprocess'
 
     def __init__(self, plant: WhipPlant = None, controller: ImpedanceController = None,
-                 duration: float = EPISODE_DURATION, control_period: float = None):
-        """A runner of `duration` s episodes; the control period defaults to the step."""
-        self.plant = plant or WhipPlant()
+                 duration: float = EPISODE_DURATION, control_period: float = None,
+                 command_delay_ticks: int = 0, whip: WhipParams = None):
+        """A runner of `duration` s episodes; the control period defaults to the step.
+
+        `whip` builds the plant with that whip (the controller does not know it).
+        """
+        self.plant = plant or WhipPlant(ModelParams(whip=whip or WhipParams()))
         self.controller = controller or ImpedanceController()
         dt = self.plant.timestep
-        self.schedule = TickSchedule.for_episode(duration, control_period or dt, dt)
+        self.control_period = control_period or dt
+        self.schedule = TickSchedule.for_episode(duration, self.control_period, dt)
+        self.duration, self.command_delay_ticks = duration, command_delay_ticks
+        self.provenance = {**self.plant.provenance(duration, self.control_period,
+                                                   command_delay_ticks),
+                           'controller_sha256': self.controller.gains_sha256}
 
     def run(self, movement: Movement, target, observer=None) -> EpisodeResult:
         """One episode; `observer(t, q, dq)` if given sees the state at every control tick."""
@@ -88,5 +71,14 @@ class EpisodeRunner:
                 observer(times[tick], q, dq)
                 return torque(tick, q, dq)
 
+        if self.command_delay_ticks:
+            command = delayed(command)
         approach, _ = run_ticks(self.plant, schedule, command)
-        return EpisodeResult.from_approach(approach, time.perf_counter() - start)
+        return self.result(approach, time.perf_counter() - start)
+
+    def result(self, approach: Approach, wall_s: float) -> EpisodeResult:
+        """Score a sensor's Approach."""
+        return EpisodeResult(l_star=l_star(approach.hit, approach.distance), hit=approach.hit,
+                             closest_node=approach.node, closest_time=approach.time,
+                             unstable=approach.unstable, steps=approach.steps, wall_s=wall_s,
+                             provenance=self.provenance)

@@ -1,41 +1,44 @@
 """The JSON-lines evaluation log of a search: settings first, then one line per evaluation.
 
-Line 1 is {"settings": {...}}: target, backend, control period, budget, model and optimiser
-versions, everything a search's results depend on; a resumed search must match it. Each
-further line is one evaluation, numbered from 1, with the backend and control period that
-produced it. Every line is strict JSON: an L* that is not finite is written as null, with
-the reason beside it. Lines are flushed one by one, so a killed search loses at most the
-line being written (and a torn last line is reported, not trusted).
+Line 1 is {"settings": {...}}: target, backend, control period, budget, optimiser and its
+version, everything the search asks for; a resumed search must match it. Each further line
+is one evaluation, numbered from 1, with its `provenance`: the plant and controller that
+produced it, as they reported it (whip_common.episodes), so that a log never mixes
+evaluations of different plants. Every line is strict JSON: an L* that is not finite is
+written as null, with the reason beside it. Lines are flushed one by one, so a killed
+search loses at most the line being written (and a torn last line is reported, not trusted).
+
+Format 2 logs (before provenance) recorded the optimiser host's MuJoCo version and model
+hash in their settings; an in-process one is resumed with that provenance written into its
+lines (in-process searches used the default episode settings and controller).
 """
-import hashlib
 import json
 import math
+import os
 from pathlib import Path
 
-import mujoco
 import nlopt
-from whip_sim.model import build_mjcf
+from whip_common.study import EPISODE_DURATION, SCORED_NODES
 
-LOG_FORMAT = 2
+LOG_FORMAT = 3
 OPTIMISER_NAMES = {'direct-l': 'NLopt GN_DIRECT_L', 'crs2-lm': 'NLopt GN_CRS2_LM',
                    'cma-es': 'pycma CMA-ES'}
+LEGACY_KEYS = ('mujoco', 'model_sha256')     # format 2: the optimiser host's own model
 
 
 def search_settings(target_xyz, backend: str, control_period: float, budget: int,
-                    optimiser: str = 'direct-l', seed: int = None,
-                    primitive: str = 'single') -> dict:
+                    optimiser: str = 'direct-l', seed: int = None, primitive: str = 'single',
+                    start=None, step: float = None) -> dict:
     """What a search's evaluations depend on, as its log's first line records it.
 
-    The study's search (DIRECT-L, single primitive) has no seed or primitive key, so its
-    logs read as they did before the other searches existed.
+    The study's search (DIRECT-L, single primitive) has no seed or primitive key; a
+    CMA-ES search from a given movement records its `start` and `step`.
     """
-    model = hashlib.sha256(build_mjcf().encode()).hexdigest()[:16]
     settings = {'format': LOG_FORMAT, 'target': [float(v) for v in target_xyz],
                 'backend': backend, 'control_period': float(control_period),
                 'max_evaluations': int(budget), 'optimiser': OPTIMISER_NAMES[optimiser],
                 'nlopt': f'{nlopt.version_major()}.{nlopt.version_minor()}.'
-                         f'{nlopt.version_bugfix()}',
-                'mujoco': mujoco.__version__, 'model_sha256': model}
+                         f'{nlopt.version_bugfix()}'}
     if optimiser == 'cma-es':
         import cma
         settings['cma'] = cma.__version__.split()[0]
@@ -43,6 +46,10 @@ def search_settings(target_xyz, backend: str, control_period: float, budget: int
         settings['seed'] = int(seed)
     if primitive != 'single':
         settings['primitive'] = primitive
+    if start is not None:
+        settings['start'] = [float(v) for v in start]
+    if step is not None:
+        settings['step'] = float(step)
     return settings
 
 
@@ -81,6 +88,72 @@ def read_log(path):
     return settings, records
 
 
+def resumable_records(path, settings: dict) -> list:
+    """The evaluations of a log to resume with `settings`; LogError if it cannot be.
+
+    The log's settings must be these, but a smaller budget (the search is extended: a
+    budget only cuts a search short); a format 2 log of an in-process search is migrated
+    (its provenance written into every line). The log is rewritten for either.
+    """
+    path = Path(path)
+    logged, records = read_log(path)
+    logged = dict(logged or {})
+    legacy = logged.get('format') == 2
+    migrated = {k: logged.pop(k) for k in LEGACY_KEYS if legacy and k in logged}
+    if legacy:
+        logged['format'] = LOG_FORMAT
+    extended = logged.get('max_evaluations', 0) < settings['max_evaluations'] and \
+        not (records and records[-1]['hit'])
+    compare = {**logged, 'max_evaluations': settings['max_evaluations']} if extended else logged
+    if compare != settings:
+        changed = sorted(k for k in set(settings) | set(compare)
+                         if compare.get(k) != settings.get(k))
+        raise LogError(f'{path} was made with other settings ({", ".join(changed)} differ): '
+                       'resume it with the settings it records, or start a new log')
+    if legacy:
+        if settings['backend'] != 'inprocess' or len(migrated) != len(LEGACY_KEYS):
+            raise LogError(f'{path} was written before logs recorded which plant made each '
+                           'evaluation, by the nodes: it cannot be resumed safely; start a '
+                           'new log')
+        provenance = _legacy_provenance(migrated, settings['control_period'])
+        records = [{**r, 'provenance': provenance} for r in records]
+    kinds = {json.dumps(r.get('provenance'), sort_keys=True) for r in records}
+    if len(kinds) > 1 or (records and records[0].get('provenance') is None):
+        raise LogError(f'{path} mixes evaluations of different plants or controllers (or '
+                       'does not record them): it cannot be resumed')
+    if legacy or extended:
+        _rewrite(path, settings, records)
+    return records
+
+
+def _legacy_provenance(legacy: dict, control_period: float) -> dict:
+    """What produced a format 2 in-process log: the defaults of that time's runner."""
+    from whip_controller.impedance import ImpedanceController
+    return {'simulator': f'MuJoCo {legacy["mujoco"]}', 'model_sha256': legacy['model_sha256'],
+            'duration': EPISODE_DURATION, 'control_period': float(control_period),
+            'scored_nodes': SCORED_NODES, 'command_delay_ticks': 0,
+            'controller_sha256': ImpedanceController().gains_sha256}
+
+
+def _rewrite(path: Path, settings: dict, records: list) -> None:
+    """Replace a log by `settings` and `records`, atomically."""
+    temporary = path.with_name(path.name + '.rewrite')
+    with open(temporary, 'w', encoding='utf-8') as stream:
+        stream.write(json.dumps({'settings': settings}, allow_nan=False) + '\n')
+        for record in records:
+            stream.write(json.dumps(_strict(record), allow_nan=False) + '\n')
+    os.replace(temporary, path)
+
+
+def _strict(record: dict) -> dict:
+    """A record as strict JSON: an L* that is not finite becomes null with a reason."""
+    l_star = record.get('l_star')
+    if l_star is not None and not math.isfinite(l_star):
+        return {**record, 'l_star': None,
+                'l_star_reason': f'not finite ({l_star}): no finite distance was seen'}
+    return record
+
+
 class EvaluationLog:
     """Appends strict-JSON lines, flushed at once so a crash loses none already written."""
 
@@ -95,11 +168,7 @@ class EvaluationLog:
 
     def write(self, record: dict) -> None:
         """Append one record (an L* that is not finite becomes null with a reason)."""
-        l_star = record.get('l_star')
-        if l_star is not None and not math.isfinite(l_star):
-            record = {**record, 'l_star': None,
-                      'l_star_reason': f'not finite ({l_star}): no finite distance was seen'}
-        self._file.write(json.dumps(record, allow_nan=False) + '\n')
+        self._file.write(json.dumps(_strict(record), allow_nan=False) + '\n')
         self._file.flush()
 
     def close(self) -> None:

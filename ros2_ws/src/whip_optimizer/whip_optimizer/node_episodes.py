@@ -5,40 +5,44 @@ multi-threaded executor, or a background thread in the `whip` command): calls wa
 event, not by spinning. Names are relative (`whip_plant/run_episode`), so they resolve in
 the caller's namespace or the one given, and can be remapped.
 """
-import dataclasses
 import threading
 
 from rcl_interfaces.srv import GetParameters
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.parameter import parameter_value_to_python
+from whip_common.episodes import PLANT_KEYS, EpisodeFailed
 from whip_common.movement import Movement
 from whip_common.movement_message import to_message
 from whip_common.services import ServiceFailed, call, lifecycle_state, resolve
 from whip_msgs.srv import RunEpisode, SetMovement
-from whip_sim.plant import Approach
 
-from .episode import EpisodeResult
+from .episode_result import EpisodeResult, l_star
 
 PLANT = 'whip_plant'
 CONTROLLER = 'impedance_controller'
 SET_MOVEMENT_TIMEOUT = 10.0   # s: a trivial call, re-sent every 2 s until answered
-
-
-class EpisodeFailed(ServiceFailed):
-    """A distributed episode could not be run: a node missing, inactive or failing."""
+# EpisodeResult fields copied from the message as they are.
+RESULT_FIELDS = ('hit', 'closest_node', 'closest_time', 'unstable', 'steps', 'wall_s',
+                 'deadline_misses', 'longest_miss_run', 'latency_p50_us', 'latency_p99_us',
+                 'latency_p999_us', 'latency_max_us', 'real_time_factor')
 
 
 class NodeEpisodes:
     """`run(movement, xyz)` like EpisodeRunner.run, over the distributed system."""
 
+    backend = 'nodes'
+
     def __init__(self, node, control_period: float = 0.0, duration: float = 0.0,
-                 timeout_s: float = 300.0, namespace: str = '', realtime_factor: float = -1.0):
+                 timeout_s: float = 300.0, namespace: str = '', realtime_factor: float = -1.0,
+                 command_delay_ticks: int = -1):
         """Clients of the pair in `namespace` (default: the caller's, e.g. '/worker1').
 
-        `realtime_factor`: -1 lockstep (deterministic: searches use it), 0 the plant's
-        parameter, > 0 the wall clock at that factor.
+        `control_period` 0 is the plant's parameter, read once (`resolve_control_period`)
+        so that a search records the period its episodes run at. `realtime_factor`: -1
+        lockstep (deterministic: searches use it), 0 the plant's parameter, > 0 the wall
+        clock at that factor. `command_delay_ticks` -1 is the plant's parameter.
         """
-        self.realtime_factor = realtime_factor
+        self.realtime_factor, self.command_delay_ticks = realtime_factor, command_delay_ticks
         group = ReentrantCallbackGroup()
         self._node = node
         self._names = {name: name if not namespace else resolve(name, namespace)
@@ -70,26 +74,38 @@ class NodeEpisodes:
             self._node.destroy_client(client)
         return parameter_value_to_python(answer.values[0])
 
+    def resolve_control_period(self) -> float:
+        """The control period episodes run at: the one asked for, else the plant's."""
+        if not self.control_period:
+            self.control_period = self.plant_parameter('control_period')
+        return self.control_period
+
     def run(self, movement, xyz) -> EpisodeResult:
+        """One episode: the movement to the controller, then the plant's episode."""
         set_movement = SetMovement.Request()
         to_message(movement, set_movement.movement)
         answer = _call(self._controller, set_movement, SET_MOVEMENT_TIMEOUT, resend_every=2.0)
         if not answer.success:
             raise EpisodeFailed(f'controller refused the movement: {answer.message}')
+        controller_sha256 = answer.controller_sha256
         request = RunEpisode.Request(target=[float(v) for v in xyz], duration=self.duration,
                                      control_period=self.control_period,
-                                     realtime_factor=self.realtime_factor)
+                                     realtime_factor=self.realtime_factor,
+                                     command_delay_ticks=self.command_delay_ticks)
         to_message(movement, request.movement)
         answer = _call(self._plant, request, self.timeout_s)
         if not answer.success:
             raise EpisodeFailed(f'plant episode failed: {answer.message}')
-        r = answer.result
-        approach = Approach(distance=r.closest_distance, hit=r.hit, node=r.closest_node,
-                            time=r.closest_time, unstable=r.unstable, steps=r.steps)
-        return dataclasses.replace(
-            EpisodeResult.from_approach(approach, r.wall_s), deadline_misses=r.deadline_misses,
-            latency_p50_us=r.latency_p50_us, latency_p99_us=r.latency_p99_us,
-            latency_max_us=r.latency_max_us, real_time_factor=r.real_time_factor)
+        return result_of(answer.result, controller_sha256)
+
+
+def result_of(message, controller_sha256: str) -> EpisodeResult:
+    """The EpisodeResult of a whip_msgs/EpisodeResult and the controller's gains hash."""
+    provenance = {key: getattr(message, key) for key in PLANT_KEYS}
+    provenance['controller_sha256'] = controller_sha256
+    return EpisodeResult(l_star=l_star(message.hit, message.closest_distance),
+                         **{name: getattr(message, name) for name in RESULT_FIELDS},
+                         provenance=provenance)
 
 
 def _call(client, request, timeout_s, resend_every=None):

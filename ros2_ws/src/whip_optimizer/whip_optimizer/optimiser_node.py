@@ -27,15 +27,17 @@ from whip_bag.bag import bag_path
 from whip_bag.recorder import Recorder
 from whip_common.output import runs_directory
 from whip_common.parameters import declare, values
+from whip_common.study import TIMESTEP
+from whip_common.targets import target_position
 from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
 
 from .node_episodes import NodeEpisodePool, NodeEpisodes
-from .primitives import primitive
-from .reproduce import SearchFinished, SearchSpec, default_log_path, run_search, search_in_process
 from .search import MAX_BUDGET, MAX_EVALUATIONS
-from .targets import target_position
+from .target_search import (PooledEpisodes, SearchFinished, SearchSpec, TargetSearch,
+                            default_log_path)
+from .workers import in_process_episodes
 
 BACKENDS = ('nodes', 'inprocess')
 RECORD_MODES = ('best', 'all')
@@ -144,77 +146,63 @@ class OptimiserNode(Node):
         progress = _Progress(self._progress, budget, feedback)
         self.get_logger().info(f'optimising target {target} ({backend}, {spec.optimiser}, '
                                f'{spec.primitive}, budget {budget}), log {log_path}')
+        search = dict(target=target, budget=budget, spec=spec, log_path=log_path,
+                      resume=request.resume)
         try:
             if backend == 'inprocess':
-                result = search_in_process(target, budget, log_path, progress,
-                                           control_period=period or None,
-                                           should_stop=cancelled, resume=request.resume,
-                                           spec=spec)
+                with in_process_episodes(period or None) as episodes:
+                    result = TargetSearch(episodes=episodes, **search).run(progress, cancelled)
             else:
-                namespaces = [n for n in settings['worker_namespaces'] if n] or ['']
-                timeout = settings['episode_timeout']
-                episodes = self._episodes(period, timeout, namespaces[0])
-                episodes.check_active()
-                if not period:            # the plant's parameter, fixed for this search
-                    period = episodes.plant_parameter('control_period')
-                    episodes = self._episodes(period, timeout, namespaces[0])
-                pool = None
-                if spec.optimiser == 'cma-es' and len(namespaces) > 1:
-                    pool = self._pool(namespaces, period)
-                    pool.check_active()
-                result = self._search_nodes(episodes, request, bag, target, budget, log_path,
-                                            progress, cancelled, spec, pool)
+                result = self._search_nodes(search, request.record, bag, period, settings,
+                                            progress, cancelled)
                 answer.bag_path = str(bag or '')
+            answer.success = not result.stopped
+            outcome = 'hit' if result.hit else 'miss'
+            answer.message = (f'canceled after {result.evaluations} evaluations, best: '
+                              f'{outcome}' if result.stopped else
+                              f'{outcome} after {result.evaluations} evaluations')
         except SearchFinished as finished:
             result = finished.result
             answer.success, answer.message = True, str(finished)
-            answer.params, answer.l_star, answer.hit = result.params, result.l_star, result.hit
-            answer.evaluations, answer.wall_s = result.evaluations, result.wall_s
-            return
         except Exception as error:         # answer the caller whatever went wrong
             self.get_logger().error(f'search stopped: {error}')
             answer.success, answer.message = False, f'search stopped: {error}'
             return
-        answer.success = not result.stopped
-        outcome = 'hit' if result.hit else 'miss'
-        answer.message = (f'canceled after {result.evaluations} evaluations, best: {outcome}'
-                          if result.stopped else
-                          f'{outcome} after {result.evaluations} evaluations')
         answer.params, answer.l_star, answer.hit = result.params, result.l_star, result.hit
         answer.evaluations, answer.wall_s = result.evaluations, result.wall_s
         self.get_logger().info(answer.message)
 
-    def _search_nodes(self, episodes, request, bag, target, budget, log_path, progress,
-                      cancelled, spec, pool):
-        recorder = Recorder(self, bag, use_sim_time=True) if request.record == 'all' else None
+    def _search_nodes(self, search, record, bag, period, settings, progress, cancelled):
+        """The search over the plant and controller pairs; the bag it asks for."""
+        namespaces = [n for n in settings['worker_namespaces'] if n] or ['']
+        episodes = self._episodes(namespaces[0], settings['episode_timeout'])
+        episodes.check_active()
+        episodes.control_period = period
+        episodes.resolve_control_period()   # the plant's parameter, fixed for this search
+        if search['spec'].optimiser == 'cma-es' and len(namespaces) > 1:
+            pool = NodeEpisodePool(self, namespaces, episodes.control_period)
+            pool.check_active()
+            episodes = PooledEpisodes(episodes, pool)
+        target_search = TargetSearch(episodes=episodes, **search)
+        recorder = Recorder(self, bag, use_sim_time=True) if record == 'all' else None
         if recorder:
             recorder.wait_for_publishers(PLANT_AND_CONTROLLER_TOPICS)
         try:
-            run_batch = None if pool is None else \
-                (lambda movements, xyz: pool.map([(m, xyz) for m in movements]))
-            result = run_search(episodes.run, target, budget, log_path, progress, cancelled,
-                                'nodes', episodes.control_period, request.resume, spec,
-                                run_batch)
+            result = target_search.run(progress, cancelled)
         finally:
             if recorder:
                 recorder.stop()
-        if request.record == 'best' and result.evaluations:
-            movement = primitive(spec.primitive).movement(result.params)
-            self._record_episode(bag, episodes, movement, target)
+        if record == 'best' and result.evaluations:
+            self._record_episode(bag, episodes, target_search.primitive.movement(result.params),
+                                 target_search.xyz)
         return result
 
-    def _pool(self, namespaces, control_period: float) -> NodeEpisodePool:
-        key = (tuple(namespaces), control_period)
+    def _episodes(self, namespace: str, timeout_s: float) -> NodeEpisodes:
+        """The clients of the pair in `namespace` (kept: a new client must match first)."""
+        key = (namespace, timeout_s)
         if key not in self._episode_clients:
-            self._episode_clients[key] = NodeEpisodePool(self, namespaces, control_period)
-        return self._episode_clients[key]
-
-    def _episodes(self, control_period: float, timeout_s: float,
-                  namespace: str = '') -> NodeEpisodes:
-        key = (control_period, timeout_s, namespace)
-        if key not in self._episode_clients:
-            self._episode_clients[key] = NodeEpisodes(self, control_period=control_period,
-                                                      timeout_s=timeout_s, namespace=namespace)
+            self._episode_clients[key] = NodeEpisodes(self, timeout_s=timeout_s,
+                                                      namespace=namespace)
         return self._episode_clients[key]
 
     def _bag_request(self, request, backend, output_dir):
@@ -227,17 +215,19 @@ class OptimiserNode(Node):
             raise ValueError('recording needs the nodes backend (it records their topics)')
         return bag_path(output_dir, request.bag_name or None)
 
-    def _record_episode(self, bag, episodes, movement, target):
+    def _record_episode(self, bag, episodes, movement, xyz):
         """Run the best movement once more with the recorder on.
 
         Episodes are deterministic, so this is the best evaluation's episode again. Log
-        time is simulation time (/clock), so a replay runs at the strike's own pace.
+        time is simulation time (/clock), so a replay runs at the strike's own pace. The
+        bag is closed once it holds every joint state and command of the episode.
         """
         recorder = Recorder(self, bag, use_sim_time=True)
         try:
             recorder.wait_for_publishers(PLANT_AND_CONTROLLER_TOPICS)
-            episodes.run(movement, target_position(target))
-            time.sleep(0.2)                      # the last messages in flight
+            result = episodes.run(movement, xyz)
+            ticks = -(-result.steps // round(episodes.control_period / TIMESTEP))
+            recorder.wait_for_counts({'/joint_states': ticks, '/torque_command': ticks})
         finally:
             recorder.stop()
 

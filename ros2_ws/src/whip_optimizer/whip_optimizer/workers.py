@@ -5,18 +5,21 @@ run, in order; only the wall time changes.
 """
 import multiprocessing
 import os
+from contextlib import contextmanager
 
 from whip_common.movement import Movement
+
+from .target_search import PooledEpisodes
 
 _runner = None
 
 
-def _start_worker(control_period):
+def _start_worker(runner_options):
     global _runner
     from whip_common.processes import die_with_parent
     from .episode import EpisodeRunner
     die_with_parent()          # a killed search leaves no workers running on
-    _runner = EpisodeRunner(control_period=control_period)
+    _runner = EpisodeRunner(**runner_options)
 
 
 def _run_job(job):
@@ -32,13 +35,17 @@ def _call_job(job):
 
 
 class EpisodePool:
-    """`map(jobs)`: [(movement or 9 params, xyz)] -> [EpisodeResult], over `workers` processes."""
+    """`map(jobs)`: [(movement or 9 params, xyz)] -> [EpisodeResult], over `workers` processes.
 
-    def __init__(self, workers: int = None, control_period: float = None):
+    Each worker runs an EpisodeRunner(**runner_options) (control period, whip ...).
+    """
+
+    def __init__(self, workers: int = None, control_period: float = None, **runner_options):
         self.workers = workers or os.cpu_count() or 1
         context = multiprocessing.get_context('spawn')    # no MuJoCo state crosses a fork
         self._pool = context.Pool(self.workers, initializer=_start_worker,
-                                  initargs=(control_period,))
+                                  initargs=({'control_period': control_period,
+                                             **runner_options},))
 
     def map(self, jobs):
         return self._pool.map(_run_job, list(jobs), chunksize=1)
@@ -56,3 +63,18 @@ class EpisodePool:
 
     def __exit__(self, *exc):
         self._pool.terminate() if exc[0] else self.close()
+
+
+@contextmanager
+def in_process_episodes(control_period: float = None, workers: int = 1, **runner_options):
+    """An in-process episode runner; with `workers` > 1 its batches go to a process pool.
+
+    `runner_options` are EpisodeRunner's (duration, whip, command_delay_ticks ...).
+    """
+    from .episode import EpisodeRunner
+    runner = EpisodeRunner(control_period=control_period, **runner_options)
+    if workers <= 1:
+        yield runner
+        return
+    with EpisodePool(workers, control_period, **runner_options) as pool:
+        yield PooledEpisodes(runner, pool)

@@ -3,7 +3,8 @@
 Defaults are the study's values (Nah et al. 2023, Table 3 and the authors' code):
 shoulder at the origin, z up, everything hanging along -z at zero joint angles.
 """
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, replace
 
 import mujoco
 from whip_common import study
@@ -34,6 +35,32 @@ class WhipParams:
     node_radius: float = study.WHIP_NODE_RADIUS
     stiffness: float = study.WHIP_STIFFNESS
     damping: float = study.WHIP_DAMPING
+
+
+# What a whip file (`--whip FILE`, the plant's whip_* parameters) may set: absolute values.
+WHIP_FIELDS = {'node_mass': 'kg', 'link_length': 'm', 'stiffness': 'N m/rad',
+               'damping': 'N m s/rad'}
+
+
+def whip_from_json(data) -> WhipParams:
+    """The study's whip with the fields a whip file sets; ValueError if it is malformed.
+
+    A JSON object with any of node_mass (kg), link_length (m), stiffness (N m/rad) and
+    damping (N m s/rad), absolute positive values; the rest are the study's.
+    """
+    if not isinstance(data, dict):
+        raise ValueError(f'a whip is a JSON object with any of {", ".join(WHIP_FIELDS)}')
+    unknown = set(data) - set(WHIP_FIELDS) - {'note'}
+    if unknown:
+        raise ValueError(f'unknown whip fields: {", ".join(sorted(unknown))} (known: '
+                         f'{", ".join(WHIP_FIELDS)})')
+    values = {name: data[name] for name in WHIP_FIELDS if name in data}
+    for name, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value) or value <= 0:
+            raise ValueError(f'whip {name} must be a positive number ({WHIP_FIELDS[name]}), '
+                             f'got {value!r}')
+    return replace(WhipParams(), **{name: float(v) for name, v in values.items()})
 
 
 @dataclass(frozen=True)

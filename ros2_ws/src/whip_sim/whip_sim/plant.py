@@ -10,9 +10,10 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+from whip_common.episodes import digest
 from whip_common.study import N_JOINTS, SCORED_NODES
 
-from .model import ModelParams, load_model
+from .model import ModelParams, build_mjcf
 
 INSTABILITY_QACC = 1e6   # |qacc| above this means the integration is blowing up
 
@@ -39,7 +40,9 @@ class WhipPlant:
 
     def __init__(self, params: ModelParams = ModelParams(), scored_nodes: int = SCORED_NODES):
         self.params = params
-        self.model = load_model(params)
+        self.mjcf = build_mjcf(params)
+        self.model = mujoco.MjModel.from_xml_string(self.mjcf)
+        self.scored_nodes = scored_nodes
         self.data = mujoco.MjData(self.model)
         nodes = params.whip.nodes
         if not 1 <= scored_nodes <= nodes:
@@ -59,6 +62,13 @@ class WhipPlant:
         self._arm_q = self.data.qpos[:N_JOINTS]
         self._arm_dq = self.data.qvel[:N_JOINTS]
         self._ctrl = self.data.ctrl
+
+    def provenance(self, duration: float, control_period: float,
+                   command_delay_ticks: int = 0) -> dict:
+        """The plant's part of an episode result's provenance (whip_common.episodes)."""
+        return {'simulator': f'MuJoCo {mujoco.__version__}', 'model_sha256': digest(self.mjcf),
+                'duration': float(duration), 'control_period': float(control_period),
+                'scored_nodes': self.scored_nodes, 'command_delay_ticks': command_delay_ticks}
 
     @property
     def timestep(self) -> float:

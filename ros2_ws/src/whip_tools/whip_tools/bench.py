@@ -7,8 +7,8 @@ import mujoco
 from whip_common.movement import Movement
 
 from whip_optimizer.episode import EpisodeRunner
-from whip_analysis.table1 import TABLE1
-from whip_optimizer.targets import target_position
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
 
 
 class BenchmarkError(RuntimeError):
@@ -124,14 +124,16 @@ def cma_es_speedup(evaluations: int = 30, report=print) -> float:
     """A CMA-ES search of target 6 serial and with its generations over 2 workers."""
     import tempfile
     from pathlib import Path
-    from whip_optimizer.reproduce import SearchSpec, search_in_process
+    from whip_optimizer.target_search import SearchSpec, TargetSearch
+    from whip_optimizer.workers import in_process_episodes
     spec, times, results = SearchSpec('cma-es', 1), {}, {}
     with tempfile.TemporaryDirectory() as directory:
         for workers in (1, 2):
             start = time.perf_counter()
-            results[workers] = search_in_process(6, evaluations,
-                                                 Path(directory) / f'w{workers}.jsonl',
-                                                 spec=spec, workers=workers)
+            with in_process_episodes(workers=workers) as episodes:
+                results[workers] = TargetSearch(
+                    target=6, episodes=episodes, budget=evaluations, spec=spec,
+                    log_path=Path(directory) / f'w{workers}.jsonl').run()
             times[workers] = time.perf_counter() - start
             report(f'CMA-ES, {evaluations} evaluations of target 6 on {workers} worker(s): '
                    f'{times[workers]:.1f} s (pool start included)')

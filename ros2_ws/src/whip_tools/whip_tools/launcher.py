@@ -14,6 +14,7 @@ from pathlib import Path
 import yaml
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 from whip_common.processes import die_with_parent
+from whip_common.realtime import set_scheduling
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,70 @@ def running_duplicates(namespace: str = '', nodes=NODES, wait_s: float = DISCOVE
 
         wait_until(look, wait_s, poll_s=0.1)
     return sorted(name for name, _ in found)
+
+
+def refuse_duplicates(namespace: str = '') -> None:
+    """RuntimeError naming the system's nodes if they already run on this ROS domain."""
+    duplicates = running_duplicates(namespace)
+    if duplicates:
+        raise RuntimeError(
+            f'{", ".join(duplicates)} already running on ROS_DOMAIN_ID '
+            f'{os.environ.get("ROS_DOMAIN_ID", "0")}: stop that `whip up` (Ctrl-C), or use '
+            'another ROS_DOMAIN_ID')
+
+
+def node_parameters(control_period: float = None, realtime: float = None,
+                    command_delay: int = None, whip=None) -> dict:
+    """Parameter overrides per node for the options of `whip up` and `whip demo`.
+
+    `realtime` (a factor) also turns on the real-time setup of plant and controller, each
+    on a CPU of its own where there are two.
+    """
+    plant, controller = {}, {}
+    if control_period:
+        plant['control_period'] = control_period
+    if command_delay is not None:
+        plant['command_delay_ticks'] = command_delay
+    if whip is not None:
+        from whip_sim.model import WHIP_FIELDS
+        plant.update({f'whip_{name}': getattr(whip, name) for name in WHIP_FIELDS})
+    if realtime:
+        plant['realtime_factor'] = realtime
+        cpus = sorted(os.sched_getaffinity(0))
+        for parameters, cpu in ((plant, cpus[-1]), (controller, cpus[0])):
+            parameters.update(realtime_priority=REALTIME_PRIORITY, cpu=cpu, lock_memory=True,
+                              freeze_gc=True)
+    return {name: values for name, values in
+            (('whip_plant', plant), ('impedance_controller', controller)) if values}
+
+
+REALTIME_PRIORITY = 50        # SCHED_FIFO priority, ros2_control's default
+SUPERVISE_EVERY = 0.05        # s between looks at the node processes
+
+
+def supervise(nodes: 'NodeProcesses', respawn: bool = False, report=print) -> int:
+    """Watch the node processes until SIGTERM or Ctrl-C (0); a death is reported at once.
+
+    Without `respawn` the first death ends the supervision (1); with it the node is started
+    again and, if managed, brought back to active, as launch_ros's respawn does.
+    """
+    signal.signal(signal.SIGTERM, _stop_on_signal)
+    try:
+        while True:
+            for name in nodes.dead():
+                report(f'{name} stopped unexpectedly ({nodes.exit_reason(name)})')
+                if not respawn:
+                    return 1
+                nodes.start_node(name)
+                nodes.activate([name])
+                report(f'{name} restarted (pid {nodes.processes[name].pid}) and active')
+            time.sleep(SUPERVISE_EVERY)
+    except (KeyboardInterrupt, SystemExit):
+        return 0
+
+
+def _stop_on_signal(signum, frame):
+    raise SystemExit(0)
 
 
 def executable(package: str, name: str) -> str:
@@ -125,12 +190,14 @@ class NodeProcesses:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             prefix = self.namespace.strip('/').replace('/', '-')
             output = open(self.log_dir / f'{prefix + "-" if prefix else ""}{name}.log', 'a')
-        cpu = self.lockstep_cpu if node.lockstep else None
+        overrides = self.parameters.get(name, {})
+        cpu = overrides.get('cpu', self.lockstep_cpu if node.lockstep else None)
+        priority = overrides.get('realtime_priority', 0)
 
         def prepare_child():
             die_with_parent()           # even when the launcher is SIGKILLed
-            if cpu is not None:
-                os.sched_setaffinity(0, {cpu})
+            # Before exec, so that every thread of the node (DDS's too) inherits them.
+            set_scheduling(priority, -1 if cpu is None else cpu, all_threads=False)
         self.processes[name] = subprocess.Popen(
             node_command(node, self.parameters.get(name), self.namespace),
             stdout=output, stderr=subprocess.STDOUT if output else None,
@@ -153,6 +220,15 @@ class NodeProcesses:
     def dead(self) -> list:
         """Names of the nodes whose process has ended."""
         return [name for name, p in self.processes.items() if p.poll() is not None]
+
+    def exit_reason(self, name: str) -> str:
+        """How a node's process ended: its exit status or the signal that killed it."""
+        code = self.processes[name].poll()
+        if code is None:
+            return 'running'
+        if code < 0:
+            return f'killed by {signal.Signals(-code).name}'
+        return f'exit status {code}'
 
     def __enter__(self):
         return self.start()

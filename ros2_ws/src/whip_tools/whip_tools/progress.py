@@ -8,12 +8,12 @@ BAR_WIDTH = 24
 class SearchProgress:
     """A progress bar per evaluation, redrawn in place on a terminal, every 10th otherwise."""
 
-    def __init__(self, budget: int, stream=sys.stderr):
-        """Progress of a search of `budget` evaluations, written to `stream`."""
+    def __init__(self, budget: int, stream=None):
+        """Progress of a search of `budget` evaluations, written to `stream` (stderr)."""
         self.budget = budget
         self.best = float('inf')
-        self.stream = stream
-        self.tty = stream.isatty()
+        self.stream = stream or sys.stderr
+        self.tty = self.stream.isatty()
         self.start = time.monotonic()
         self._open = False
 

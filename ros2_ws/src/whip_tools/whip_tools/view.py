@@ -9,11 +9,10 @@ angles, L* over evaluations).
 import threading
 
 import foxglove
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from whip_bag.bag import SYSTEM_TOPICS, typestore
 from whip_bag.recorder import message_class
-from whip_common.lockstep import NeverExecuted
+from whip_common.lockstep import DirectSubscriptions
 
 VIEW_TOPICS = ('/whip_markers', '/joint_states', '/whip_state', '/clock', '/optimise/progress')
 VIEW_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
@@ -30,21 +29,17 @@ class LiveView:
         store = typestore()
         self.server = foxglove.start_server(name='whip', host=host, port=port)
         self.port = self.server.port
-        self._channels, self._subscriptions = {}, []
-        group = NeverExecuted()
+        self._channels = []
         for topic in topics:
             msgtype = SYSTEM_TOPICS[topic]
             definition, _ = store.generate_msgdef(msgtype, ros_version=2)
             schema = foxglove.Schema(name=msgtype, encoding='ros2msg',
                                      data=definition.encode())
-            self._channels[topic] = foxglove.Channel(topic, schema=schema,
-                                                     message_encoding='cdr')
-            self._subscriptions.append((topic, node.create_subscription(
-                message_class(msgtype), topic, lambda _: None, VIEW_QOS,
-                callback_group=group, raw=True)))
-        self._node = node
-        self._wait_set = _rclpy.WaitSet(len(self._subscriptions), 0, 0, 0, 0, 0,
-                                        node.context.handle)
+            self._channels.append(foxglove.Channel(topic, schema=schema,
+                                                   message_encoding='cdr'))
+        self._subscriptions = DirectSubscriptions(
+            node, [(topic, message_class(SYSTEM_TOPICS[topic])) for topic in topics], VIEW_QOS,
+            raw=True)
         self._stop = threading.Event()
         self.relayed = 0
         self._thread = threading.Thread(target=self._relay, daemon=True)
@@ -52,24 +47,15 @@ class LiveView:
 
     def _relay(self):
         while not self._stop.is_set():
-            self._wait_set.clear_entities()
-            for _, subscription in self._subscriptions:
-                self._wait_set.add_subscription(subscription.handle)
-            self._wait_set.wait(50_000_000)
-            for topic, subscription in self._subscriptions:
-                while True:
-                    taken = subscription.handle.take_message(subscription.msg_type, True)
-                    if taken is None:
-                        break
-                    self._channels[topic].log(taken[0])
-                    self.relayed += 1
+            self._subscriptions.wait(0.05)           # 50 ms, to notice stop()
+            self.relayed += self._subscriptions.take_all(
+                lambda index, data: self._channels[index].log(data))
 
     def stop(self) -> None:
         """Stop relaying, close the server and the subscriptions."""
         self._stop.set()
         self._thread.join(timeout=5.0)
-        for _, subscription in self._subscriptions:
-            self._node.destroy_subscription(subscription)
-        for channel in self._channels.values():
+        self._subscriptions.destroy()
+        for channel in self._channels:
             channel.close()
         self.server.stop()

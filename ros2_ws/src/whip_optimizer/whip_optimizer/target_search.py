@@ -1,0 +1,222 @@
+"""A search of one target over any episode runner, logged evaluation by evaluation.
+
+Every caller (the optimiser node, `whip reproduce`, the benchmarks, the studies) builds a
+TargetSearch with keywords and calls `run`:
+
+    TargetSearch(target=3, episodes=EpisodeRunner(), budget=39, log_path=path).run()
+
+`episodes` runs a movement against a target, `episodes.run(movement, xyz)` returning an
+EpisodeResult, and names its `backend` and `control_period`; if it has
+`run_batch(movements, xyz)` (a worker pool) a CMA-ES generation is evaluated at once.
+"""
+import os
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from whip_common.episodes import difference
+from whip_common.output import runs_directory
+from whip_common.targets import target_position
+
+from .evaluation_log import (EvaluationLog, LogError, read_log, resumable_records,
+                             search_settings)
+from .primitives import DEFAULT_PRIMITIVE, primitive as primitive_named
+from .search import (DEFAULT_OPTIMISER, MAX_BUDGET, MAX_EVALUATIONS, OPTIMISERS, STOCHASTIC,
+                     Evaluation, SearchResult, best_of, optimise)
+
+MAX_SEED = 2**31 - 1
+
+
+def default_log_path(target, directory=None) -> Path:
+    """A new log's path: target, date, time, pid and a counter, in `directory` or runs/."""
+    name = f'target{target}' if isinstance(target, int) else 'target-xyz'
+    stamp = f'{time.strftime("%Y%m%d-%H%M%S")}-{os.getpid()}-{time.time_ns() % 10**6:06d}'
+    return Path(directory or runs_directory()) / f'{name}-{stamp}.jsonl'
+
+
+@dataclass(frozen=True)
+class SearchSpec:
+    """Which search: the optimiser, its seed (stochastic ones only) and the primitive."""
+
+    optimiser: str = DEFAULT_OPTIMISER
+    seed: int = 1
+    primitive: str = DEFAULT_PRIMITIVE
+
+    def check(self) -> 'SearchSpec':
+        """Self, or ValueError naming what is wrong."""
+        if self.optimiser not in OPTIMISERS:
+            raise ValueError(f'unknown optimiser {self.optimiser!r}: use one of '
+                             f'{", ".join(OPTIMISERS)}')
+        primitive_named(self.primitive)
+        if not 1 <= self.seed <= MAX_SEED:
+            raise ValueError(f'seed must be in 1..{MAX_SEED}, got {self.seed}')
+        return self
+
+    @property
+    def logged_seed(self):
+        """The seed as the log records it: None for DIRECT-L, which has none."""
+        return self.seed if self.optimiser in STOCHASTIC else None
+
+
+class SearchFinished(Exception):
+    """A resumed log holds a finished search (a hit, or the whole budget): nothing to do."""
+
+    def __init__(self, log_path, result: SearchResult):
+        """The finished search of `log_path` and its best evaluation."""
+        super().__init__(f'{log_path} holds a finished search: {result.evaluations} '
+                         f'evaluations, {"hit" if result.hit else "no hit"}')
+        self.result = result
+
+
+class MixedProvenance(RuntimeError):
+    """Evaluations made by different plants or controllers would be mixed in one search."""
+
+
+class PooledEpisodes:
+    """Episodes one at a time from `episodes`, batches from `pool.map` (same results)."""
+
+    def __init__(self, episodes, pool):
+        """`pool.map([(movement, xyz)])` -> [EpisodeResult], in order."""
+        self.episodes, self.pool = episodes, pool
+        self.backend, self.control_period = episodes.backend, episodes.control_period
+
+    def run(self, movement, xyz):
+        """One episode."""
+        return self.episodes.run(movement, xyz)
+
+    def run_batch(self, movements, xyz):
+        """Several independent episodes at once."""
+        return self.pool.map([(m, xyz) for m in movements])
+
+
+class TargetSearch:
+    """One target's search: its spec, budget, log and the episodes it runs.
+
+    With `resume`, the log of an interrupted search with the same settings is continued:
+    every search is deterministic for its seed, so the logged evaluations are fed back to
+    the optimiser without simulating them again (`replay`), and the search goes on from
+    where it stopped; the result equals an uninterrupted run's. A larger budget than the
+    log's extends a finished search. `start` and `step` start CMA-ES about a known movement.
+    """
+
+    def __init__(self, *, target, episodes, budget: int = MAX_EVALUATIONS,
+                 spec: SearchSpec = SearchSpec(), log_path=None, resume: bool = False,
+                 start=None, step: float = None):
+        """Check everything before anything is written; ValueError or LogError if wrong."""
+        if not 1 <= budget <= MAX_BUDGET:
+            raise ValueError(f'max_evaluations must be in 1..{MAX_BUDGET}, got {budget}')
+        self.spec = spec.check()
+        self.primitive = primitive_named(spec.primitive)
+        self.target, self.xyz = target, target_position(target)
+        self.episodes, self.budget = episodes, budget
+        self.start, self.step = start, step
+        self.log_path = Path(log_path or default_log_path(target))
+        if self.log_path.is_dir():
+            raise ValueError(f'{self.log_path} is a directory, not a log file')
+        self.settings = search_settings(
+            self.xyz, episodes.backend, episodes.control_period, budget, spec.optimiser,
+            spec.logged_seed, spec.primitive, start, step)
+        self.logged, self.provenance = [], None
+        if resume and self.log_path.exists():
+            self.logged = resumable_records(self.log_path, self.settings)
+            if self.logged:
+                self.provenance = self.logged[0]['provenance']
+        self.resume = resume
+        self.replayed = 0
+        self._log = None
+
+    @property
+    def finished(self) -> bool:
+        """Whether the resumed log already holds the whole search."""
+        return bool(self.logged) and (self.logged[-1]['hit'] or len(self.logged) >= self.budget)
+
+    def run(self, on_evaluation=None, should_stop=None) -> SearchResult:
+        """Search, logging every evaluation; SearchFinished if the log holds it all."""
+        if self.finished:
+            raise SearchFinished(self.log_path, best_of([_evaluation(r) for r in self.logged],
+                                                        0.0))
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        self._log = EvaluationLog(self.log_path, self.settings,
+                                  append=self.resume and self.log_path.exists())
+        self._on_evaluation = on_evaluation
+        batch = self.evaluate_batch if hasattr(self.episodes, 'run_batch') else None
+        try:
+            result = optimise(self.evaluate, self.spec.optimiser, self.spec.seed,
+                              self.primitive.lower, self.primitive.upper, self.budget,
+                              on_evaluation=self.record, should_stop=should_stop,
+                              evaluate_batch=batch, start=self.start,
+                              **({'step': self.step} if self.step else {}))
+        finally:
+            self._log.close()
+        return replace(result, replayed=self.replayed)
+
+    def replay(self, params):
+        """The logged (l_star, hit) of the next evaluation, or None past the log's end."""
+        if self.replayed >= len(self.logged):
+            return None
+        record = self.logged[self.replayed]
+        if record['params'] != params:
+            raise LogError(f'{self.log_path}: evaluation {record["evaluation"]} differs from '
+                           'what the search asks now; the log is not of this search')
+        self.replayed += 1
+        return record['l_star'], record['hit']
+
+    def evaluate(self, params):
+        """(l_star, hit) of a parameter vector: replayed from the log, or an episode."""
+        answer = self.replay(params)
+        if answer is None:
+            answer = self._score(self.episodes.run(self.primitive.movement(params), self.xyz))
+        return answer
+
+    def evaluate_batch(self, batch):
+        """(l_star, hit) of each vector of a generation: replayed, then one batch of episodes."""
+        answers = []
+        for params in batch:
+            answer = self.replay(params)
+            if answer is None:
+                break
+            answers.append(answer)
+        rest = batch[len(answers):]
+        if rest:
+            results = self.episodes.run_batch([self.primitive.movement(p) for p in rest],
+                                              self.xyz)
+            answers += [self._score(r) for r in results]
+        return answers
+
+    def record(self, evaluation: Evaluation) -> None:
+        """Log an evaluation (unless replayed) and pass it on."""
+        if evaluation.number > len(self.logged):
+            self._log.write({'evaluation': evaluation.number, 'target': list(self.xyz),
+                             'params': evaluation.params, 'l_star': evaluation.l_star,
+                             'hit': evaluation.hit, 'wall_s': evaluation.wall_s,
+                             'backend': self.settings['backend'],
+                             'control_period': self.settings['control_period'],
+                             'provenance': self.provenance})
+        if self._on_evaluation:
+            self._on_evaluation(evaluation)
+
+    def _score(self, result):
+        """(l_star, hit) of an episode, after checking it comes from this search's plant."""
+        if self.provenance is None:
+            self.provenance = result.provenance
+        else:
+            changed = difference(self.provenance, result.provenance)
+            if changed:
+                where = ('the log was made by another plant or controller' if self.logged
+                         else 'the plant or controller changed during the search')
+                raise MixedProvenance(f'{where} ({changed}): its evaluations cannot be mixed '
+                                      'with these; start a new search (a new log)')
+        return result.l_star, result.hit
+
+
+def read_search(log_path) -> SearchResult:
+    """The best evaluation of a search log (LogError if it holds none)."""
+    _, records = read_log(log_path)
+    if not records:
+        raise LogError(f'{log_path}: no evaluations')
+    return best_of([_evaluation(r) for r in records], 0.0)
+
+
+def _evaluation(record) -> Evaluation:
+    return Evaluation(record['evaluation'], record['params'], record['l_star'], record['hit'],
+                      record.get('wall_s', 0.0))

@@ -1,0 +1,284 @@
+"""Where the plant's torque of each tick comes from: lockstep or a driver's real-time loop.
+
+Both are called once per control tick by the shared tick loop, `source(tick, q, dq)`, and
+return the torque that acts for that tick. They talk to the controller through a
+transport, so they run (and are tested) without ROS:
+
+    transport.publish_state(stamp_ns, q, dq, effort)   # the joint state of a tick
+    transport.take(timeout_s, poll_s) -> Command | None # the next torque command
+    transport.idle(until)                               # viewing work, until a wall time
+
+Lockstep waits for the answer to each state, so a run is deterministic. The real-time
+loop starts each tick at its wall time and never waits past a deadline: a command not
+there by then is a miss, and the previous torque acts again, as a robot's driver does;
+past `max_consecutive_misses` in a row the episode stops (Franka's communication reflex).
+`delay_ticks` 1 applies the answer to tick k's state from tick k + 1, as drivers that
+overlap the exchange with the next cycle do: the controller has a whole period.
+"""
+import math
+import time
+from array import array
+from dataclasses import dataclass
+
+from whip_common.episodes import EpisodeFailed
+from whip_common.study import N_JOINTS
+
+RESEND_AFTER = 0.1     # s of wall time: a lockstep state unanswered this long is sent again
+
+
+@dataclass(frozen=True)
+class Command:
+    """A torque command as the plant reads it."""
+
+    stamp_ns: int          # the stamp of the joint state it answers (None: the latest)
+    movement_id: int       # None for a forward command, which carries none
+    effort: list
+
+
+class _Answers:
+    """The commands of one episode: each checked, kept by the stamp they answer."""
+
+    def __init__(self, transport, movement_id: int):
+        self._transport, self._movement_id = transport, movement_id
+        self._early = {}          # answers to states after the one waited for
+        self.heard = 0.0          # wall time of the last command received
+
+    def wait_for(self, stamp_ns: int, timeout_s: float, poll_s: float = 0.0,
+                 clock=time.perf_counter):
+        """The effort answering the state stamped `stamp_ns`, or None after `timeout_s`."""
+        if stamp_ns in self._early:
+            return self._early.pop(stamp_ns)
+        give_up = clock() + timeout_s
+        while True:
+            remaining = give_up - clock()
+            command = self._transport.take(max(remaining, 0.0), poll_s)
+            if command is None:
+                return None
+            self.heard = clock()
+            effort = self._check(command)
+            if command.stamp_ns == stamp_ns:
+                return effort
+            if command.stamp_ns > stamp_ns:
+                self._early[command.stamp_ns] = effort
+            if remaining <= 0:
+                return None
+
+    def _check(self, command: Command) -> list:
+        """The effort of a command; EpisodeFailed for another movement's or a malformed one.
+
+        A forward command (ros2_control's) carries no movement id: it is not checked.
+        """
+        if command.movement_id is not None and command.movement_id != self._movement_id:
+            raise EpisodeFailed(
+                f'the controller follows another movement (id {command.movement_id}), not '
+                f"this episode's (id {self._movement_id}): give it the movement with "
+                'impedance_controller/set_movement first')
+        effort = command.effort
+        if len(effort) != N_JOINTS or not all(math.isfinite(v) for v in effort):
+            raise EpisodeFailed(f'malformed torque command at t = {command.stamp_ns / 1e9:.4f} '
+                                f's: {list(effort)}')
+        return effort
+
+
+class LockstepCommands:
+    """Each tick publishes its state and waits for the command it needs, however long.
+
+    Delay 0: tick k applies the answer to its own state; delay 1: the answer to tick
+    k - 1's state (tick 0 its own), so the answer to tick k is computed while tick k's
+    physics runs. A state unanswered for RESEND_AFTER is published again (one sent before
+    the controller's subscription matched is lost).
+    """
+
+    def __init__(self, transport, schedule, movement_id: int, start_timeout: float,
+                 command_timeout: float, poll_s: float = 0.0, delay_ticks: int = 0):
+        """Commands for the ticks of `schedule` (whip_common.timing.TickSchedule)."""
+        self._transport, self._schedule = transport, schedule
+        self._answers = _Answers(transport, movement_id)
+        self._start_timeout, self._command_timeout = start_timeout, command_timeout
+        self._poll_s, self._delay = poll_s, delay_ticks
+        self._effort = [0.0] * N_JOINTS
+        self._sent = {}           # stamp -> (q, dq, effort) of the states still awaited
+        self.stats = None         # lockstep keeps no deadline statistics
+
+    def __call__(self, tick: int, q, dq):
+        """The torque of tick `tick`, whose state is q, dq."""
+        stamp_ns = self._schedule.stamp_ns(tick)
+        self._publish(stamp_ns, q, dq)
+        wanted = stamp_ns if self._delay == 0 or tick == 0 else self._schedule.stamp_ns(tick - 1)
+        if tick == 1 and self._delay:
+            self._sent.pop(wanted, None)
+            return self._effort                     # tick 0's answer, already taken
+        self._effort = self._await(wanted, self._start_timeout if tick == 0
+                                   else self._command_timeout)
+        return self._effort
+
+    def _publish(self, stamp_ns, q, dq):
+        self._sent[stamp_ns] = (q, dq, self._effort)
+        self._transport.publish_state(stamp_ns, q, dq, self._effort)
+
+    def _await(self, stamp_ns, timeout_s):
+        deadline = time.monotonic() + timeout_s
+        while True:
+            wait = min(deadline - time.monotonic(), RESEND_AFTER)
+            effort = self._answers.wait_for(stamp_ns, max(wait, 0.0), self._poll_s)
+            if effort is not None:
+                self._sent.pop(stamp_ns, None)
+                return effort
+            if time.monotonic() >= deadline:
+                raise EpisodeFailed(
+                    f'no torque command answered the joint state at t = {stamp_ns / 1e9:.4f} s '
+                    f'within {timeout_s} s: is the impedance controller running and following '
+                    'a movement?')
+            q, dq, effort = self._sent[stamp_ns]
+            self._transport.publish_state(stamp_ns, q, dq, effort)      # sent again
+
+
+class DeadlineStats:
+    """What a real-time episode measured: misses and their runs, latencies, the wall clock."""
+
+    def __init__(self, ticks: int = 0):
+        """Nothing measured yet (room for `ticks` latencies)."""
+        self.misses = 0
+        self.run = 0                  # consecutive misses now
+        self.longest_run = 0
+        self.latencies = array('d')   # s, joint state published -> its command received
+        self.real_time_factor = 0.0
+        self.ticks = 0
+        self.publish_s = 0.0          # wall time spent publishing states
+        self.idle_work_s = 0.0        # wall time spent on viewing work in idle time
+
+    def miss(self) -> int:
+        """Count a miss; the length of the current run."""
+        self.misses += 1
+        self.run += 1
+        self.longest_run = max(self.longest_run, self.run)
+        return self.run
+
+    def answered(self, latency_s: float) -> None:
+        """Count an answer in time."""
+        self.run = 0
+        self.latencies.append(latency_s)
+
+    def percentile_us(self, fraction: float) -> float:
+        """The latency below which `fraction` of the commands came (us); 0 if none came."""
+        if not self.latencies:
+            return 0.0
+        ordered = sorted(self.latencies)
+        index = min(len(ordered) - 1, max(0, math.ceil(fraction * len(ordered)) - 1))
+        return ordered[index] * 1e6
+
+
+class RealtimeCommands:
+    """A driver's loop: tick k starts at its wall time, start + k period / factor.
+
+    Tick 0 is a lockstep handshake (the episode starts when the controller first answers).
+    Delay 0: tick k publishes its state and waits for the answer until tick k + 1 is due.
+    Delay 1: tick k applies the answer to tick k - 1's state if it came before tick k was
+    due, and publishes its state without waiting. A tick whose answer is late holds the
+    previous torque (a miss), and the late answer is dropped; more than
+    `max_consecutive_misses` in a row stop the episode; so does silence for
+    `command_timeout`. Between ticks the plant takes answers as they come and does its
+    viewing work in the time left (`transport.idle(until)`), then sleeps, and spins the last
+    `spin_s` before the tick is due (a sleep overshoots by tens of microseconds).
+    """
+
+    def __init__(self, transport, schedule, movement_id: int, period_wall: float,
+                 start_timeout: float, command_timeout: float, delay_ticks: int = 0,
+                 max_consecutive_misses: int = 20, controller: str = 'the controller',
+                 spin_s: float = 0.0, clock=time.perf_counter, sleep=time.sleep):
+        """Real-time commands for `schedule`, a control period of `period_wall` s of wall time.
+
+        `controller` names the command's sender in the reason an episode stops.
+        """
+        self._transport, self._schedule = transport, schedule
+        self._answers = _Answers(transport, movement_id)
+        self._period, self._delay = period_wall, delay_ticks
+        self._start_timeout, self._command_timeout = start_timeout, command_timeout
+        self._max_run, self._controller = max_consecutive_misses, controller
+        self._spin, self._clock, self._sleep = spin_s, clock, sleep
+        self._effort = [0.0] * N_JOINTS
+        self.start = 0.0          # wall time of tick 0's answer: the episode's clock
+        self._published = {}      # stamp -> wall time, states whose answer may still come
+        self._arrived = {}        # stamp -> (effort, latency s), answers not yet applied
+        self.stats = DeadlineStats(schedule.count)
+
+    def __call__(self, tick: int, q, dq):
+        """The torque of tick `tick`, whose state is q, dq."""
+        stamp_ns = self._schedule.stamp_ns(tick)
+        if tick == 0:
+            return self._handshake(stamp_ns, q, dq)
+        due = self.start + tick * self._period
+        self._until(due)
+        self.stats.ticks += 1
+        self._publish(stamp_ns, q, dq)
+        if self._delay:
+            wanted = self._schedule.stamp_ns(tick - 1)
+        else:
+            wanted = stamp_ns
+            self._take_until(due + self._period, wanted)
+        answer = self._arrived.pop(wanted, None)
+        self._published.pop(wanted, None)          # a later answer to it is dropped
+        if answer is None:
+            self._missed()
+        else:
+            self._effort = answer[0]
+            self.stats.answered(answer[1])
+        return self._effort
+
+    def _handshake(self, stamp_ns, q, dq):
+        self._transport.publish_state(stamp_ns, q, dq, self._effort)
+        effort = self._answers.wait_for(stamp_ns, self._start_timeout, clock=self._clock)
+        if effort is None:
+            raise EpisodeFailed(f'no torque command answered the first joint state within '
+                                f'{self._start_timeout} s: is {self._controller} running and '
+                                'following a movement?')
+        self._effort = effort
+        self.start = self._answers.heard = self._clock()
+        return effort
+
+    def _publish(self, stamp_ns, q, dq):
+        t0 = self._clock()
+        self._transport.publish_state(stamp_ns, q, dq, self._effort)
+        self._published[stamp_ns] = t0
+        self.stats.publish_s += self._clock() - t0
+
+    def _take_until(self, deadline, wanted=None) -> None:
+        """Take answers as they come until `deadline`, or until the answer to `wanted`."""
+        while wanted not in self._arrived:
+            remaining = deadline - self._clock()
+            command = self._transport.take(max(remaining, 0.0), 0.0)
+            if command is None:
+                return
+            now = self._answers.heard = self._clock()
+            effort = self._answers._check(command)
+            # A forward command has no stamp: it answers the latest state.
+            stamp = command.stamp_ns if command.stamp_ns is not None else \
+                max(self._published, default=None)
+            sent = self._published.get(stamp)
+            if sent is not None:
+                self._arrived[stamp] = (effort, now - sent)
+            if remaining <= 0:
+                return
+
+    def _until(self, due) -> None:
+        """Until tick `due`: answers as they come, viewing work in the time left, then wait."""
+        if self._delay and self._published:
+            self._take_until(due - self._spin, max(self._published))
+        t0 = self._clock()
+        self._transport.idle(due - self._spin)
+        self.stats.idle_work_s += self._clock() - t0
+        remaining = due - self._spin - self._clock()
+        if remaining > 0:
+            self._sleep(remaining)
+        while self._clock() < due:
+            pass
+
+    def _missed(self):
+        run = self.stats.miss()
+        if run > self._max_run:
+            raise EpisodeFailed(f'{run} consecutive torque commands from {self._controller} '
+                                f'missed their deadline (more than max_consecutive_misses = '
+                                f'{self._max_run}): the episode stopped, as a robot does')
+        if self._clock() - self._answers.heard > self._command_timeout:
+            raise EpisodeFailed(f'no torque command for {self._command_timeout} s of wall '
+                                f'time: is {self._controller} running?')

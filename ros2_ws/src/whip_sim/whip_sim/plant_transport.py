@@ -1,0 +1,211 @@
+"""The plant node's side of the wire: joint states out, torque commands in, the view.
+
+What the command sources (command_sources.py) see of ROS: `publish_state`, `take` and
+`idle`. Messages are built once and filled in place on the hot path. The viewing messages
+(/clock, whip_state, whip_markers) go out after each tick in lockstep; in real time they
+wait for the time a tick leaves (`idle`), so they never make a tick late.
+"""
+import time
+
+from geometry_msgs.msg import Point
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, String
+from visualization_msgs.msg import Marker, MarkerArray
+from whip_common import study
+from whip_common.lockstep import LOCKSTEP_QOS, DirectSubscriptions, set_stamp
+from whip_common.timing import to_nanoseconds
+from whip_msgs.msg import TorqueCommand, WhipState
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from .command_sources import Command
+
+TORQUE_TOPIC = 'torque_command'
+FORWARD_TOPIC = 'effort_controller/commands'     # ros2_control's forward effort controller
+DESCRIPTION_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                             reliability=ReliabilityPolicy.RELIABLE)
+
+
+class PlantTransport:
+    """Publishers and command subscriptions of a plant node, for one plant."""
+
+    def __init__(self, node, plant, robot_description: str = ''):
+        """Create the topics of `node` for `plant` (a WhipPlant)."""
+        self._node, self._plant = node, plant
+        self._state = JointState(name=list(study.JOINT_NAMES))
+        self._state_pub = node.create_publisher(JointState, 'joint_states', LOCKSTEP_QOS)
+        self._clock_pub = node.create_publisher(Clock, '/clock', 10)
+        self._whip_pub = node.create_publisher(WhipState, 'whip_state', 10)
+        self._marker_pub = node.create_publisher(MarkerArray, 'whip_markers', 10)
+        self._description_pub = node.create_publisher(String, 'robot_description',
+                                                      DESCRIPTION_QOS)
+        if robot_description:
+            self._description_pub.publish(String(data=robot_description))
+        self._commands = DirectSubscriptions(node, [(TORQUE_TOPIC, TorqueCommand),
+                                                    (FORWARD_TOPIC, Float64MultiArray)])
+        self._clock = Clock()
+        self._view = SceneView(plant)
+        self._realtime = False
+        self._pending = []          # viewing work of real-time ticks: (cost key, function)
+        self._costs = {'clock': 0.0, 'view': 0.0}
+
+    # -- what the command sources use ------------------------------------------------------
+    def publish_state(self, stamp_ns: int, q, dq, effort) -> None:
+        """The joint state of a tick (and the effort acting before it)."""
+        state = self._state
+        set_stamp(state.header.stamp, stamp_ns)
+        state.position, state.velocity, state.effort = q, dq, effort
+        self._state_pub.publish(state)
+
+    def take(self, timeout_s: float, poll_s: float = 0.0):
+        """The next torque command, or None after `timeout_s`.
+
+        A TorqueCommand carries the stamp of the state it answers; a Float64MultiArray
+        (forward command, real time only) does not: it answers the latest state.
+        """
+        found = self._commands.take_any(timeout_s, poll_s)
+        if found is None:
+            return None
+        index, message = found
+        if index == 0:
+            return Command(to_nanoseconds(message.header.stamp), message.movement_id,
+                           message.effort)
+        if not self._realtime:
+            return self.take(timeout_s, poll_s)   # lockstep needs stamped commands
+        return Command(None, None, message.data)
+
+    def idle(self, until: float) -> None:
+        """Do pending viewing work that fits before wall time `until` (its cost measured)."""
+        while self._pending:
+            kind, work = self._pending[0]
+            if time.perf_counter() + self._costs[kind] > until:
+                return
+            self._pending.pop(0)
+            t0 = time.perf_counter()
+            work()
+            self._costs[kind] = max(0.8 * self._costs[kind], time.perf_counter() - t0)
+
+    def controller_name(self) -> str:
+        """The node(s) publishing torque commands, as a reason names them."""
+        names = sorted({info.node_name for topic in (TORQUE_TOPIC, FORWARD_TOPIC)
+                        for info in self._node.get_publishers_info_by_topic(
+                            self._node.resolve_topic_name(topic))})
+        return ', '.join(names) or 'the controller'
+
+    # -- what the plant node uses ------------------------------------------------------------
+    def start_episode(self, schedule, settings: dict, realtime: bool) -> None:
+        """Drop stale commands; the viewing rates and frame of this episode; /clock at 0."""
+        self._commands.drain()
+        self._schedule, self._realtime = schedule, realtime
+        self._pending.clear()
+        self._state.header.frame_id = settings['frame_id']
+        self._view.frame_id = settings['frame_id']
+        self._view_every = _ticks_per(settings['viewing_rate'], schedule)
+        self._clock_every = _ticks_per(settings['clock_rate'], schedule)
+        if self._clock_every:
+            self._publish_clock(0)
+
+    def after_step(self, tick: int) -> None:
+        """After a tick's physics: /clock for the next tick, the view, at their rates."""
+        schedule = self._schedule
+        following = tick + 1
+        if self._clock_every and following % self._clock_every == 0 and \
+                following < schedule.count:
+            self._later('clock', self._publish_clock, schedule.stamp_ns(following))
+        if self._view_every and tick % self._view_every == 0:
+            self._later('view', self._publish_view, schedule.stamp_ns(tick),
+                        self._view.capture())
+
+    def end_episode(self, ticks: int) -> None:
+        """The pending viewing work, and the view at the episode's last instant."""
+        for _, work in self._pending:
+            work()
+        self._pending.clear()
+        if self._view_every:
+            last = ticks - 1
+            stamp_ns = self._schedule.stamp_ns(last) + \
+                self._schedule.hold_steps(last) * self._schedule.timestep_ns
+            self._publish_view(stamp_ns, self._view.capture())
+
+    def destroy(self) -> None:
+        """Destroy the publishers and subscriptions."""
+        for publisher in (self._state_pub, self._clock_pub, self._whip_pub, self._marker_pub,
+                          self._description_pub):
+            self._node.destroy_publisher(publisher)
+        self._commands.destroy()
+
+    # -- viewing -------------------------------------------------------------------------------
+    def _later(self, kind, function, *arguments):
+        """Run now in lockstep; in real time when a tick leaves time for it."""
+        if self._realtime:
+            self._pending.append((kind, lambda: function(*arguments)))
+        else:
+            function(*arguments)
+
+    def _publish_clock(self, stamp_ns: int) -> None:
+        set_stamp(self._clock.clock, stamp_ns)
+        self._clock_pub.publish(self._clock)
+
+    def _publish_view(self, stamp_ns: int, captured) -> None:
+        whip, markers = self._view.messages(stamp_ns, captured)
+        self._whip_pub.publish(whip)
+        self._marker_pub.publish(markers)
+
+
+class SceneView:
+    """The whip state and the arm, whip and target markers, built once, filled per view."""
+
+    def __init__(self, plant):
+        """Messages for `plant`'s whip nodes."""
+        self._plant = plant
+        self.frame_id = 'world'
+        nodes = plant.params.whip.nodes
+        self._whip = WhipState(nodes=[Point() for _ in range(nodes)])
+        self._arm = [Point(), Point(), Point()]
+        target = _marker(3, Marker.SPHERE, 2 * plant.params.target_radius, (0.1, 0.6, 0.9, 1.0))
+        self._markers = MarkerArray(markers=[
+            _marker(0, Marker.LINE_STRIP, 0.04, (0.2, 0.2, 0.2, 1.0), self._arm),
+            _marker(1, Marker.LINE_STRIP, 0.008, (0.4, 0.3, 0.6, 1.0),
+                    self._arm[2:] + self._whip.nodes),
+            _marker(2, Marker.SPHERE_LIST, 2 * plant.params.whip.node_radius,
+                    (0.55, 0.2, 0.8, 1.0), self._whip.nodes),
+            target,
+        ])
+
+    def capture(self):
+        """The positions to show, copied now (the plant moves on)."""
+        plant = self._plant
+        return (plant.node_positions(), plant.elbow_position(), plant.hand_position(),
+                plant.target.copy())
+
+    def messages(self, stamp_ns: int, captured):
+        """(WhipState, MarkerArray) of captured positions, stamped `stamp_ns`."""
+        nodes, elbow, hand, target = captured
+        for point, (x, y, z) in zip(self._whip.nodes, nodes.tolist()):
+            point.x, point.y, point.z = x, y, z
+        for point, (x, y, z) in zip(self._arm[1:], (elbow.tolist(), hand.tolist())):
+            point.x, point.y, point.z = x, y, z
+        header = self._whip.header
+        set_stamp(header.stamp, stamp_ns)
+        header.frame_id = self.frame_id
+        position = self._markers.markers[3].pose.position
+        position.x, position.y, position.z = target.tolist()
+        for marker in self._markers.markers:
+            marker.header = header
+        return self._whip, self._markers
+
+
+def _marker(ident, kind, scale, rgba, points=()):
+    marker = Marker(ns='whip', id=ident, type=kind, action=Marker.ADD)
+    marker.scale.x = marker.scale.y = marker.scale.z = scale
+    marker.color.r, marker.color.g, marker.color.b, marker.color.a = rgba
+    marker.pose.orientation.w = 1.0
+    marker.points = list(points)
+    return marker
+
+
+def _ticks_per(rate_hz: float, schedule) -> int:
+    """Ticks between messages at `rate_hz` of simulation time; 0 for a rate of 0 (off)."""
+    if rate_hz <= 0:
+        return 0
+    return max(1, round(1.0 / (rate_hz * schedule.period)))

@@ -1,0 +1,204 @@
+"""What several `whip` commands share: argument types, option groups, files they read.
+
+A type raises argparse.ArgumentTypeError with the reason, so a bad value ends in the one
+line of the error contract before anything runs; a file that cannot be used raises
+UsageError (exit status 2).
+"""
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+
+from whip_common.study import TARGETS, TIMESTEP
+from whip_common.targets import target_position
+from whip_common.timing import period_steps
+from whip_optimizer.primitives import DEFAULT_PRIMITIVE, PRIMITIVES
+from whip_optimizer.search import DEFAULT_OPTIMISER, MAX_BUDGET, MAX_EVALUATIONS, OPTIMISERS
+from whip_optimizer.target_search import MAX_SEED
+
+PARAM_NAMES = 'q0i1 q0i2 q0i3 q0i4 q0f1 q0f2 q0f3 q0f4 D'
+MAX_REALTIME_FACTOR = 100.0
+
+
+class UsageError(Exception):
+    """A bad invocation found after parsing (exit status 2)."""
+
+
+def target(text: str):
+    """A study target number (1-6) or 'x,y,z' in metres."""
+    try:
+        if ',' in text:
+            return target_position([float(v) for v in text.split(',')])
+        target_position(int(text))
+        return int(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def study_target(text: str) -> int:
+    """A study target number, 1-6."""
+    if text.strip() not in {str(t) for t in TARGETS}:
+        raise argparse.ArgumentTypeError(f'the study has targets 1-6, got {text!r}')
+    return int(text)
+
+
+def positive_float(text: str) -> float:
+    """A positive finite number."""
+    value = float(text)
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f'must be a positive finite number, got {text}')
+    return value
+
+
+def control_period(text: str) -> float:
+    """A control period: a whole number of physics steps."""
+    value = positive_float(text)
+    try:
+        period_steps(value, TIMESTEP)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+    return value
+
+
+def realtime_factor(text: str) -> float:
+    """A real-time factor in (0, 100]."""
+    value = positive_float(text)
+    if value > MAX_REALTIME_FACTOR:
+        raise argparse.ArgumentTypeError(f'must be at most {MAX_REALTIME_FACTOR:g}, got {value}')
+    return value
+
+
+def port(text: str) -> int:
+    """A TCP port."""
+    value = int(text)
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f'must be a TCP port in 1..65535, got {value}')
+    return value
+
+
+def budget(text: str) -> int:
+    """An evaluation budget (or any count of the same range)."""
+    value = int(text)
+    if not 1 <= value <= MAX_BUDGET:
+        raise argparse.ArgumentTypeError(f'must be in 1..{MAX_BUDGET}, got {value}')
+    return value
+
+
+def seed(text: str) -> int:
+    """A seed of the stochastic optimisers."""
+    value = int(text)
+    if not 1 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f'must be in 1..{MAX_SEED}, got {value}')
+    return value
+
+
+def command_delay(text: str) -> int:
+    """Ticks between a state and the tick its torque acts from: 0 or 1."""
+    value = int(text)
+    if value not in (0, 1):
+        raise argparse.ArgumentTypeError(f'must be 0 or 1, got {value}')
+    return value
+
+
+def cpu(text: str) -> int:
+    """A CPU this process may run on, or -1 for any."""
+    value = int(text)
+    if value != -1 and value not in os.sched_getaffinity(0):
+        raise argparse.ArgumentTypeError(f'CPU {value} is not one this process may use '
+                                         f'({sorted(os.sched_getaffinity(0))}; -1: any)')
+    return value
+
+
+def last_cpu() -> int:
+    """The highest CPU this process may use."""
+    return max(os.sched_getaffinity(0))
+
+
+def add_budget(command, default: int = MAX_EVALUATIONS, what: str = 'evaluation budget'):
+    """--max-evaluations."""
+    command.add_argument('--max-evaluations', type=budget, default=default,
+                         help=f'{what}, 1..{MAX_BUDGET} (default {default})')
+
+
+def add_optimiser_options(command) -> None:
+    """--optimiser, --seed and --primitive."""
+    command.add_argument('--optimiser', choices=OPTIMISERS, default=DEFAULT_OPTIMISER,
+                         help="direct-l: the study's NLopt DIRECT-L (deterministic); "
+                         'cma-es: pycma CMA-ES; crs2-lm: NLopt controlled random search '
+                         f'(default {DEFAULT_OPTIMISER})')
+    command.add_argument('--seed', type=seed, default=1,
+                         help='seed of cma-es and crs2-lm, 1.. (default 1; direct-l has none)')
+    command.add_argument('--primitive', choices=list(PRIMITIVES), default=DEFAULT_PRIMITIVE,
+                         help='the movement family searched: ' + '; '.join(
+                             f'{p.name} ({p.size} parameters): {p.description}'
+                             for p in PRIMITIVES.values()) + f' (default {DEFAULT_PRIMITIVE})')
+
+
+def add_whip_option(command) -> None:
+    """--whip FILE: the plant's whip, which the controller and the optimiser do not see."""
+    command.add_argument('--whip', metavar='FILE',
+                         help='run the in-process plant with this whip: a JSON object with any '
+                         'of node_mass (kg), link_length (m), stiffness (N m/rad), damping '
+                         "(N m s/rad), the rest the study's (format: docs/beyond/README.md); "
+                         'the controller keeps its model of the whip, as on a robot')
+
+
+def read_json(path, option: str):
+    """The JSON value of a file an option names; UsageError if unreadable or not JSON."""
+    try:
+        return json.loads(Path(path).read_text())
+    except OSError as error:
+        raise UsageError(f'{option} {path}: {error.strerror}') from None
+    except json.JSONDecodeError as error:
+        raise UsageError(f'{option} {path} is not JSON: {error}') from None
+
+
+def whip_of(args):
+    """The WhipParams of --whip FILE, or None; UsageError if the file is malformed."""
+    from whip_sim.model import whip_from_json
+    if not getattr(args, 'whip', None):
+        return None
+    try:
+        return whip_from_json(read_json(args.whip, '--whip'))
+    except ValueError as error:
+        raise UsageError(f'--whip {args.whip}: {error}') from None
+
+
+def movement_of(args):
+    """The movement of --params or --movement FILE; UsageError if it is malformed."""
+    from whip_common.movement import Movement
+    if getattr(args, 'movement', None) is None:
+        try:
+            return Movement.from_params(args.params)
+        except ValueError as error:
+            raise UsageError(error) from None
+    try:
+        return Movement.from_json(read_json(args.movement, '--movement'))
+    except ValueError as error:
+        raise UsageError(f'--movement {args.movement}: {error}') from None
+
+
+def search_spec(args):
+    """The SearchSpec of --optimiser, --seed and --primitive."""
+    from whip_optimizer.target_search import SearchSpec
+    try:
+        return SearchSpec(args.optimiser, args.seed, args.primitive).check()
+    except ValueError as error:
+        raise UsageError(error) from None
+
+
+def report_search(args, result) -> None:
+    """A search's outcome: one JSON line with --json, else two readable lines."""
+    summary = {'target': args.target, 'evaluations': result.evaluations,
+               'params': list(result.params), 'l_star': result.l_star, 'hit': result.hit,
+               'wall_s': result.wall_s, 'replayed': getattr(result, 'replayed', 0)}
+    if args.json:
+        print(json.dumps(summary))
+        return
+    print(f'target {args.target}: {result.evaluations} evaluations, '
+          f'L* = {result.l_star:.4f} m ({"hit" if result.hit else "miss"}), '
+          f'{result.wall_s:.1f} s')
+    primitive = PRIMITIVES[getattr(args, 'primitive', DEFAULT_PRIMITIVE)]
+    print('params (' + ' '.join(primitive.names) + '):')
+    print('  ' + ' '.join(f'{v:.3f}' for v in result.params))

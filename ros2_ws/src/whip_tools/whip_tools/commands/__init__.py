@@ -1,0 +1,1 @@
+"""The `whip` commands, one module each: HELP, DESCRIPTION, add_arguments(parser), main(args)."""

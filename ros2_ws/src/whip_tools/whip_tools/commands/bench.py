@@ -1,0 +1,38 @@
+"""whip bench: benchmarks that print ratios measured side by side in one run."""
+from .. import arguments
+
+HELP = 'benchmarks (ratios measured side by side)'
+DESCRIPTION = 'Benchmarks that print ratios and tables measured side by side in one run.'
+BENCHMARKS = {
+    'episode': 'in-process episode vs a bare mj_step loop',
+    'nodes': 'distributed episode vs in-process, at 0.1 ms and 1 ms periods',
+    'workers': 'speedup of a pool of episode workers, 1 vs 2 (and more)',
+    'realtime': 'the real-time loop beside its floor (a bare rclpy ping-pong): misses, '
+                'longest miss run, latency percentiles, per-tick costs, over the Table 1 '
+                'movements at 1 kHz, with command delay 0 and 1',
+    'cma': 'a CMA-ES search serial and with its generations over 2 workers',
+}
+
+
+def add_arguments(parser) -> None:
+    """The benchmark to run."""
+    parser.add_argument('what', choices=list(BENCHMARKS),
+                        help='; '.join(f'{name}: {text}' for name, text in BENCHMARKS.items()))
+    parser.add_argument('--repeats', type=arguments.budget, default=5,
+                        help='runs per ratio (default 5)')
+
+
+def main(args) -> int:
+    """Run the benchmark."""
+    from .. import bench
+    if args.what == 'episode':
+        bench.episode_vs_bare(repeats=args.repeats)
+    elif args.what == 'workers':
+        bench.workers_speedup()
+    elif args.what == 'realtime':
+        bench.realtime(repeats=args.repeats)
+    elif args.what == 'cma':
+        bench.cma_es_speedup()
+    else:
+        bench.nodes_vs_inprocess(repeats=args.repeats)
+    return 0

@@ -1,0 +1,63 @@
+"""whip reproduce: a search in-process (DIRECT-L by default), or the rest of an interrupted one."""
+import sys
+from pathlib import Path
+
+from .. import arguments
+from ..arguments import UsageError
+from ..progress import SearchProgress
+
+HELP = "run a search in-process (DIRECT-L, the study's, by default)"
+DESCRIPTION = ("Search the 9 movement parameters with NLopt DIRECT-L and the study's bounds, "
+               'start point, stopval and budget, or with another optimiser (CMA-ES, CRS2-LM, '
+               'seeded) or primitive (more submovements, a time-varying stiffness). Every '
+               'evaluation is appended to a JSON-lines log (default runs/). Progress goes to '
+               'stderr.')
+
+
+def add_arguments(parser) -> None:
+    """The options of `whip reproduce`."""
+    parser.add_argument('--target', type=arguments.target, required=True,
+                        help='study target 1-6, or x,y,z in metres')
+    arguments.add_budget(parser)
+    parser.add_argument('--log', help='evaluation log path (JSON lines; a new file unless '
+                        '--resume)')
+    parser.add_argument('--resume', action='store_true',
+                        help='continue the interrupted search of --log: its logged '
+                        'evaluations are fed back without simulating them again, then the '
+                        "search goes on (the settings must match the log's; a larger "
+                        '--max-evaluations extends a finished search)')
+    parser.add_argument('--json', action='store_true',
+                        help='end with one JSON line: target, evaluations, params, l_star, '
+                        'hit, wall_s, replayed')
+    arguments.add_optimiser_options(parser)
+    parser.add_argument('--workers', type=arguments.budget, default=1,
+                        help='episode processes for a CMA-ES generation (default 1; the '
+                        'result is the same with any number)')
+    arguments.add_whip_option(parser)
+
+
+def main(args) -> int:
+    """Run (or resume) the search and print its best evaluation."""
+    from whip_optimizer.target_search import SearchFinished, TargetSearch
+    from whip_optimizer.workers import in_process_episodes
+    if args.resume and not args.log:
+        raise UsageError('--resume needs the --log of the search to continue')
+    if args.log and Path(args.log).is_dir():
+        raise UsageError(f'--log {args.log} is a directory; name a log file')
+    spec = arguments.search_spec(args)
+    whip = arguments.whip_of(args)
+    workers = args.workers if spec.optimiser == 'cma-es' else 1
+    progress = SearchProgress(args.max_evaluations)
+    try:
+        with in_process_episodes(workers=workers, whip=whip) as episodes:
+            search = TargetSearch(target=args.target, episodes=episodes,
+                                  budget=args.max_evaluations, spec=spec, log_path=args.log,
+                                  resume=args.resume)
+            result = search.run(on_evaluation=progress)
+    except SearchFinished as finished:
+        print(f'whip reproduce: {finished}', file=sys.stderr)
+        result = finished.result
+    finally:
+        progress.close()
+    arguments.report_search(args, result)
+    return 0

@@ -20,7 +20,7 @@ $(BUILD_STAMP): $(DEPS_STAMP) $(SOURCES) scripts/build_workspace.sh
 build: $(BUILD_STAMP)
 
 test: setup
-	$(RUN) python -m pytest tests
+	$(RUN) python -m pytest tests ros2_ws/src/*/test
 
 demo: setup
 	$(RUN) whip demo --target 3

@@ -16,12 +16,14 @@ ros:
   - action_msgs
   - ament_index_python
   - builtin_interfaces
+  - diagnostic_msgs
   - geometry_msgs
   - launch
   - launch_ros
   - lifecycle_msgs
   - rcl_interfaces
   - rclpy
+  - robot_state_publisher
   - rosgraph_msgs
   - sensor_msgs
   - std_msgs

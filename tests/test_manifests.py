@@ -11,13 +11,14 @@ ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / 'ros2_ws' / 'src'
 # Third-party Python libraries that have rosdep keys.
 ROSDEP_KEYS = {'numpy': 'python3-numpy', 'matplotlib': 'python3-matplotlib',
-               'yaml': 'python3-yaml'}
+               'yaml': 'python3-yaml', 'pytest': 'python3-pytest'}
 # ROS packages the launch files import that have no wheel here (full ROS installs have them).
 ROS_ONLY_ON_FULL_INSTALLS = {'launch', 'launch_ros'}
 # Import names that differ from their pip distribution's name.
 PIP_DISTRIBUTION = {'foxglove': 'foxglove-sdk', 'imageio_ffmpeg': 'imageio-ffmpeg'}
 # Each package may depend only on packages of lower layers: no sideways or upward edge.
-LAYERS = [('whip_msgs',), ('whip_common',), ('whip_sim', 'whip_controller', 'whip_bag'),
+LAYERS = [('whip_msgs',), ('whip_common',), ('whip_description',),
+          ('whip_sim', 'whip_controller', 'whip_bag'),
           ('whip_optimizer',), ('whip_analysis',), ('whip_bringup',), ('whip_tools',)]
 LAYER = {name: level for level, names in enumerate(LAYERS) for name in names}
 PACKAGES = sorted(p.parent.name for p in SRC.glob('*/package.xml'))
@@ -27,19 +28,25 @@ def manifest(name):
     return parse_package(str(SRC / name / 'package.xml'))
 
 
-def declared(package) -> set:
-    return {d.name for d in package.build_depends + package.exec_depends
-            + package.build_export_depends + package.buildtool_depends}
+def declared(package, tests: bool = False) -> set:
+    """What a package declares for its code (`tests`: for its test/ folder too)."""
+    names = {d.name for d in package.build_depends + package.exec_depends
+             + package.build_export_depends + package.buildtool_depends}
+    return names | {d.name for d in package.test_depends} if tests else names
 
 
 def pip_requirements(package) -> set:
     return {e.content.strip() for e in package.exports if e.tagname == 'pip_requirement'}
 
 
-def imported_modules(name) -> dict:
-    """Top-level module -> the first file importing it, over the package's code."""
+def imported_modules(name, tests: bool = False) -> dict:
+    """Top-level module -> the first file importing it, over the package's code.
+
+    `tests`: over its test/ folder (what `colcon test` runs) instead.
+    """
     found = {}
-    files = [p for p in (SRC / name).rglob('*.py') if p.name != 'setup.py']
+    files = [p for p in (SRC / name).rglob('*.py') if p.name != 'setup.py'
+             and (p.relative_to(SRC / name).parts[0] == 'test') == tests]
     for path in files:
         for node in ast.walk(ast.parse(path.read_text(), str(path))):
             if isinstance(node, ast.Import):
@@ -67,12 +74,13 @@ def test_the_layout_has_every_package():
     assert set(PACKAGES) == set(LAYER)
 
 
+@pytest.mark.parametrize('tests', [False, True], ids=['code', 'tests'])
 @pytest.mark.parametrize('name', PACKAGES)
-def test_every_import_is_declared(name):
+def test_every_import_is_declared(name, tests):
     package = manifest(name)
-    deps, pip, ros = declared(package), pip_requirements(package), ros_packages()
+    deps, pip, ros = declared(package, tests), pip_requirements(package), ros_packages()
     problems = []
-    for module, where in sorted(imported_modules(name).items()):
+    for module, where in sorted(imported_modules(name, tests).items()):
         if module in sys.stdlib_module_names or module == name:
             continue
         if module in ros:
@@ -94,7 +102,7 @@ def test_pip_requirements_are_pinned_in_requirements_txt(name):
 
 @pytest.mark.parametrize('name', PACKAGES)
 def test_dependencies_point_down_the_stack(name):
-    ours = {d for d in declared(manifest(name)) if d in LAYER}
+    ours = {d for d in declared(manifest(name), tests=True) if d in LAYER}
     upward = {d for d in ours if LAYER[d] >= LAYER[name]}
     assert not upward, f'{name} (layer {LAYER[name]}) depends on {upward}'
 

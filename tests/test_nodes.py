@@ -84,6 +84,24 @@ def test_distributed_episode_equals_in_process_bit_for_bit(client, period, targe
 
 
 @pytest.mark.parametrize('period', [1e-4, 1e-3])
+@pytest.mark.parametrize('target', [3, 6])
+def test_command_delay_one_through_the_nodes_equals_in_process_bit_for_bit(client, period,
+                                                                          target):
+    """A driver's one-tick command delay, in lockstep: deterministic and equal."""
+    movement, xyz = Movement.from_params(TABLE1[target]), target_position(target)
+    delayed = NodeEpisodes(client, control_period=period, command_delay_ticks=1)
+    distributed = delayed.run(movement, xyz).as_dict()
+    in_process = EpisodeRunner(control_period=period, command_delay_ticks=1).run(
+        movement, xyz).as_dict()
+    distributed.pop('wall_s'), in_process.pop('wall_s')
+    assert distributed == in_process and distributed['provenance']['command_delay_ticks'] == 1
+    undelayed = EpisodeRunner(control_period=period).run(movement, xyz).as_dict()
+    undelayed.pop('wall_s')
+    assert (undelayed['l_star'], undelayed['closest_time']) != \
+        (in_process['l_star'], in_process['closest_time'])
+
+
+@pytest.mark.parametrize('period', [1e-4, 1e-3])
 @pytest.mark.parametrize('movement', [TWO_SUBMOVEMENTS, VARYING_STIFFNESS],
                          ids=['two-submovements', 'varying-stiffness'])
 def test_richer_movements_through_the_nodes_equal_in_process_bit_for_bit(client, period,

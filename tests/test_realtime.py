@@ -1,6 +1,12 @@
-"""The plant on the wall clock: deadline misses, held torques, latency, real-time factor."""
+"""The plant on the wall clock: misses, held torques, latency, the guard, forward commands.
+
+And the driver's real-time setup of plant and controller.
+"""
 import json
+import os
 import subprocess
+import sys
+import time
 
 import pytest
 from rcl_interfaces.srv import SetParameters
@@ -11,18 +17,37 @@ from whip_common.services import call
 from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.node_episodes import NodeEpisodes
 from whip_common.targets import target_position
-from whip_tools.launcher import LOCKSTEP_PAIR, NodeProcesses
+from whip_common.episodes import EpisodeFailed
+from whip_tools.launcher import LOCKSTEP_PAIR, NodeProcesses, node_parameters
 from whip_tools.ros_client import ros_node
 
 PERIOD = 1e-3
-KEYS = ('deadline_misses', 'latency_p50_us', 'latency_p99_us', 'real_time_factor', 'l_star')
+KEYS = ('deadline_misses', 'longest_miss_run', 'latency_p50_us', 'latency_p99_us',
+        'latency_p999_us', 'real_time_factor', 'l_star')
+GUARD = 5           # max_consecutive_misses of the guard test
 
 
 @pytest.fixture(scope='module')
-def client(isolated_ros_domain, tmp_path_factory):
-    with NodeProcesses(nodes=LOCKSTEP_PAIR, log_dir=tmp_path_factory.mktemp('rt-logs')), \
-            ros_node('whip_realtime_test') as node:
+def nodes(isolated_ros_domain, tmp_path_factory):
+    """Plant and controller with a driver's real-time setup (whip up --realtime's)."""
+    parameters = node_parameters(realtime=1.0)
+    parameters['whip_plant']['realtime_factor'] = 0.0          # lockstep unless asked
+    with NodeProcesses(parameters, nodes=LOCKSTEP_PAIR,
+                       log_dir=tmp_path_factory.mktemp('rt-logs')) as processes:
+        yield processes
+
+
+@pytest.fixture(scope='module')
+def client(nodes):
+    with ros_node('whip_realtime_test') as node:
         yield node
+
+
+def fifo_permitted() -> bool:
+    """Whether a process here may use SCHED_FIFO (root, or CAP_SYS_NICE / an rtprio limit)."""
+    probe = subprocess.run([sys.executable, '-c', 'import os; os.sched_setscheduler(0, '
+                            'os.SCHED_FIFO, os.sched_param(1))'], capture_output=True)
+    return probe.returncode == 0
 
 
 def test_whip_episode_in_real_time_reports_deadlines_and_keeps_the_wall_clock(client):
@@ -43,8 +68,8 @@ def test_whip_episode_in_real_time_reports_deadlines_and_keeps_the_wall_clock(cl
     assert abs(result['real_time_factor'] - 1.0) <= 0.05
 
 
-def set_controller(client, name, value):
-    service = client.create_client(SetParameters, '/impedance_controller/set_parameters')
+def set_parameter(client, node, name, value):
+    service = client.create_client(SetParameters, f'/{node}/set_parameters')
     request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
     try:
         assert call(service, request, 10.0).results[0].successful
@@ -52,18 +77,89 @@ def set_controller(client, name, value):
         client.destroy_client(service)
 
 
+def set_controller(client, name, value):
+    set_parameter(client, 'impedance_controller', name, value)
+
+
 def test_a_slow_controller_misses_deadlines_and_the_held_torques_change_the_strike(client):
     movement, xyz = Movement.from_params(TABLE1[3]), target_position(3)
     lockstep = EpisodeRunner(control_period=PERIOD).run(movement, xyz)
     set_controller(client, 'answer_delay', 2 * PERIOD)       # every answer two ticks late
+    set_parameter(client, 'whip_plant', 'max_consecutive_misses', 100000)
     try:
         late = NodeEpisodes(client, control_period=PERIOD, realtime_factor=1.0).run(movement,
                                                                                     xyz)
     finally:
         set_controller(client, 'answer_delay', 0.0)
+        set_parameter(client, 'whip_plant', 'max_consecutive_misses', 20)
     ticks = -(-late.steps // round(PERIOD / 1e-4))
     assert late.deadline_misses >= 0.9 * ticks, (late.deadline_misses, ticks)
     assert lockstep.hit and (late.l_star, late.closest_time) != (lockstep.l_star,
                                                                  lockstep.closest_time)
     again = NodeEpisodes(client, control_period=PERIOD).run(movement, xyz)   # lockstep
     assert (again.l_star, again.steps) == (lockstep.l_star, lockstep.steps)
+
+
+def test_a_slow_controller_is_stopped_by_the_guard_within_its_run_length(client):
+    movement, xyz = Movement.from_params(TABLE1[6]), target_position(6)
+    set_controller(client, 'answer_delay', 2 * PERIOD)
+    set_parameter(client, 'whip_plant', 'max_consecutive_misses', GUARD)
+    episodes = NodeEpisodes(client, control_period=PERIOD, realtime_factor=1.0)
+    start = time.monotonic()
+    try:
+        with pytest.raises(EpisodeFailed) as failure:
+            episodes.run(movement, xyz)
+    finally:
+        set_controller(client, 'answer_delay', 0.0)
+        set_parameter(client, 'whip_plant', 'max_consecutive_misses', 20)
+    message = str(failure.value)
+    assert f'{GUARD + 1} consecutive torque commands from impedance_controller' in message
+    assert f'max_consecutive_misses = {GUARD}' in message
+    # It stops after the run, not at the end of the 2.1 s episode (answers take 2 ms each).
+    assert time.monotonic() - start < 1.0, message
+
+
+def test_the_real_time_setup_is_applied_to_every_thread_of_plant_and_controller(nodes,
+                                                                                client):
+    from rcl_interfaces.srv import GetParameters
+    from rclpy.parameter import parameter_value_to_python
+    cpus = set()
+    for name in ('whip_plant', 'impedance_controller'):
+        service = client.create_client(GetParameters, f'/{name}/get_parameters')
+        try:
+            answer = call(service, GetParameters.Request(
+                names=['realtime_priority', 'cpu', 'lock_memory', 'freeze_gc']), 10.0)
+        finally:
+            client.destroy_client(service)
+        priority, cpu, locked, frozen = (parameter_value_to_python(v) for v in answer.values)
+        assert priority > 0 and cpu >= 0 and locked and frozen
+        pid = nodes.processes[name].pid
+        threads = [int(t) for t in os.listdir(f'/proc/{pid}/task')]
+        assert len(threads) > 3                       # the middleware's threads among them
+        assert all(os.sched_getaffinity(t) == {cpu} for t in threads)
+        if fifo_permitted():
+            assert all(os.sched_getscheduler(t) == os.SCHED_FIFO for t in threads)
+        cpus.add(cpu)
+    assert len(cpus) == min(2, len(os.sched_getaffinity(0)))   # each on a CPU of its own
+
+
+def test_the_controller_drives_the_plant_with_forward_effort_commands(isolated_ros_domain,
+                                                                      tmp_path):
+    """ros2_control's forward effort controller interface: Float64MultiArray, no stamp."""
+    namespace = '/forward'
+    with NodeProcesses({'impedance_controller': {'command_output': 'forward'},
+                        'whip_plant': {'start_timeout': 2.0}},
+                       nodes=LOCKSTEP_PAIR, namespace=namespace, log_dir=tmp_path), \
+            ros_node('whip_forward_test') as node:
+        episodes = NodeEpisodes(node, control_period=PERIOD, realtime_factor=1.0,
+                                namespace=namespace)
+        held = Movement.from_params([*TABLE1[6][:4], *TABLE1[6][:4], 1.0])
+        result = episodes.run(held, target_position(6))
+        ticks = -(-result.steps // round(PERIOD / 1e-4))
+        assert result.steps == 21001 and not result.unstable
+        assert result.deadline_misses < 0.5 * ticks and result.latency_p50_us > 0
+        lockstep = EpisodeRunner(control_period=PERIOD).run(held, target_position(6))
+        assert abs(result.l_star - lockstep.l_star) < 0.05      # the same posture, held
+        with pytest.raises(EpisodeFailed, match='no torque command'):
+            NodeEpisodes(node, control_period=PERIOD, namespace=namespace).run(
+                held, target_position(6))                      # lockstep needs stamps

@@ -21,3 +21,9 @@ nodes:
     parameters: whip_optimizer.yaml
     lockstep: false
     managed: false
+# Respawn (`whip up --respawn`, `ros2 launch ... respawn:=true`): a node that dies is started
+# again after `delay` s, and the optimiser waits `restart_timeout` s for it before it ends
+# its search (its restart_timeout parameter, 0 without respawn).
+respawn:
+  delay: 1.0
+  restart_timeout: 30.0

@@ -75,12 +75,20 @@ class DirectSubscriptions:
         self._wait_set = _rclpy.WaitSet(len(self.subscriptions), 1, 0, 0, 0, 0,
                                         node.context.handle)
         self._pointers = [sub.handle.pointer for sub in self.subscriptions]
+        self.last_take_s = 0.0
 
     def take_now(self, index: int = 0):
-        """The next queued message of subscription `index`, or None."""
+        """The next queued message of subscription `index`, or None.
+
+        `last_take_s` is the wall time the last successful take cost (deserialising it).
+        """
         sub = self.subscriptions[index]
+        t0 = time.perf_counter()
         taken = sub.handle.take_message(sub.msg_type, self._raw)
-        return None if taken is None else taken[0]
+        if taken is None:
+            return None
+        self.last_take_s = time.perf_counter() - t0
+        return taken[0]
 
     def wait(self, timeout_s: float) -> list:
         """Wait up to `timeout_s` for a message; the indices of the ready subscriptions."""

@@ -21,12 +21,13 @@ def resolve(name: str, namespace: str = '') -> str:
     return expand_topic_name(name, 'client', namespace or '/')
 
 
-def call(client, request, timeout_s: float, resend_every: float = None):
+def call(client, request, timeout_s: float, resend_every: float = None, gone=None):
     """Call a service and wait for the answer, at most `timeout_s` in all.
 
     An idempotent request may be sent again every `resend_every` s: a server that has just
     (re)started can lose a request sent before it matched the client, while the graph still
-    shows its dead predecessor as ready.
+    shows its dead predecessor as ready. `gone()`, if given, is looked at every LOOK_EVERY
+    s while waiting: a reason (the server's node died) ends the call with it at once.
     """
     if not client.wait_for_service(timeout_sec=min(timeout_s, 10.0)):
         raise ServiceFailed(f'service {client.srv_name} is not available: is its node running?')
@@ -38,9 +39,13 @@ def call(client, request, timeout_s: float, resend_every: float = None):
         future = client.call_async(request)
         future.add_done_callback(lambda _: done.set())
         resend_at = start + resend_every if resend_every else deadline
-        while not done.wait(min(1.0, max(min(deadline, resend_at) - time.monotonic(), 0.0))):
+        while not done.wait(min(LOOK_EVERY,
+                                max(min(deadline, resend_at) - time.monotonic(), 0.0))):
             now = time.monotonic()
-            if now >= deadline:
+            reason = gone() if gone is not None else None
+            if reason:
+                problem = f'got no answer: {reason}'
+            elif now >= deadline:
                 problem = f'did not answer within {timeout_s} s'
             elif not client.service_is_ready():
                 problem = 'went away before answering (its node stopped?)'
@@ -67,6 +72,7 @@ def lifecycle_state(node, managed: str, timeout_s: float = 5.0) -> str:
 
 
 RESEND_EVERY = 1.0          # s: idempotent requests are re-sent until answered
+LOOK_EVERY = 0.1            # s between looks at a pending call's server
 TRANSITION_TIMEOUT = 5.0    # s for one transition's answer (configure builds the model)
 
 TRANSITIONS_TO_ACTIVE = {

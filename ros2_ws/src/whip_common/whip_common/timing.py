@@ -78,3 +78,36 @@ class TickSchedule:
     def check_due(self, tick: int) -> bool:
         """Whether to look for a hit after this tick (every ~EVALUATE_EVERY steps)."""
         return tick % self.check_every == self.check_every - 1
+
+
+class StageTimes:
+    """Wall time per stage of a loop (take, law, publish ...): means and 99th percentiles."""
+
+    def __init__(self, stages):
+        """No samples yet for `stages`."""
+        self.samples = {stage: [] for stage in stages}
+
+    def record(self, stage: str, seconds: float) -> None:
+        """One sample of a stage."""
+        self.samples[stage].append(seconds)
+
+    @property
+    def count(self) -> int:
+        """Samples of the first stage."""
+        return len(next(iter(self.samples.values())))
+
+    def summary(self) -> dict:
+        """{'<stage>_mean_us': ..., '<stage>_p99_us': ...} over the samples so far."""
+        summary = {}
+        for stage, values in self.samples.items():
+            ordered = sorted(values)
+            mean = sum(ordered) / len(ordered) if ordered else 0.0
+            p99 = ordered[min(len(ordered) - 1, math.ceil(0.99 * len(ordered)) - 1)] \
+                if ordered else 0.0
+            summary[f'{stage}_mean_us'], summary[f'{stage}_p99_us'] = mean * 1e6, p99 * 1e6
+        return summary
+
+    def clear(self) -> None:
+        """Forget the samples."""
+        for values in self.samples.values():
+            values.clear()

@@ -18,17 +18,19 @@ import threading
 import time
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import TransitionCallbackReturn
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, Header
 from whip_common.lockstep import LOCKSTEP_QOS, DirectSubscription
+from whip_common.liveliness import announce
 from whip_common.managed import ServingNode
 from whip_common.movement_message import from_message
 from whip_common.parameters import accept, declare, refuse
 from whip_common.realtime import SETUP_PARAMETERS, FrozenCollector, apply_setup, declare_setup
 from whip_common.study import JOINT_NAMES, N_JOINTS, STIFFNESS
-from whip_common.timing import seconds, to_nanoseconds
+from whip_common.timing import StageTimes, seconds, to_nanoseconds
 from whip_msgs.msg import TorqueCommand
 from whip_msgs.srv import SetMovement
 
@@ -78,6 +80,7 @@ class ImpedanceControllerNode(ServingNode):
         self._answer_delay = self.get_parameter('answer_delay').value
         self.controller = None
         self._collector = FrozenCollector()
+        self._alive = announce(self)          # peers see this process die within a second
 
     # -- lifecycle ------------------------------------------------------------------------
     def on_configure(self, state) -> TransitionCallbackReturn:
@@ -98,6 +101,9 @@ class ImpedanceControllerNode(ServingNode):
                                                     LOCKSTEP_QOS)
         self._states = DirectSubscription(self, JointState, 'joint_states')
         self._service = self.create_service(SetMovement, '~/set_movement', self._set_movement)
+        self._times, self._reported = StageTimes(('take', 'law', 'publish')), 0
+        self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._diagnostics_timer = self.create_timer(1.0, self._publish_diagnostics)
         self._stop = threading.Event()
         self._loop = threading.Thread(target=self._control_loop, daemon=True)
         self._loop.start()
@@ -112,6 +118,8 @@ class ImpedanceControllerNode(ServingNode):
         self._loop.join(timeout=1.0)
         self._collector.resume()
         self.destroy_publisher(self._publisher)
+        self.destroy_timer(self._diagnostics_timer)
+        self.destroy_publisher(self._diagnostics)
         self._states.destroy()
         self.destroy_service(self._service)
         self.controller = None
@@ -156,6 +164,9 @@ class ImpedanceControllerNode(ServingNode):
         except ValueError as error:
             response.success, response.message = False, f'movement refused: {error}'
             return response
+        self._publish_diagnostics()             # the last movement's answer times
+        self._times.clear()
+        self._reported = 0
         self.controller = self._law(movement)    # the live Kq and Bq, from this movement on
         response.success, response.message = True, 'following the new movement'
         response.controller_sha256 = self.controller.gains_sha256
@@ -169,6 +180,22 @@ class ImpedanceControllerNode(ServingNode):
             if state is not None and self._active:
                 self._answer(state)
 
+    def _publish_diagnostics(self):
+        """The answer loop's times per stage since the movement was set, on /diagnostics."""
+        times = self._times
+        count = times.count
+        if count == self._reported:
+            return
+        self._reported = count
+        values = [KeyValue(key='answers', value=str(count))] + [
+            KeyValue(key=key, value=f'{value:.1f}') for key, value in times.summary().items()]
+        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=f'{self.get_name()}: answers',
+                                  hardware_id=self.get_fully_qualified_name(),
+                                  message='times per answer since the last movement was set',
+                                  values=values)
+        self._diagnostics.publish(DiagnosticArray(header=Header(
+            stamp=self.get_clock().now().to_msg()), status=[status]))
+
     def _answer(self, state: JointState):
         controller = self.controller               # one read: a swap may happen meanwhile
         if controller is None or controller.movement is None:
@@ -179,7 +206,9 @@ class ImpedanceControllerNode(ServingNode):
         if q is None:
             return
         stamp = state.header.stamp
+        t0 = time.perf_counter()
         effort = controller.torque(seconds(to_nanoseconds(stamp)), q, dq)
+        t1 = time.perf_counter()
         command = self._command
         if self._forward:
             command.data = effort
@@ -189,7 +218,12 @@ class ImpedanceControllerNode(ServingNode):
             command.effort = effort
         if self._answer_delay:
             time.sleep(self._answer_delay)
+        t2 = time.perf_counter()
         self._publisher.publish(command)
+        times = self._times
+        times.record('take', self._states.last_take_s)
+        times.record('law', t1 - t0)
+        times.record('publish', time.perf_counter() - t2)
 
     def _arm_state(self, state: JointState):
         """Q and dq in the controller's joint order, whatever order the driver uses."""

@@ -17,6 +17,8 @@ float64 latency_p99_us
 float64 latency_p999_us
 float64 latency_max_us
 float64 real_time_factor
+float64 physics_us        # the plant's own time per tick outside the exchange (physics ...)
+float64 publish_us        # and publishing the joint state
 # Provenance: what produced this result, as the plant reports it (the controller's part,
 # controller_sha256, comes from its SetMovement answer).
 string simulator          # e.g. "MuJoCo 4.0.1"

@@ -26,6 +26,8 @@ class EpisodeResult:
     latency_p999_us: float = 0.0
     latency_max_us: float = 0.0
     real_time_factor: float = 0.0
+    physics_us: float = 0.0          # the plant's own time per tick (physics and the rest)
+    publish_us: float = 0.0          # its time publishing a joint state, per tick
     # whip_common.episodes.PROVENANCE_KEYS: the plant and controller that produced it.
     provenance: dict = field(default_factory=dict)
 

@@ -22,7 +22,7 @@ from whip_common.study import EPISODE_DURATION, SCORED_NODES
 
 LOG_FORMAT = 3
 OPTIMISER_NAMES = {'direct-l': 'NLopt GN_DIRECT_L', 'crs2-lm': 'NLopt GN_CRS2_LM',
-                   'cma-es': 'pycma CMA-ES'}
+                   'cma-es': 'pycma CMA-ES', 'bobyqa': 'NLopt LN_BOBYQA'}
 LEGACY_KEYS = ('mujoco', 'model_sha256')     # format 2: the optimiser host's own model
 
 

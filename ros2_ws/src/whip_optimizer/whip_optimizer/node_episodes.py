@@ -6,11 +6,13 @@ event, not by spinning. Names are relative (`whip_plant/run_episode`), so they r
 the caller's namespace or the one given, and can be remapped.
 """
 import threading
+import time
 
 from rcl_interfaces.srv import GetParameters
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.parameter import parameter_value_to_python
 from whip_common.episodes import PLANT_KEYS, EpisodeFailed
+from whip_common.liveliness import PeerWatch
 from whip_common.movement import Movement
 from whip_common.movement_message import to_message
 from whip_common.services import ServiceFailed, call, lifecycle_state, resolve
@@ -24,7 +26,8 @@ SET_MOVEMENT_TIMEOUT = 10.0   # s: a trivial call, re-sent every 2 s until answe
 # EpisodeResult fields copied from the message as they are.
 RESULT_FIELDS = ('hit', 'closest_node', 'closest_time', 'unstable', 'steps', 'wall_s',
                  'deadline_misses', 'longest_miss_run', 'latency_p50_us', 'latency_p99_us',
-                 'latency_p999_us', 'latency_max_us', 'real_time_factor')
+                 'latency_p999_us', 'latency_max_us', 'real_time_factor', 'physics_us',
+                 'publish_us')
 
 
 class NodeEpisodes:
@@ -34,19 +37,29 @@ class NodeEpisodes:
 
     def __init__(self, node, control_period: float = 0.0, duration: float = 0.0,
                  timeout_s: float = 300.0, namespace: str = '', realtime_factor: float = -1.0,
-                 command_delay_ticks: int = -1):
+                 command_delay_ticks: int = -1, restart_timeout: float = 0.0, report=None,
+                 interrupted=None):
         """Clients of the pair in `namespace` (default: the caller's, e.g. '/worker1').
 
         `control_period` 0 is the plant's parameter, read once (`resolve_control_period`)
         so that a search records the period its episodes run at. `realtime_factor`: -1
         lockstep (deterministic: searches use it), 0 the plant's parameter, > 0 the wall
         clock at that factor. `command_delay_ticks` -1 is the plant's parameter.
+        The pair's liveliness is watched: an episode whose plant or controller dies fails
+        within a second, naming it; with `restart_timeout` > 0 the episode waits that long
+        for the node to come back (a respawn) and active, and runs again (episodes are
+        deterministic, so the search goes on as if uninterrupted). `report(line)` hears of
+        deaths and returns; `interrupted()`, if given, gives a reason to end a pending call
+        now (the caller shuts down).
         """
         self.realtime_factor, self.command_delay_ticks = realtime_factor, command_delay_ticks
+        self.restart_timeout, self._report = restart_timeout, report or (lambda line: None)
+        self._interrupted = interrupted or (lambda: None)
         group = ReentrantCallbackGroup()
         self._node = node
         self._names = {name: name if not namespace else resolve(name, namespace)
                        for name in (PLANT, CONTROLLER)}
+        self._watch = PeerWatch(node, list(self._names.values()))
         self._plant = node.create_client(RunEpisode, f'{self._names[PLANT]}/run_episode',
                                          callback_group=group)
         self._controller = node.create_client(
@@ -81,10 +94,26 @@ class NodeEpisodes:
         return self.control_period
 
     def run(self, movement, xyz) -> EpisodeResult:
-        """One episode: the movement to the controller, then the plant's episode."""
+        """One episode: the movement to the controller, then the plant's episode.
+
+        Run again once a plant or controller that died during it is back (restart_timeout).
+        """
+        while True:
+            try:
+                return self._run_once(movement, xyz)
+            except EpisodeFailed as failure:
+                dead = self._watch.dead()
+                if not dead or not self.restart_timeout:
+                    raise
+                self._report(f'{", ".join(dead)} stopped during an episode ({failure}); '
+                             f'waiting up to {self.restart_timeout:g} s for a restart')
+                self._wait_for_restart(dead)
+
+    def _run_once(self, movement, xyz) -> EpisodeResult:
         set_movement = SetMovement.Request()
         to_message(movement, set_movement.movement)
-        answer = _call(self._controller, set_movement, SET_MOVEMENT_TIMEOUT, resend_every=2.0)
+        answer = _call(self._controller, set_movement, SET_MOVEMENT_TIMEOUT, resend_every=2.0,
+                       gone=self._gone)
         if not answer.success:
             raise EpisodeFailed(f'controller refused the movement: {answer.message}')
         controller_sha256 = answer.controller_sha256
@@ -93,10 +122,35 @@ class NodeEpisodes:
                                      realtime_factor=self.realtime_factor,
                                      command_delay_ticks=self.command_delay_ticks)
         to_message(movement, request.movement)
-        answer = _call(self._plant, request, self.timeout_s)
+        answer = _call(self._plant, request, self.timeout_s, gone=self._gone)
         if not answer.success:
             raise EpisodeFailed(f'plant episode failed: {answer.message}')
         return result_of(answer.result, controller_sha256)
+
+    def _gone(self):
+        """Why a pending call will get no answer: the plant or controller died; or None."""
+        reason = self._interrupted()
+        if reason:
+            return reason
+        dead = self._watch.dead()
+        return f'{" and ".join(dead)} stopped (its liveliness lapsed)' if dead else None
+
+    def _wait_for_restart(self, names) -> None:
+        """Until the dead nodes are alive and active again; EpisodeFailed after the timeout."""
+        deadline = time.monotonic() + self.restart_timeout
+        for name in names:
+            if not self._watch.wait_alive(name, max(deadline - time.monotonic(), 0.0)):
+                raise EpisodeFailed(f'{name} stopped and did not come back within '
+                                    f'{self.restart_timeout:g} s')
+        while True:
+            try:
+                self.check_active(timeout_s=max(deadline - time.monotonic(), 0.5))
+                self._report(f'{", ".join(names)} back and active: running the episode again')
+                return
+            except EpisodeFailed:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.1)
 
 
 def result_of(message, controller_sha256: str) -> EpisodeResult:
@@ -108,9 +162,9 @@ def result_of(message, controller_sha256: str) -> EpisodeResult:
                          provenance=provenance)
 
 
-def _call(client, request, timeout_s, resend_every=None):
+def _call(client, request, timeout_s, resend_every=None, gone=None):
     try:
-        return call(client, request, timeout_s, resend_every)
+        return call(client, request, timeout_s, resend_every, gone)
     except ServiceFailed as error:
         raise EpisodeFailed(str(error)) from None
 

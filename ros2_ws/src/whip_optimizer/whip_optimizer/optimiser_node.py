@@ -23,16 +23,21 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from whip_bag.bag import bag_path
 from whip_bag.recorder import Recorder
+from whip_common.episodes import EpisodeFailed
+from whip_common.liveliness import announce
 from whip_common.output import runs_directory
 from whip_common.parameters import declare, values
-from whip_common.study import TIMESTEP
+from whip_common.study import TARGETS, TIMESTEP
 from whip_common.targets import target_position
+from whip_msgs.action import Campaign as CampaignAction
 from whip_msgs.action import Optimise as OptimiseAction
-from whip_msgs.msg import OptimiseProgress
+from whip_msgs.msg import OptimiseProgress, TargetResult
 from whip_msgs.srv import Optimise
 
+from .campaign import Campaign
 from .node_episodes import NodeEpisodePool, NodeEpisodes
 from .search import MAX_BUDGET, MAX_EVALUATIONS
 from .target_search import (PooledEpisodes, SearchFinished, SearchSpec, TargetSearch,
@@ -56,6 +61,10 @@ class OptimiserNode(Node):
         declare(self, 'output_dir', str(runs_directory()), 'where evaluation logs and bags '
                 'are written (requests name a bag inside it, never a path); applies from the '
                 'next search')
+        declare(self, 'restart_timeout', 0.0, 'wall time (s) a search waits for a plant or '
+                'controller that died during an episode to come back and active (a respawn), '
+                'then runs the episode again; 0: the search ends at once; applies from the '
+                'next search', value_range=(0.0, 600.0))
         declare(self, 'worker_namespaces', [''], 'namespaces of the plant and controller '
                 'pairs of the nodes backend: episodes go to the first, a CMA-ES generation is '
                 'spread over all ([""]: the pair beside this node); applies from the next '
@@ -67,6 +76,12 @@ class OptimiserNode(Node):
                                     goal_callback=self._on_goal,
                                     cancel_callback=lambda _: CancelResponse.ACCEPT,
                                     callback_group=group)
+        self._campaign = ActionServer(self, CampaignAction, 'campaign', self._execute_campaign,
+                                      goal_callback=self._on_goal,
+                                      cancel_callback=lambda _: CancelResponse.ACCEPT,
+                                      callback_group=group)
+        self._alive = announce(self)
+        self._shutting_down = threading.Event()
         self._slot = threading.Lock()
         self._running = None                # what holds the slot, for refusals
         self._episode_clients = {}
@@ -89,7 +104,8 @@ class OptimiserNode(Node):
 
     # -- the action ------------------------------------------------------------------------
     def _on_goal(self, goal) -> GoalResponse:
-        if not self._take_slot('an optimise goal'):
+        who = 'a campaign goal' if isinstance(goal, CampaignAction.Goal) else 'an optimise goal'
+        if not self._take_slot(who):
             self.get_logger().warning(f'goal refused: {self._busy_reason()}')
             return GoalResponse.REJECT
         return GoalResponse.ACCEPT
@@ -107,7 +123,11 @@ class OptimiserNode(Node):
                     elapsed_s=time.perf_counter() - start))
 
             self._search(goal_handle.request, result, feedback,
-                         lambda: goal_handle.is_cancel_requested)
+                         lambda: goal_handle.is_cancel_requested or self._shutting_down.is_set())
+            if self._shutting_down.is_set():
+                result.success = False
+                result.message = f'whip_optimizer shut down: {result.message}'
+            # The goal ends here, while the node is sure to exist (see stop_searches).
             if goal_handle.is_cancel_requested:
                 goal_handle.canceled()
             elif result.success:
@@ -117,6 +137,92 @@ class OptimiserNode(Node):
             return result
         finally:
             self._free_slot()
+
+    def _execute_campaign(self, goal_handle):
+        """A campaign over the plant and controller pair, feedback per evaluation."""
+        try:
+            result = CampaignAction.Result()
+            self._campaign_over_nodes(goal_handle, result)
+            if self._shutting_down.is_set():
+                result.success = False
+                result.message = f'whip_optimizer shut down: {result.message}'
+            if goal_handle.is_cancel_requested:
+                goal_handle.canceled()
+            elif result.success:
+                goal_handle.succeed()
+            else:
+                goal_handle.abort()
+            return result
+        finally:
+            self._free_slot()
+
+    def _campaign_over_nodes(self, goal_handle, result) -> None:
+        request, start = goal_handle.request, time.perf_counter()
+        settings = values(self, ('episode_timeout', 'output_dir', 'worker_namespaces',
+                                 'restart_timeout'))
+        hits = set()
+
+        def feedback(target, evaluation):
+            if evaluation.hit:
+                hits.add(target)
+            goal_handle.publish_feedback(CampaignAction.Feedback(
+                evaluation=evaluation.number, target=target, l_star=evaluation.l_star,
+                hit=evaluation.hit, targets_hit=sorted(hits),
+                elapsed_s=time.perf_counter() - start))
+
+        try:
+            log_name = request.log_name
+            if log_name and not LOG_NAME.fullmatch(log_name):
+                raise ValueError(f'log name {log_name!r}: use letters, digits, ".", "_" and '
+                                 '"-" only, ending in .jsonl (a name, not a path)')
+            if request.resume and not log_name:
+                raise ValueError('resume needs the log_name of the campaign to continue')
+            log_path = (Path(settings['output_dir']) / log_name if log_name
+                        else default_log_path('campaign', settings['output_dir']))
+            namespace = next((n for n in settings['worker_namespaces'] if n), '')
+            episodes = self._episodes(namespace, settings['episode_timeout'])
+            episodes.check_active()
+            episodes.restart_timeout = settings['restart_timeout']
+            episodes.control_period = request.control_period
+            episodes.resolve_control_period()
+            campaign = Campaign(targets=list(request.targets) or sorted(TARGETS),
+                                episodes=episodes, seed=request.seed or 1,
+                                budget=request.max_evaluations or None, log_path=log_path,
+                                resume=request.resume)
+        except (ValueError, EpisodeFailed) as error:
+            result.success, result.message = False, f'request refused: {error}'
+            return
+        result.log_path = str(campaign.log_path)
+        self.get_logger().info(f'campaign over targets {campaign.order}, seed {campaign.seed}, '
+                               f'log {campaign.log_path}')
+        try:
+            outcome = campaign.run(feedback, lambda: goal_handle.is_cancel_requested
+                                   or self._shutting_down.is_set())
+        except Exception as error:          # answer the caller whatever went wrong
+            self.get_logger().error(f'campaign stopped: {error}')
+            result.success, result.message = False, f'campaign stopped: {error}'
+            return
+        result.evaluations, result.all_hit = outcome.evaluations, outcome.all_hit
+        result.wall_s, result.replayed = outcome.wall_s, outcome.replayed
+        result.per_target = [TargetResult(target=t, evaluations=o.evaluations, hit=o.hit,
+                                          l_star=o.l_star, params=o.params)
+                             for t, o in outcome.per_target.items()]
+        result.success = not outcome.stopped
+        hit = sum(o.hit for o in outcome.per_target.values())
+        result.message = (f'{"canceled" if outcome.stopped else "done"} after '
+                          f'{outcome.evaluations} evaluations: {hit}/{len(campaign.order)} hit')
+        self.get_logger().info(result.message)
+
+    def stop_searches(self, timeout_s: float = 3.0) -> None:
+        """Stop a running search before its next episode (or pending call) and wait for it."""
+        self._shutting_down.set()
+        deadline = time.monotonic() + timeout_s
+        while self._running is not None and time.monotonic() < deadline:
+            time.sleep(0.01)
+
+    def _stopping(self):
+        """Why episode calls must end now (the node shuts down), or None."""
+        return 'whip_optimizer is shutting down' if self._shutting_down.is_set() else None
 
     # -- the service -----------------------------------------------------------------------
     def _optimise_service(self, request, response):
@@ -132,7 +238,8 @@ class OptimiserNode(Node):
     # -- the search both serve -------------------------------------------------------------
     def _search(self, request, answer, feedback=None, cancelled=None):
         """Run the search `request` asks for; fill `answer` (service response or result)."""
-        settings = values(self, ('episode_timeout', 'output_dir', 'worker_namespaces'))
+        settings = values(self, ('episode_timeout', 'output_dir', 'worker_namespaces',
+                                 'restart_timeout'))
         try:
             target, budget, backend, period, spec = _check(request)
             bag = self._bag_request(request, backend, settings['output_dir'])
@@ -177,6 +284,7 @@ class OptimiserNode(Node):
         namespaces = [n for n in settings['worker_namespaces'] if n] or ['']
         episodes = self._episodes(namespaces[0], settings['episode_timeout'])
         episodes.check_active()
+        episodes.restart_timeout = settings['restart_timeout']
         episodes.control_period = period
         episodes.resolve_control_period()   # the plant's parameter, fixed for this search
         if search['spec'].optimiser == 'cma-es' and len(namespaces) > 1:
@@ -201,8 +309,9 @@ class OptimiserNode(Node):
         """The clients of the pair in `namespace` (kept: a new client must match first)."""
         key = (namespace, timeout_s)
         if key not in self._episode_clients:
-            self._episode_clients[key] = NodeEpisodes(self, timeout_s=timeout_s,
-                                                      namespace=namespace)
+            self._episode_clients[key] = NodeEpisodes(
+                self, timeout_s=timeout_s, namespace=namespace, interrupted=self._stopping,
+                report=lambda line: self.get_logger().warning(line))
         return self._episode_clients[key]
 
     def _bag_request(self, request, backend, output_dir):
@@ -279,8 +388,12 @@ class _Progress:
 
 
 def main(args=None):
-    """Run the optimiser node until Ctrl-C or shutdown."""
-    rclpy.init(args=args)
+    """Run the optimiser node until Ctrl-C or shutdown.
+
+    Ctrl-C (SIGINT) stops a running search before the node goes (its goal aborted, its log
+    complete), so nothing is done on a destroyed node.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = OptimiserNode()
     executor = MultiThreadedExecutor(num_threads=4)
     executor.add_node(node)
@@ -289,6 +402,7 @@ def main(args=None):
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        node.stop_searches()
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()

@@ -8,6 +8,9 @@
 - `crs2-lm`: NLopt's controlled random search with local mutation (Kaelo and Ali 2006), a
   global population method from the same library as DIRECT-L; it proposes one point at a
   time, each from the last, so it runs serially (its seeds run in parallel instead).
+- `bobyqa`: NLopt's BOBYQA (Powell 2009), a local method that fits a quadratic model of L*
+  in a trust region: from a known movement (`start`, initial step `step` of each range),
+  a few tens of evaluations reach a hit nearby (the campaigns and adaptation use it).
 Every search stops at the first hit (L* = 0) or at its budget, and `should_stop` (checked
 before each evaluation, or before each generation when it is evaluated in parallel) ends it
 early with the best so far. The evaluations and their order depend only on the objective
@@ -24,10 +27,11 @@ from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
 MAX_EVALUATIONS = 600
 MAX_BUDGET = 100_000     # the largest evaluation budget a search accepts
 STOP_VALUE = 1e-5        # any hit (L* = 0) stops the search
-OPTIMISERS = ('direct-l', 'cma-es', 'crs2-lm')
+OPTIMISERS = ('direct-l', 'cma-es', 'crs2-lm', 'bobyqa')
 DEFAULT_OPTIMISER = 'direct-l'
 STOCHASTIC = ('cma-es', 'crs2-lm')
 CMA_STEP = 0.25          # initial step of CMA-ES in the box scaled to [0, 1]
+LOCAL_STEP = 0.02        # initial step of BOBYQA, a share of each parameter's range
 CMA_RESTART_SEED = 7919  # restart r of CMA-ES is seeded with seed + r * 7919
 UNSCORED = 10.0          # what a population method is told for a non-finite L* (m)
 
@@ -99,22 +103,24 @@ class _Ledger:
 def optimise(evaluate, optimiser: str = DEFAULT_OPTIMISER, seed: int = 1,
              lower=LOWER_BOUNDS, upper=UPPER_BOUNDS, max_evaluations: int = MAX_EVALUATIONS,
              stop_value: float = STOP_VALUE, on_evaluation=None, should_stop=None,
-             evaluate_batch=None, start=None, step: float = CMA_STEP) -> SearchResult:
+             evaluate_batch=None, start=None, step: float = None) -> SearchResult:
     """Minimise `evaluate(params) -> (l_star, hit)` over the box with `optimiser`.
 
     `on_evaluation(Evaluation)` is called after each evaluation (progress, logging);
     `should_stop()` ends the search early with the best so far. `evaluate_batch(list of
     params) -> list of (l_star, hit)`, if given, evaluates a CMA-ES generation at once (a
     worker pool). `start` (a parameter vector) and `step` (in the box scaled to [0, 1])
-    replace CMA-ES's midpoint and initial step, for a local search about a known movement.
-    An exception raised by an evaluation or by `on_evaluation` ends the search and is raised
-    again as it was.
+    replace CMA-ES's or BOBYQA's midpoint and initial step, for a local search about a
+    known movement (BOBYQA's default step is LOCAL_STEP). An exception raised by an
+    evaluation or by `on_evaluation` ends the search and is raised again as it was.
     """
     if optimiser not in OPTIMISERS:
         raise ValueError(f'unknown optimiser {optimiser!r}: use one of {", ".join(OPTIMISERS)}')
     ledger = _Ledger(max_evaluations, stop_value, on_evaluation, should_stop)
     if optimiser == 'cma-es':
-        _cma_es(evaluate, evaluate_batch, lower, upper, seed, ledger, start, step)
+        _cma_es(evaluate, evaluate_batch, lower, upper, seed, ledger, start, step or CMA_STEP)
+    elif optimiser == 'bobyqa':
+        _nlopt(nlopt.LN_BOBYQA, evaluate, lower, upper, ledger, start, step or LOCAL_STEP)
     else:
         algorithm = nlopt.GN_DIRECT_L if optimiser == 'direct-l' else nlopt.GN_CRS2_LM
         if optimiser == 'crs2-lm':
@@ -131,7 +137,12 @@ def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float
                     should_stop=should_stop)
 
 
-def _nlopt(algorithm, evaluate, lower, upper, ledger) -> None:
+def _nlopt(algorithm, evaluate, lower, upper, ledger, start=None, step=None) -> None:
+    """An NLopt search; from `start` with initial `step` (a share of each range) if given.
+
+    A local method (a `step`) is told UNSCORED for an L* that is not finite: its model
+    needs a number. DIRECT-L and CRS2-LM see L* as it is (Table 1 depends on it).
+    """
     failure = []
     opt = nlopt.opt(algorithm, len(lower))
 
@@ -147,7 +158,8 @@ def _nlopt(algorithm, evaluate, lower, upper, ledger) -> None:
         t0 = time.perf_counter()
         try:
             value, hit = evaluate([float(v) for v in x])
-            return ledger.record(x, value, hit, time.perf_counter() - t0).l_star
+            value = ledger.record(x, value, hit, time.perf_counter() - t0).l_star
+            return value if step is None or math.isfinite(value) else UNSCORED
         except Exception as error:       # raised again after optimize()
             failure.append(error)
             opt.force_stop()
@@ -158,8 +170,12 @@ def _nlopt(algorithm, evaluate, lower, upper, ledger) -> None:
     opt.set_maxeval(ledger.budget)
     opt.set_stopval(ledger.stop_value)
     opt.set_min_objective(objective)
+    if step is not None:
+        opt.set_initial_step([step * (hi - lo) for lo, hi in zip(lower, upper)])
+    x0 = start_point(lower, upper) if start is None else \
+        [min(max(float(v), lo), hi) for v, lo, hi in zip(start, lower, upper)]
     try:
-        opt.optimize(start_point(lower, upper))
+        opt.optimize(x0)
     except (nlopt.RoundoffLimited, nlopt.ForcedStop):
         pass   # DIRECT-L may end on round-off; the best point so far stands
     if failure:

@@ -89,6 +89,70 @@ class PooledEpisodes:
         return self.pool.map([(m, xyz) for m in movements])
 
 
+class LoggedEvaluations:
+    """A run's evaluations: replayed from its log when resumed, else run and logged.
+
+    Every evaluation made by an episode is checked to come from the plant and controller
+    of the run's first (or logged) one: a mix is refused with MixedProvenance.
+    """
+
+    def __init__(self, log_path, settings: dict, resume: bool = False):
+        """The evaluations of `log_path` to replay (with `resume`), none otherwise."""
+        self.log_path, self.settings, self.resume = Path(log_path), settings, resume
+        if self.log_path.is_dir():
+            raise ValueError(f'{self.log_path} is a directory, not a log file')
+        self.logged, self.provenance = [], None
+        if resume and self.log_path.exists():
+            self.logged = resumable_records(self.log_path, settings)
+            if self.logged:
+                self.provenance = self.logged[0]['provenance']
+        self.replayed = 0
+        self._log = None
+
+    def open(self) -> None:
+        """Open the log for writing (appending to a resumed one)."""
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        self._log = EvaluationLog(self.log_path, self.settings,
+                                  append=self.resume and self.log_path.exists())
+
+    def close(self) -> None:
+        """Close the log."""
+        if self._log is not None:
+            self._log.close()
+
+    def replay(self, params, **fields):
+        """The logged (l_star, hit) of the next evaluation, or None past the log's end.
+
+        LogError if the logged evaluation is not these params (and `fields`, e.g. target).
+        """
+        if self.replayed >= len(self.logged):
+            return None
+        record = self.logged[self.replayed]
+        if record['params'] != params or any(record.get(k) != v for k, v in fields.items()):
+            raise LogError(f'{self.log_path}: evaluation {record["evaluation"]} differs from '
+                           'what the run asks now; the log is not of this run')
+        self.replayed += 1
+        return record['l_star'], record['hit']
+
+    def score(self, result):
+        """(l_star, hit) of an episode, after checking it comes from this run's plant."""
+        if self.provenance is None:
+            self.provenance = result.provenance
+        else:
+            changed = difference(self.provenance, result.provenance)
+            if changed:
+                where = ('the log was made by another plant or controller' if self.logged
+                         else 'the plant or controller changed during the run')
+                raise MixedProvenance(f'{where} ({changed}): its evaluations cannot be mixed '
+                                      'with these; start a new log')
+        return result.l_star, result.hit
+
+    def write(self, number: int, record: dict) -> None:
+        """Log evaluation `number` (unless it was replayed) with the run's provenance."""
+        if number > len(self.logged):
+            self._log.write({'evaluation': number, **record, 'provenance': self.provenance})
+
+
 class TargetSearch:
     """One target's search: its spec, budget, log and the episodes it runs.
 
@@ -96,7 +160,8 @@ class TargetSearch:
     every search is deterministic for its seed, so the logged evaluations are fed back to
     the optimiser without simulating them again (`replay`), and the search goes on from
     where it stopped; the result equals an uninterrupted run's. A larger budget than the
-    log's extends a finished search. `start` and `step` start CMA-ES about a known movement.
+    log's extends a finished search. `start` and `step` start CMA-ES or BOBYQA about a
+    known movement.
     """
 
     def __init__(self, *, target, episodes, budget: int = MAX_EVALUATIONS,
@@ -110,62 +175,46 @@ class TargetSearch:
         self.target, self.xyz = target, target_position(target)
         self.episodes, self.budget = episodes, budget
         self.start, self.step = start, step
-        self.log_path = Path(log_path or default_log_path(target))
-        if self.log_path.is_dir():
-            raise ValueError(f'{self.log_path} is a directory, not a log file')
-        self.settings = search_settings(
+        settings = search_settings(
             self.xyz, episodes.backend, episodes.control_period, budget, spec.optimiser,
             spec.logged_seed, spec.primitive, start, step)
-        self.logged, self.provenance = [], None
-        if resume and self.log_path.exists():
-            self.logged = resumable_records(self.log_path, self.settings)
-            if self.logged:
-                self.provenance = self.logged[0]['provenance']
-        self.resume = resume
-        self.replayed = 0
-        self._log = None
+        self.evaluations = LoggedEvaluations(log_path or default_log_path(target), settings,
+                                             resume)
+        self.log_path, self.settings = self.evaluations.log_path, settings
 
     @property
     def finished(self) -> bool:
         """Whether the resumed log already holds the whole search."""
-        return bool(self.logged) and (self.logged[-1]['hit'] or len(self.logged) >= self.budget)
+        logged = self.evaluations.logged
+        return bool(logged) and (logged[-1]['hit'] or len(logged) >= self.budget)
 
     def run(self, on_evaluation=None, should_stop=None) -> SearchResult:
         """Search, logging every evaluation; SearchFinished if the log holds it all."""
         if self.finished:
-            raise SearchFinished(self.log_path, best_of([_evaluation(r) for r in self.logged],
-                                                        0.0))
-        self.log_path.parent.mkdir(parents=True, exist_ok=True)
-        self._log = EvaluationLog(self.log_path, self.settings,
-                                  append=self.resume and self.log_path.exists())
+            raise SearchFinished(self.log_path, best_of(
+                [_evaluation(r) for r in self.evaluations.logged], 0.0))
         self._on_evaluation = on_evaluation
         batch = self.evaluate_batch if hasattr(self.episodes, 'run_batch') else None
+        self.evaluations.open()
         try:
             result = optimise(self.evaluate, self.spec.optimiser, self.spec.seed,
                               self.primitive.lower, self.primitive.upper, self.budget,
                               on_evaluation=self.record, should_stop=should_stop,
-                              evaluate_batch=batch, start=self.start,
-                              **({'step': self.step} if self.step else {}))
+                              evaluate_batch=batch, start=self.start, step=self.step)
         finally:
-            self._log.close()
-        return replace(result, replayed=self.replayed)
+            self.evaluations.close()
+        return replace(result, replayed=self.evaluations.replayed)
 
     def replay(self, params):
         """The logged (l_star, hit) of the next evaluation, or None past the log's end."""
-        if self.replayed >= len(self.logged):
-            return None
-        record = self.logged[self.replayed]
-        if record['params'] != params:
-            raise LogError(f'{self.log_path}: evaluation {record["evaluation"]} differs from '
-                           'what the search asks now; the log is not of this search')
-        self.replayed += 1
-        return record['l_star'], record['hit']
+        return self.evaluations.replay(params)
 
     def evaluate(self, params):
         """(l_star, hit) of a parameter vector: replayed from the log, or an episode."""
         answer = self.replay(params)
         if answer is None:
-            answer = self._score(self.episodes.run(self.primitive.movement(params), self.xyz))
+            answer = self.evaluations.score(
+                self.episodes.run(self.primitive.movement(params), self.xyz))
         return answer
 
     def evaluate_batch(self, batch):
@@ -180,33 +229,18 @@ class TargetSearch:
         if rest:
             results = self.episodes.run_batch([self.primitive.movement(p) for p in rest],
                                               self.xyz)
-            answers += [self._score(r) for r in results]
+            answers += [self.evaluations.score(r) for r in results]
         return answers
 
     def record(self, evaluation: Evaluation) -> None:
         """Log an evaluation (unless replayed) and pass it on."""
-        if evaluation.number > len(self.logged):
-            self._log.write({'evaluation': evaluation.number, 'target': list(self.xyz),
-                             'params': evaluation.params, 'l_star': evaluation.l_star,
-                             'hit': evaluation.hit, 'wall_s': evaluation.wall_s,
-                             'backend': self.settings['backend'],
-                             'control_period': self.settings['control_period'],
-                             'provenance': self.provenance})
+        self.evaluations.write(evaluation.number, {
+            'target': list(self.xyz), 'params': evaluation.params,
+            'l_star': evaluation.l_star, 'hit': evaluation.hit, 'wall_s': evaluation.wall_s,
+            'backend': self.settings['backend'],
+            'control_period': self.settings['control_period']})
         if self._on_evaluation:
             self._on_evaluation(evaluation)
-
-    def _score(self, result):
-        """(l_star, hit) of an episode, after checking it comes from this search's plant."""
-        if self.provenance is None:
-            self.provenance = result.provenance
-        else:
-            changed = difference(self.provenance, result.provenance)
-            if changed:
-                where = ('the log was made by another plant or controller' if self.logged
-                         else 'the plant or controller changed during the search')
-                raise MixedProvenance(f'{where} ({changed}): its evaluations cannot be mixed '
-                                      'with these; start a new search (a new log)')
-        return result.l_star, result.hit
 
 
 def read_search(log_path) -> SearchResult:

@@ -56,7 +56,7 @@ class _Answers:
                 return None
             self.heard = clock()
             effort = self._check(command)
-            if command.stamp_ns == stamp_ns:
+            if command.stamp_ns in (stamp_ns, None):     # None: a forward command, the newest
                 return effort
             if command.stamp_ns > stamp_ns:
                 self._early[command.stamp_ns] = effort
@@ -145,6 +145,7 @@ class DeadlineStats:
         self.real_time_factor = 0.0
         self.ticks = 0
         self.publish_s = 0.0          # wall time spent publishing states
+        self.outside_s = 0.0          # wall time between ticks outside the source (physics)
         self.idle_work_s = 0.0        # wall time spent on viewing work in idle time
 
     def miss(self) -> int:
@@ -206,7 +207,9 @@ class RealtimeCommands:
         """The torque of tick `tick`, whose state is q, dq."""
         stamp_ns = self._schedule.stamp_ns(tick)
         if tick == 0:
-            return self._handshake(stamp_ns, q, dq)
+            self._returned = self._handshake(stamp_ns, q, dq)
+            return self._effort
+        self.stats.outside_s += self._clock() - self._returned
         due = self.start + tick * self._period
         self._until(due)
         self.stats.ticks += 1
@@ -223,6 +226,7 @@ class RealtimeCommands:
         else:
             self._effort = answer[0]
             self.stats.answered(answer[1])
+        self._returned = self._clock()
         return self._effort
 
     def _handshake(self, stamp_ns, q, dq):
@@ -234,7 +238,10 @@ class RealtimeCommands:
                                 'following a movement?')
         self._effort = effort
         self.start = self._answers.heard = self._clock()
-        return effort
+        if self._delay:                           # tick 1 applies this answer
+            self._arrived[stamp_ns] = (effort, 0.0)
+            self._published[stamp_ns] = self.start
+        return self.start
 
     def _publish(self, stamp_ns, q, dq):
         t0 = self._clock()
@@ -261,8 +268,11 @@ class RealtimeCommands:
                 return
 
     def _until(self, due) -> None:
-        """Until tick `due`: answers as they come, viewing work in the time left, then wait."""
-        if self._delay and self._published:
+        """Until tick `due`: answers as they come, viewing work in the time left, then wait.
+
+        The last `spin_s` are spent polling for answers, not sleeping (a sleep overshoots).
+        """
+        if self._published:                       # delay 1: the answer to the last state
             self._take_until(due - self._spin, max(self._published))
         t0 = self._clock()
         self._transport.idle(due - self._spin)
@@ -271,7 +281,8 @@ class RealtimeCommands:
         if remaining > 0:
             self._sleep(remaining)
         while self._clock() < due:
-            pass
+            if self._published:
+                self._take_until(0.0, max(self._published))
 
     def _missed(self):
         run = self.stats.miss()

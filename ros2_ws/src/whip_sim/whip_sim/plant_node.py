@@ -25,12 +25,14 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import TransitionCallbackReturn
 from whip_common import study
 from whip_common.episodes import EpisodeFailed
+from whip_common.liveliness import announce
 from whip_common.managed import ServingNode
 from whip_common.movement_message import from_message
 from whip_common.parameters import accept, declare, refuse, values
 from whip_common.realtime import SETUP_PARAMETERS, FrozenCollector, apply_setup, declare_setup
 from whip_common.tick_loop import run_ticks
 from whip_common.timing import TickSchedule, period_steps
+from whip_description.urdf import build_urdf
 from whip_msgs.srv import RunEpisode
 
 from .command_sources import LockstepCommands, RealtimeCommands
@@ -102,6 +104,7 @@ class PlantNode(ServingNode):
         self.add_on_set_parameters_callback(self._check_parameters)
         self.plant = None
         self._collector = FrozenCollector()
+        self._alive = announce(self)          # peers see this process die within a second
 
     # -- lifecycle ------------------------------------------------------------------------
     def on_configure(self, state) -> TransitionCallbackReturn:
@@ -110,7 +113,7 @@ class PlantNode(ServingNode):
         whip = WhipParams(**{name: setup[f'whip_{name}'] for name in WHIP_FIELDS
                              if name != 'nodes'})
         self.plant = WhipPlant(ModelParams(whip=whip), scored_nodes=setup['scored_nodes'])
-        self.transport = PlantTransport(self, self.plant)
+        self.transport = PlantTransport(self, self.plant, build_urdf())
         self._service = self.create_service(RunEpisode, '~/run_episode', self._run_episode)
         apply_setup(self, self._collector)
         return TransitionCallbackReturn.SUCCESS
@@ -173,6 +176,8 @@ class PlantNode(ServingNode):
             result.latency_p999_us = stats.percentile_us(0.999)
             result.latency_max_us = stats.percentile_us(1.0)
             result.real_time_factor = stats.real_time_factor
+            result.physics_us = stats.outside_s / max(stats.ticks, 1) * 1e6
+            result.publish_us = stats.publish_s / max(stats.ticks, 1) * 1e6
         response.success, response.message = True, 'hit' if approach.hit else 'miss'
         return response
 

@@ -3,7 +3,8 @@ import statistics
 import time
 
 import mujoco
-
+from diagnostic_msgs.msg import DiagnosticArray
+from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
 
 from whip_optimizer.episode import EpisodeRunner
@@ -172,43 +173,134 @@ def _node_workers_speedup(jobs, report, period=1e-3) -> float:
     return times[1] / times[2]
 
 
-def realtime(report=print) -> dict:
-    """Real-time mode over the six Table 1 movements at 1 kHz and 500 Hz, factor 1.0.
+REALTIME_PERIOD = 1e-3         # s: a robot's 1 kHz
+SETUPS = ('plain', 'real-time setup')
 
-    Miss rate, command latency percentiles and L* against lockstep (in-process, which
-    equals the lockstep nodes bit for bit); then the highest factor (of 1, 2, 4, 8, 16) at
-    which a target-6 episode at 1 kHz keeps its misses under 1%.
+
+def realtime(repeats: int = 1, report=print) -> dict:
+    """The real-time loop beside its floor, at 1 kHz and factor 1, in one sitting.
+
+    For each setup (plain scheduling; a driver's: SCHED_FIFO, plant and controller on CPUs
+    of their own, locked memory, frozen collector) and command delay (0, 1): the system's
+    real-time episodes over the six Table 1 movements, then the floor (whip_tools.floor: a
+    bare rclpy ping-pong with the same messages, deadline and miss accounting, the plant
+    burning the physics time the system measured) for as many ticks. Prints one row per
+    setup, delay and path, then L* per movement against lockstep; returns the rows.
     """
-    from .launcher import LOCKSTEP_PAIR, NodeProcesses
+    rows = {}
+    for _ in range(repeats):
+        for setup in SETUPS:
+            for delay in (0, 1):
+                system, episodes = _system_realtime(setup, delay)
+                floor = _floor_realtime(setup, delay, system)
+                for path, row in (('system', system), ('floor', floor)):
+                    rows.setdefault((setup, delay, path), []).append(row)
+                rows.setdefault(('episodes', setup, delay), []).append(episodes)
+    report('| setup | delay | path | ticks | misses | miss rate | longest run '
+           '| latency p50 / p99 / p99.9 / max (us) | plant physics / publish (us/tick) '
+           '| controller take / law / publish (us/answer) |')
+    report('|---|---|---|---|---|---|---|---|---|---|')
+    for setup in SETUPS:
+        for delay in (0, 1):
+            for path in ('floor', 'system'):
+                report(_realtime_row(setup, delay, path, rows[(setup, delay, path)]))
+    report('')
+    report('| target | delay | misses (system, real-time setup) | L* real time | L* lockstep |')
+    report('|---|---|---|---|---|')
+    for delay in (0, 1):
+        lockstep = EpisodeRunner(control_period=REALTIME_PERIOD, command_delay_ticks=delay)
+        for target, real in rows[('episodes', SETUPS[1], delay)][-1].items():
+            ideal = lockstep.run(Movement.from_params(TABLE1[target]), target_position(target))
+            report(f'| {target} | {delay} | {real.deadline_misses} | {real.l_star:.4f} | '
+                   f'{ideal.l_star:.4f} |')
+    return rows
+
+
+def _realtime_row(setup, delay, path, runs) -> str:
+    ticks = sum(r['ticks'] for r in runs)
+    misses = sum(r['misses'] for r in runs)
+    worst = {key: max(r[key] for r in runs) for key in
+             ('longest_miss_run', 'latency_p99_us', 'latency_p999_us', 'latency_max_us')}
+    p50 = statistics.median(r['latency_p50_us'] for r in runs)
+    plant = controller = '-'
+    if path == 'system':
+        plant = f'{statistics.mean(r["physics_us"] for r in runs):.0f} / ' \
+                f'{statistics.mean(r["publish_us"] for r in runs):.0f}'
+        controller = ' / '.join(f'{statistics.mean(r[k] for r in runs):.0f}' for k in
+                                ('take_mean_us', 'law_mean_us', 'publish_mean_us'))
+    return (f'| {setup} | {delay} | {path} | {ticks} | {misses} | {misses / ticks:.2%} | '
+            f'{worst["longest_miss_run"]} | {p50:.0f} / {worst["latency_p99_us"]:.0f} / '
+            f'{worst["latency_p999_us"]:.0f} / {worst["latency_max_us"]:.0f} | {plant} | '
+            f'{controller} |')
+
+
+def _system_realtime(setup, delay):
+    """The six Table 1 movements in real time: a summary row and the episode results."""
+    from .launcher import LOCKSTEP_PAIR, NodeProcesses, node_parameters
     from whip_optimizer.node_episodes import NodeEpisodes
     from .ros_client import ros_node
-    rows = {}
-    with NodeProcesses(nodes=LOCKSTEP_PAIR), ros_node('whip_bench_realtime') as node:
-        report('| period | target | misses | miss rate | latency p50 / p99 / max (us) '
-               '| real-time factor | L* real time | L* lockstep |')
-        report('|---|---|---|---|---|---|---|---|')
-        for period in (1e-3, 2e-3):
-            episodes = NodeEpisodes(node, control_period=period, realtime_factor=1.0)
-            episodes.run(Movement.from_params(TABLE1[3]), target_position(3))   # warm up
-            lockstep = EpisodeRunner(control_period=period)
-            for target in range(1, 7):
-                movement, xyz = Movement.from_params(TABLE1[target]), target_position(target)
-                real, ideal = episodes.run(movement, xyz), lockstep.run(movement, xyz)
-                ticks = -(-real.steps // round(period / 1e-4))
-                rows[(period, target)] = real
-                report(f'| {period * 1e3:.0f} ms | {target} | {real.deadline_misses} | '
-                       f'{real.deadline_misses / ticks:.1%} | {real.latency_p50_us:.0f} / '
-                       f'{real.latency_p99_us:.0f} / {real.latency_max_us:.0f} | '
-                       f'{real.real_time_factor:.3f} | {real.l_star:.4f} | {ideal.l_star:.4f} |')
-        best = None
-        for factor in (1.0, 2.0, 4.0, 8.0, 16.0):
-            episodes = NodeEpisodes(node, control_period=1e-3, realtime_factor=factor)
-            result = episodes.run(Movement.from_params(TABLE1[6]), target_position(6))
-            rate = result.deadline_misses / 2101
-            report(f'factor {factor:g} at 1 ms: {rate:.1%} misses, achieved '
-                   f'x{result.real_time_factor:.2f}')
-            if rate >= 0.01:
-                break
-            best = factor
-        report(f'highest factor with misses under 1% at 1 ms: {best}')
-    return rows
+    parameters = node_parameters(realtime=1.0 if setup != 'plain' else None,
+                                 command_delay=delay)
+    parameters.setdefault('whip_plant', {}).update(max_consecutive_misses=100000)
+    results, diagnostics = {}, []
+    with NodeProcesses(parameters, nodes=LOCKSTEP_PAIR), ros_node('whip_bench_realtime') as node:
+        watch = node.create_subscription(DiagnosticArray, '/diagnostics',
+                                         diagnostics.append, 10)
+        episodes = NodeEpisodes(node, control_period=REALTIME_PERIOD, realtime_factor=1.0,
+                                command_delay_ticks=delay)
+        episodes.run(Movement.from_params(TABLE1[3]), target_position(3))     # warm up
+        times = []
+        for target in range(1, 7):
+            results[target] = episodes.run(Movement.from_params(TABLE1[target]),
+                                           target_position(target))
+            diagnostics.clear()
+            wait_until(lambda: diagnostics, 3.0)
+            times.append(_answer_times(diagnostics))
+        node.destroy_subscription(watch)
+    row = {'ticks': sum(-(-r.steps // 10) for r in results.values()),
+           'misses': sum(r.deadline_misses for r in results.values()),
+           'longest_miss_run': max(r.longest_miss_run for r in results.values()),
+           'latency_p50_us': statistics.median(r.latency_p50_us for r in results.values()),
+           'latency_p99_us': max(r.latency_p99_us for r in results.values()),
+           'latency_p999_us': max(r.latency_p999_us for r in results.values()),
+           'latency_max_us': max(r.latency_max_us for r in results.values()),
+           'physics_us': statistics.mean(r.physics_us for r in results.values()),
+           'publish_us': statistics.mean(r.publish_us for r in results.values())}
+    for key in ('take_mean_us', 'law_mean_us', 'publish_mean_us'):
+        row[key] = statistics.mean(t.get(key, 0.0) for t in times)
+    return row, results
+
+
+def _answer_times(diagnostics) -> dict:
+    """The controller's times per answer from its latest /diagnostics status."""
+    if not diagnostics:
+        return {}
+    status = diagnostics[-1].status[0]
+    return {v.key: float(v.value) for v in status.values if v.key != 'answers'}
+
+
+def _floor_realtime(setup, delay, system) -> dict:
+    """The floor for as many ticks as the system ran, with its measured physics time."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from .launcher import REALTIME_PRIORITY
+    cpus = sorted(os.sched_getaffinity(0))
+    common = ['--period', str(REALTIME_PERIOD), '--delay', str(delay)]
+    plant_args, controller_args = list(common), list(common)
+    if setup != 'plain':
+        plant_args += ['--priority', str(REALTIME_PRIORITY), '--cpu', str(cpus[-1])]
+        controller_args += ['--priority', str(REALTIME_PRIORITY), '--cpu', str(cpus[0])]
+    command = [sys.executable, '-m', 'whip_tools.floor']
+    controller = subprocess.Popen(command + ['controller', *controller_args])
+    try:
+        duration = system['ticks'] * REALTIME_PERIOD
+        run = subprocess.run(command + ['plant', *plant_args, '--duration', f'{duration:.4f}',
+                                        '--burn-us', f'{system["physics_us"]:.1f}'],
+                             capture_output=True, text=True, timeout=120)
+        _check(run.returncode == 0, f'the floor plant failed: {run.stderr.strip()[-300:]}')
+        return json.loads(run.stdout.strip().splitlines()[-1])
+    finally:
+        controller.terminate()
+        controller.wait(timeout=10)

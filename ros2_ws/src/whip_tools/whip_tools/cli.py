@@ -14,7 +14,7 @@ import sys
 from .arguments import UsageError
 
 # The commands, in the order `whip --help` lists them.
-COMMANDS = ('episode', 'reproduce', 'optimise', 'up', 'demo', 'replay',
+COMMANDS = ('episode', 'reproduce', 'optimise', 'campaign', 'adapt', 'up', 'demo', 'replay',
             'report', 'view', 'bag', 'paper', 'beyond', 'bench')
 
 

@@ -15,6 +15,7 @@ import yaml
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 from whip_common.processes import die_with_parent
 from whip_common.realtime import set_scheduling
+from whip_common.services import ServiceFailed
 
 
 @dataclass(frozen=True)
@@ -34,10 +35,14 @@ def bringup_config() -> Path:
     return Path(get_package_share_directory('whip_bringup')) / 'config'
 
 
+def system_table() -> dict:
+    """whip_bringup's system.yaml: the nodes (what the launch file starts) and respawn."""
+    return yaml.safe_load((bringup_config() / 'system.yaml').read_text())
+
+
 def system_nodes() -> tuple:
-    """The system's nodes, from whip_bringup's system.yaml (what the launch file starts)."""
-    table = yaml.safe_load((bringup_config() / 'system.yaml').read_text())['nodes']
-    return tuple(SystemNode(**entry) for entry in table)
+    """The system's nodes."""
+    return tuple(SystemNode(**entry) for entry in system_table()['nodes'])
 
 
 DISCOVERY_WAIT = 4.0    # s to look for running nodes before starting new ones (slow when loaded)
@@ -73,13 +78,16 @@ def refuse_duplicates(namespace: str = '') -> None:
 
 
 def node_parameters(control_period: float = None, realtime: float = None,
-                    command_delay: int = None, whip=None) -> dict:
+                    command_delay: int = None, whip=None, respawn: bool = False) -> dict:
     """Parameter overrides per node for the options of `whip up` and `whip demo`.
 
     `realtime` (a factor) also turns on the real-time setup of plant and controller, each
-    on a CPU of its own where there are two.
+    on a CPU of its own where there are two; `respawn` makes the optimiser wait for a
+    restarted plant or controller (RESTART_TIMEOUT) instead of ending its search.
     """
-    plant, controller = {}, {}
+    plant, controller, optimiser = {}, {}, {}
+    if respawn:
+        optimiser['restart_timeout'] = system_table()['respawn']['restart_timeout']
     if control_period:
         plant['control_period'] = control_period
     if command_delay is not None:
@@ -94,7 +102,8 @@ def node_parameters(control_period: float = None, realtime: float = None,
             parameters.update(realtime_priority=REALTIME_PRIORITY, cpu=cpu, lock_memory=True,
                               freeze_gc=True)
     return {name: values for name, values in
-            (('whip_plant', plant), ('impedance_controller', controller)) if values}
+            (('whip_plant', plant), ('impedance_controller', controller),
+             ('whip_optimizer', optimiser)) if values}
 
 
 REALTIME_PRIORITY = 50        # SCHED_FIFO priority, ros2_control's default
@@ -104,19 +113,28 @@ SUPERVISE_EVERY = 0.05        # s between looks at the node processes
 def supervise(nodes: 'NodeProcesses', respawn: bool = False, report=print) -> int:
     """Watch the node processes until SIGTERM or Ctrl-C (0); a death is reported at once.
 
-    Without `respawn` the first death ends the supervision (1); with it the node is started
-    again and, if managed, brought back to active, as launch_ros's respawn does.
+    With `respawn` a node that died is started again and, if managed, brought back to
+    active, as launch_ros's respawn does; without, the others go on (as in a launch file)
+    and the supervision ends (1) when none is left.
     """
     signal.signal(signal.SIGTERM, _stop_on_signal)
+    reported = set()
     try:
         while True:
-            for name in nodes.dead():
+            for name in set(nodes.dead()) - reported:
                 report(f'{name} stopped unexpectedly ({nodes.exit_reason(name)})')
                 if not respawn:
-                    return 1
+                    reported.add(name)
+                    continue
                 nodes.start_node(name)
-                nodes.activate([name])
+                try:
+                    nodes.activate([name])
+                except ServiceFailed as error:
+                    report(f'{name} restarted but not active: {error}')
+                    continue
                 report(f'{name} restarted (pid {nodes.processes[name].pid}) and active')
+            if len(reported) == len(nodes.processes):
+                return 1
             time.sleep(SUPERVISE_EVERY)
     except (KeyboardInterrupt, SystemExit):
         return 0

@@ -9,6 +9,7 @@ from action_msgs.msg import GoalStatus
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+from whip_common.liveliness import PeerWatch
 from whip_common.lockstep import wait_until
 from whip_common.services import ServiceFailed, call
 from whip_msgs.action import Optimise as OptimiseAction
@@ -16,6 +17,8 @@ from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
 from whip_optimizer.search import Evaluation
 
+OPTIMISER = 'whip_optimizer'
+SYSTEM_NODES = ('whip_plant', 'impedance_controller', OPTIMISER)
 GOAL_STATUS = {GoalStatus.STATUS_SUCCEEDED: 'succeeded', GoalStatus.STATUS_CANCELED: 'canceled',
                GoalStatus.STATUS_ABORTED: 'aborted'}
 
@@ -59,26 +62,39 @@ def optimise(node, request: Optimise.Request, on_progress=None, timeout_s: float
             node.destroy_subscription(progress)
 
 
-class OptimiseGoal:
-    """One goal of the `optimise` action: feedback as it runs, cancel, the result.
+class ActionGoal:
+    """One goal of an action of the optimiser: feedback as it runs, cancel, the result.
 
     `run()` sends the goal and waits for the result; `cancel()` (from another thread, or
     after a KeyboardInterrupt in `run`) asks the server to stop and waits for its answer.
+    The optimiser, plant and controller are watched: `report(line)` hears at once of a
+    death (a respawning system goes on), and a dead optimiser ends `run` naming whoever
+    died first.
     """
 
-    def __init__(self, node, goal: OptimiseAction.Goal, on_feedback=None,
-                 server_timeout_s: float = 10.0):
-        """A goal for the action server `optimise` of `node`'s namespace."""
-        self._client = ActionClient(node, OptimiseAction, 'optimise')
+    def __init__(self, node, action_type, name: str, goal, on_feedback=None,
+                 server_timeout_s: float = 10.0, report=None):
+        """A goal for the action server `name` of `node`'s namespace."""
+        self._client = ActionClient(node, action_type, name)
+        self._name = name
         self._goal, self._on_feedback = goal, on_feedback
         self._server_timeout_s = server_timeout_s
         self._handle = None
         self.status = None
+        self._deaths = []
+        self._report = report or (lambda line: None)
+        self._watch = PeerWatch(node, SYSTEM_NODES, on_change=self._changed)
 
-    def run(self, timeout_s: float = 24 * 3600.0) -> OptimiseAction.Result:
+    def _changed(self, name, alive):
+        if not alive:
+            self._deaths.append(name)
+        self._report(f'{name} {"is back" if alive else "stopped (its liveliness lapsed)"}')
+
+    def run(self, timeout_s: float = 24 * 3600.0):
         """Send the goal, wait for the result; ServiceFailed if refused or unreachable."""
         if not self._client.wait_for_server(timeout_sec=self._server_timeout_s):
-            raise ServiceFailed('action optimise is not available: is whip_optimizer running?')
+            raise ServiceFailed(f'action {self._name} is not available: is {OPTIMISER} '
+                                'running?')
         accepted = threading.Event()
         sent = self._client.send_goal_async(self._goal, feedback_callback=self._feedback)
         sent.add_done_callback(lambda _: accepted.set())
@@ -90,7 +106,7 @@ class OptimiseGoal:
                                 '(one search at a time; see its log)')
         return self._wait_for_result(timeout_s)
 
-    def cancel(self, timeout_s: float = 60.0) -> OptimiseAction.Result:
+    def cancel(self, timeout_s: float = 60.0):
         """Cancel the goal on the server and return its result (the best so far)."""
         if self._handle is None:
             raise ServiceFailed('no goal to cancel')
@@ -104,11 +120,12 @@ class OptimiseGoal:
         future = self._handle.get_result_async()
         future.add_done_callback(lambda _: done.set())
         deadline = time.monotonic() + timeout_s
-        while not done.wait(1.0):
-            if not self._client.server_is_ready():
-                raise ServiceFailed('the optimiser went away before the search ended '
-                                    '(whip_optimizer stopped?); its log keeps every '
-                                    'evaluation so far: resume it with --log-name --resume')
+        while not done.wait(0.1):
+            if self._watch.alive(OPTIMISER) is False:
+                first = f' after {self._deaths[0]}' if self._deaths[0] != OPTIMISER else ''
+                raise ServiceFailed(f'{OPTIMISER} stopped{first} before the search ended; its '
+                                    'log keeps every evaluation so far: resume it with '
+                                    '--log-name --resume')
             if time.monotonic() > deadline:
                 raise ServiceFailed(f'no result within {timeout_s} s')
         answer = future.result()
@@ -117,10 +134,21 @@ class OptimiseGoal:
 
     def _feedback(self, message):
         if self._on_feedback is not None:
-            f = message.feedback
-            self._on_feedback(Evaluation(f.evaluation, list(f.params), f.l_star, f.hit,
-                                         f.elapsed_s))
+            self._on_feedback(message.feedback)
 
     def destroy(self) -> None:
         """Destroy the action client."""
+        self._watch.destroy()
         self._client.destroy()
+
+
+class OptimiseGoal(ActionGoal):
+    """One goal of the `optimise` action; feedback as whip_optimizer.search.Evaluation."""
+
+    def __init__(self, node, goal: OptimiseAction.Goal, on_feedback=None,
+                 server_timeout_s: float = 10.0, report=None):
+        """A goal for the action server `optimise` of `node`'s namespace."""
+        def evaluation(f):
+            on_feedback(Evaluation(f.evaluation, list(f.params), f.l_star, f.hit, f.elapsed_s))
+        super().__init__(node, OptimiseAction, 'optimise', goal,
+                         evaluation if on_feedback else None, server_timeout_s, report)

@@ -24,12 +24,12 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     """Start the nodes, run `whip optimise` against them, stop them."""
     from whip_common.output import runs_directory
-    from ..launcher import NodeProcesses, plant_parameters
+    from ..launcher import NodeProcesses, node_parameters
     log_dir = runs_directory() / f'nodes-{time.strftime("%Y%m%d-%H%M%S")}'
     print(f'starting whip_plant, impedance_controller, whip_optimizer (logs in {log_dir})',
           file=sys.stderr)
     cpu = None if args.lockstep_cpu < 0 else args.lockstep_cpu
-    with NodeProcesses(plant_parameters(args.control_period), log_dir=log_dir,
+    with NodeProcesses(node_parameters(args.control_period), log_dir=log_dir,
                        lockstep_cpu=cpu) as nodes:
         pids = ', '.join(f'{name} pid {p.pid}' for name, p in nodes.processes.items())
         print(f'node processes: {pids}', file=sys.stderr)

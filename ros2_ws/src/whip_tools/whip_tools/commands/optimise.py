@@ -62,7 +62,8 @@ def main(args) -> int:
     interrupted = False
     try:
         with ros_node() as node:
-            goal = OptimiseGoal(node, goal_of(args), on_feedback=progress)
+            goal = OptimiseGoal(node, goal_of(args), on_feedback=progress,
+                                report=lambda line: _report(progress, line))
             try:
                 answer = goal.run()
             except KeyboardInterrupt:
@@ -92,3 +93,9 @@ def main(args) -> int:
               f'{answer.bag_path}', file=sys.stderr)
     arguments.report_search(args, answer)
     return 0
+
+
+def _report(progress, line: str) -> None:
+    """A line about the system (a node stopped or came back), on its own line of stderr."""
+    progress.close()
+    print(f'whip optimise: {line}', file=sys.stderr)

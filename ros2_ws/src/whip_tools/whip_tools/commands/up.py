@@ -44,7 +44,7 @@ def main(args) -> int:
     from ..launcher import NodeProcesses, node_parameters, refuse_duplicates, supervise
     parameters = node_parameters(control_period=args.control_period, realtime=args.realtime,
                                  command_delay=args.command_delay,
-                                 whip=arguments.whip_of(args))
+                                 whip=arguments.whip_of(args), respawn=args.respawn)
     refuse_duplicates()
     cpu = None if args.lockstep_cpu in (None, -1) else args.lockstep_cpu
     nodes = NodeProcesses(parameters, lockstep_cpu=cpu).start()

@@ -1,0 +1,134 @@
+"""The floor of the real-time loop: what bare rclpy achieves with the same messages and deadline.
+
+Two processes, as plant and controller are: `python -m whip_tools.floor controller` answers
+each sensor_msgs/JointState on `joint_states` with a whip_msgs/TorqueCommand carrying its
+stamp (no control law); `python -m whip_tools.floor plant` runs the plant's own real-time
+command source (whip_sim.command_sources.RealtimeCommands, the same deadline and miss
+accounting) over a bare transport, burning the plant's measured physics time as CPU each
+tick instead of simulating, and prints one JSON line with what it measured. `whip bench
+realtime` runs it beside the system in the same sitting.
+"""
+import argparse
+import json
+import sys
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from sensor_msgs.msg import JointState
+from whip_common.lockstep import DirectSubscription, LOCKSTEP_QOS, set_stamp, wait_until
+from whip_common.realtime import FrozenCollector, lock_memory, set_scheduling
+from whip_common.study import JOINT_NAMES, N_JOINTS
+from whip_common.timing import TickSchedule, to_nanoseconds
+from whip_msgs.msg import TorqueCommand
+from whip_sim.command_sources import Command, RealtimeCommands
+
+MOVEMENT_ID = 1
+
+
+class BareTransport:
+    """Joint states out, torque commands in: nothing else (no view, no clock)."""
+
+    def __init__(self, node):
+        """The two topics of `node`."""
+        self._state = JointState(name=list(JOINT_NAMES))
+        self._publisher = node.create_publisher(JointState, 'joint_states', LOCKSTEP_QOS)
+        self.commands = DirectSubscription(node, TorqueCommand, 'torque_command')
+
+    def publish_state(self, stamp_ns, q, dq, effort):
+        """Publish a tick's joint state."""
+        set_stamp(self._state.header.stamp, stamp_ns)
+        self._state.position, self._state.velocity, self._state.effort = q, dq, effort
+        self._publisher.publish(self._state)
+
+    def take(self, timeout_s, poll_s=0.0):
+        """Take the next command, or None after `timeout_s`."""
+        message = self.commands.take(timeout_s, poll_s)
+        if message is None:
+            return None
+        return Command(to_nanoseconds(message.header.stamp), message.movement_id, message.effort)
+
+    def idle(self, until):
+        """Nothing to do between ticks."""
+
+
+def burn(seconds: float) -> None:
+    """Keep the CPU busy for `seconds`, as the physics of a tick does."""
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        pass
+
+
+def run_plant(node, args) -> dict:
+    """The floor's episode: real-time ticks, burning `args.burn_us` of CPU per tick."""
+    transport = BareTransport(node)
+    wait_until(lambda: transport.commands.subscription.get_publisher_count() > 0, 10.0)
+    schedule = TickSchedule.for_episode(args.duration, args.period, 1e-4)
+    source = RealtimeCommands(transport, schedule, MOVEMENT_ID, args.period, 10.0, 1.0,
+                              args.delay, max_consecutive_misses=10**9,
+                              spin_s=args.spin)
+    q, dq = [0.0] * N_JOINTS, [0.0] * N_JOINTS
+    physics = args.burn_us * 1e-6
+    for tick in range(schedule.count):
+        source(tick, q, dq)
+        burn(physics)
+    stats = source.stats
+    wall = time.perf_counter() - source.start
+    return {'ticks': schedule.count, 'misses': stats.misses,
+            'longest_miss_run': stats.longest_run,
+            'latency_p50_us': stats.percentile_us(0.5),
+            'latency_p99_us': stats.percentile_us(0.99),
+            'latency_p999_us': stats.percentile_us(0.999),
+            'latency_max_us': stats.percentile_us(1.0),
+            'real_time_factor': (schedule.count - 1) * args.period / wall}
+
+
+def run_controller(node, stop) -> None:
+    """Answer every joint state at once with a torque command of its stamp."""
+    states = DirectSubscription(node, JointState, 'joint_states')
+    publisher = node.create_publisher(TorqueCommand, 'torque_command', LOCKSTEP_QOS)
+    command = TorqueCommand(name=list(JOINT_NAMES), movement_id=MOVEMENT_ID,
+                            effort=[0.0] * N_JOINTS)
+    while not stop():
+        state = states.take(0.1)
+        if state is not None:
+            command.header.stamp = state.header.stamp
+            publisher.publish(command)
+
+
+def main(argv=None) -> int:
+    """`plant` or `controller`, with the real-time setup asked for."""
+    parser = argparse.ArgumentParser(prog='python -m whip_tools.floor')
+    parser.add_argument('role', choices=['plant', 'controller'])
+    parser.add_argument('--period', type=float, default=1e-3)
+    parser.add_argument('--duration', type=float, default=2.1)
+    parser.add_argument('--burn-us', type=float, default=300.0)
+    parser.add_argument('--delay', type=int, default=0)
+    parser.add_argument('--spin', type=float, default=2e-4)
+    parser.add_argument('--priority', type=int, default=0)
+    parser.add_argument('--cpu', type=int, default=-1)
+    args = parser.parse_args(argv)
+    # Before the middleware's threads exist, so that they inherit it.
+    set_scheduling(args.priority, args.cpu, all_threads=False)
+    if args.priority:
+        lock_memory()
+    rclpy.init()
+    node = rclpy.create_node(f'whip_floor_{args.role}')
+    collector = FrozenCollector()
+    collector.freeze()
+    collector.pause()
+    try:
+        if args.role == 'plant':
+            print(json.dumps(run_plant(node, args)), flush=True)
+        else:
+            run_controller(node, lambda: not rclpy.ok())
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

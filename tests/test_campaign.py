@@ -1,0 +1,93 @@
+"""Campaigns (several targets in one run) and adaptation, against their own logs."""
+import json
+import subprocess
+
+import pytest
+from whip_optimizer.campaign import Campaign, campaign_order, read_campaign
+from whip_optimizer.episode import EpisodeRunner
+from whip_optimizer.evaluation_log import read_log
+
+PERIOD = 1e-3
+BUDGET = 60
+
+
+def campaign(log, **options):
+    return Campaign(targets=[1, 4], episodes=EpisodeRunner(control_period=PERIOD), seed=1,
+                    budget=BUDGET, log_path=log, **options)
+
+
+@pytest.fixture(scope='module')
+def whole(tmp_path_factory):
+    log = tmp_path_factory.mktemp('campaign') / 'whole.jsonl'
+    return campaign(log).run(), log
+
+
+def test_a_campaign_on_two_near_targets_is_what_its_log_says(whole):
+    result, log = whole
+    settings, records = read_log(log)
+    assert settings['campaign'] and settings['targets'] == [1, 4] == list(result.per_target)
+    assert [r['evaluation'] for r in records] == list(range(1, result.evaluations + 1))
+    assert result.evaluations == len(records) <= BUDGET
+    targets = [r['target'] for r in records]
+    assert targets == sorted(targets, key=[1, 4].index)          # one target after the other
+    for target, outcome in result.per_target.items():
+        mine = [r for r in records if r['target'] == target]
+        assert outcome.evaluations == len(mine)
+        best = min(mine, key=lambda r: r['l_star'])
+        assert (outcome.l_star, outcome.params, outcome.hit) == \
+            (best['l_star'], best['params'], best['hit'])
+        hits = [k for k, r in enumerate(mine) if r['hit']]
+        assert hits in ([], [len(mine) - 1])                     # a hit ends its phase
+    assert records[0]['phase'] == 'global'                       # the first from nothing
+    if result.per_target[1].hit:                                 # then from its strike
+        later = [r for r in records if r['target'] == 4]
+        assert later[0]['phase'] == 'strikes'
+        assert later[0]['params'] == result.per_target[1].params
+    assert read_campaign(log).as_dict()['per_target'] == result.as_dict()['per_target']
+    assert all(r['provenance'] == records[0]['provenance'] for r in records)
+
+
+def test_an_interrupted_campaign_resumes_to_the_uninterrupted_result(whole, tmp_path):
+    result, _ = whole
+    log = tmp_path / 'cut.jsonl'
+    calls = []
+    cut = campaign(log).run(should_stop=lambda: calls.append(1) or len(calls) > 25)
+    assert cut.stopped and cut.evaluations < result.evaluations
+    resumed = campaign(log, resume=True).run()
+    assert resumed.replayed == cut.evaluations
+    assert resumed.as_dict()['per_target'] == result.as_dict()['per_target']
+    assert resumed.evaluations == result.evaluations
+
+
+def test_the_order_puts_each_far_target_after_its_near_partner_and_the_seed_permutes():
+    orders = {tuple(campaign_order([1, 2, 3, 4, 5, 6], seed)) for seed in range(1, 6)}
+    assert len(orders) > 1
+    for order in orders:
+        for far in (4, 5, 6):
+            assert order.index(far) == order.index(far - 3) + 1
+
+
+def test_whip_campaign_and_whip_adapt_print_their_json(tmp_path):
+    run = subprocess.run(['whip', 'campaign', '--targets', '3', '--max-evaluations', '3',
+                          '--control-period', str(PERIOD), '--log', str(tmp_path / 'c.jsonl'),
+                          '--json'], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    summary = json.loads(run.stdout.splitlines()[-1])
+    assert {'evaluations', 'per_target', 'all_hit'} <= set(summary)
+    assert summary['evaluations'] == 3 and set(summary['per_target']) == {'3'}
+    assert {'evaluations', 'hit', 'params'} <= set(summary['per_target']['3'])
+    movement = tmp_path / 'strike.json'
+    movement.write_text(json.dumps({'initial': summary['per_target']['3']['params'][:4],
+                                    'final': summary['per_target']['3']['params'][4:8],
+                                    'duration': summary['per_target']['3']['params'][8]}))
+    whip = tmp_path / 'whip.json'
+    whip.write_text('{"link_length": 0.074}')
+    run = subprocess.run(['whip', 'adapt', '--target', '3', '--movement', str(movement),
+                          '--whip', str(whip), '--max-evaluations', '2', '--control-period',
+                          str(PERIOD), '--log', str(tmp_path / 'a.jsonl'), '--json'],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    adapted = json.loads(run.stdout.splitlines()[-1])
+    assert adapted['target'] == 3 and 1 <= adapted['evaluations'] <= 2
+    first = json.loads((tmp_path / 'a.jsonl').read_text().splitlines()[1])
+    assert first['phase'] == 'strikes' and first['params'] == summary['per_target']['3']['params']

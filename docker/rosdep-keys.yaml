@@ -14,6 +14,8 @@ python:
 # image's apt sources provide.
 ros:
   - action_msgs
+  - ament_flake8
+  - ament_pep257
   - ament_index_python
   - builtin_interfaces
   - diagnostic_msgs

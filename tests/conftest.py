@@ -9,7 +9,8 @@ MAX_SAFE_DOMAIN_ID = 101
 
 @pytest.fixture(scope='module')
 def isolated_ros_domain():
-    """Give a test module a ROS domain of its own, discovery limited to this machine.
+    """
+    Give a test module a ROS domain of its own, discovery limited to this machine.
 
     A ROS_DOMAIN_ID set by the caller (CI, a developer's shell) is kept; otherwise one is
     picked in 1..101 from the process id.
@@ -25,3 +26,35 @@ def isolated_ros_domain():
             os.environ.pop(key, None)
         else:
             os.environ[key] = value
+
+
+@pytest.fixture(scope='module')
+def output_dir(tmp_path_factory):
+    """Where a module's optimiser writes its logs and bags."""
+    return tmp_path_factory.mktemp('output')
+
+
+@pytest.fixture(scope='module')
+def nodes(isolated_ros_domain, tmp_path_factory, output_dir, request):
+    """
+    Return the system's nodes for a test module, stopped after it (even on failure).
+
+    A module may define `node_parameters(output_dir) -> {node: {parameter: value}}` and
+    `STARTED_NODES` (a subset of the system table); the optimiser writes into output_dir.
+    """
+    from whip_tools.launcher import NodeProcesses, NODES
+    parameters = {'whip_optimizer': {'output_dir': output_dir}}
+    for name, values in getattr(request.module, 'node_parameters', lambda _: {})(
+            output_dir).items():
+        parameters.setdefault(name, {}).update(values)
+    with NodeProcesses(parameters, nodes=getattr(request.module, 'STARTED_NODES', NODES),
+                       log_dir=tmp_path_factory.mktemp('node-logs')) as processes:
+        yield processes
+
+
+@pytest.fixture(scope='module')
+def client(nodes):
+    """Return a node of the test process, spun in a background thread."""
+    from whip_tools.ros_client import ros_node
+    with ros_node('whip_test') as node:
+        yield node

@@ -1,4 +1,5 @@
-"""Run inside the optimiser's network namespace by test_hosts.py: drive the system there.
+"""
+Run inside the optimiser's network namespace by test_hosts.py: drive the system there.
 
 Brings the plant and controller (in the other namespace, across the veth link) to active,
 runs one episode and a short search through the optimise action, and prints one JSON line.
@@ -7,12 +8,12 @@ import json
 import sys
 import time
 
-from whip_common.study import TABLE1
 from whip_common.movement import Movement
 from whip_common.services import bring_to_active
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
 from whip_msgs.action import Optimise
 from whip_optimizer.node_episodes import NodeEpisodes
-from whip_common.targets import target_position
 from whip_tools.ros_client import OptimiseGoal, ros_node
 
 PERIOD = float(sys.argv[1])

@@ -2,9 +2,9 @@
 import mujoco
 import numpy as np
 import pytest
+from whip_common.movement import Movement
 from whip_controller.arm_model import ArmModel
 from whip_controller.impedance import ImpedanceController
-from whip_common.movement import Movement
 from whip_sim.plant import WhipPlant
 
 POSTURES = [(0.0, 0.0, 0.0, 0.0), (-0.9, 1.0, 0.3, 1.2), (-1.2, -0.5, 0.6, 0.4),
@@ -57,7 +57,8 @@ def held_drift(q, controller, seconds=0.5):
 
 @pytest.mark.parametrize('q', POSTURES[1:4])
 def test_compensation_holds_the_arm_still_with_the_whip_hanging(q):
-    """Half a second at a held posture: the arm does not sag.
+    """
+    Half a second at a held posture: the arm does not sag.
 
     The whip's weight at the hand is compensated exactly (an uncompensated 0.3 kg would sag
     it by ~0.05 rad).
@@ -66,5 +67,5 @@ def test_compensation_holds_the_arm_still_with_the_whip_hanging(q):
 
 
 def test_without_the_payload_term_the_arm_sags():
-    """The check above can fail: leave out the whip's mass and the arm drifts."""
+    """Return the check above can fail: leave out the whip's mass and the arm drifts."""
     assert held_drift(POSTURES[1], ImpedanceController(arm=ArmModel(payload_mass=0.0))) > 1e-3

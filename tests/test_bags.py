@@ -2,20 +2,20 @@
 import signal
 import subprocess
 
-import pytest
 from geometry_msgs.msg import Point
 from mcap.exceptions import EndOfFile
 from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+import pytest
 from rclpy.duration import Duration
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
-from whip_msgs.msg import TorqueCommand, WhipState
 from whip_bag.bag import decode_messages, read_messages
 from whip_common.lockstep import wait_until
+from whip_msgs.msg import TorqueCommand, WhipState
 from whip_tools.launcher import executable
 from whip_tools.ros_client import ros_node
 
@@ -68,7 +68,8 @@ def publish_samples(node, count, nodes=3, topics=tuple(TOPICS)):
 
 
 def first_difference(got, sent):
-    """Index of the first message that differs (or is missing), None if all are equal.
+    """
+    Index of the first message that differs (or is missing), None if all are equal.
 
     A cheap check where a full diff of hundreds of messages would take pytest minutes.
     """

@@ -41,7 +41,7 @@ def test_a_campaign_on_two_near_targets_is_what_its_log_says(whole):
     assert records[0]['phase'] == 'global'                       # the first from nothing
     if result.per_target[1].hit:                                 # then from its strike
         later = [r for r in records if r['target'] == 4]
-        assert later[0]['phase'] == 'strikes'
+        assert later[0]['phase'] == 'local from T1 step 0.04'
         assert later[0]['params'] == result.per_target[1].params
     assert read_campaign(log).as_dict()['per_target'] == result.as_dict()['per_target']
     assert all(r['provenance'] == records[0]['provenance'] for r in records)
@@ -90,4 +90,5 @@ def test_whip_campaign_and_whip_adapt_print_their_json(tmp_path):
     adapted = json.loads(run.stdout.splitlines()[-1])
     assert adapted['target'] == 3 and 1 <= adapted['evaluations'] <= 2
     first = json.loads((tmp_path / 'a.jsonl').read_text().splitlines()[1])
-    assert first['phase'] == 'strikes' and first['params'] == summary['per_target']['3']['params']
+    assert first['phase'] == 'local from T3 step 0.02'
+    assert first['params'] == summary['per_target']['3']['params']

@@ -1,8 +1,8 @@
 """The `whip` error contract: one line `whip COMMAND: ...`, status 2 (usage) or 1, no traceback."""
 import json
+from pathlib import Path
 import shutil
 import subprocess
-from pathlib import Path
 
 import pytest
 from whip_tools.cli import main
@@ -95,10 +95,10 @@ def test_the_installed_command_keeps_the_contract(files):
 
 
 def test_bag_repair_recovers_a_killed_recording(tmp_path):
-    from whip_bag.bag import BagWriter, read_messages, repair_bag
-    from whip_msgs.msg import WhipState
     from geometry_msgs.msg import Point
     from rclpy.serialization import serialize_message
+    from whip_bag.bag import BagWriter, read_messages, repair_bag
+    from whip_msgs.msg import WhipState
     bag = tmp_path / 'run'
     writer = BagWriter(bag, {'/whip_state': 'whip_msgs/msg/WhipState'})
     sent = [serialize_message(WhipState(nodes=[Point(x=float(i))] * 200)) for i in range(600)]

@@ -1,18 +1,19 @@
-"""Each node's YAML in whip_bringup holds exactly the node's declared defaults.
+"""
+Each node's YAML in whip_bringup holds exactly the node's declared defaults.
 
 The defaults live in the code (whip_common.study and the nodes); a YAML value that drifts
 from them, a parameter missing from the YAML or a key the node does not declare fails here.
 """
 from pathlib import Path
 
+from ament_index_python.packages import get_package_share_directory
 import pytest
 import rclpy
-import yaml
-from ament_index_python.packages import get_package_share_directory
 from whip_bag.recorder_node import RecorderNode  # noqa: F401  (imported: it must load)
 from whip_controller.controller_node import ImpedanceControllerNode
 from whip_optimizer.optimiser_node import OptimiserNode
 from whip_sim.plant_node import PlantNode
+import yaml
 
 CONFIG = Path(get_package_share_directory('whip_bringup')) / 'config'
 # Parameters rclpy gives every node, and ones whose default depends on the machine (a path).

@@ -1,15 +1,15 @@
 """The full-ROS path, checked as far as this machine allows (no ros2cli, launch, Docker)."""
 import ast
+from pathlib import Path
 import re
 import shlex
 import shutil
 import subprocess
-from pathlib import Path
 
-import pytest
-import yaml
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 from catkin_pkg.package import parse_package
+import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / 'ros2_ws' / 'src'

@@ -1,46 +1,40 @@
-"""Faults with real processes and SIGKILL: a node killed mid-search, `whip up` killed.
+"""
+Faults with real processes and SIGKILL: a node killed mid-episode, `whip up` killed.
 
-The surviving side reports within its timeout and names what is missing; nothing hangs; no
-log line is lost or torn; the system serves again once the node is restarted.
+A death is reported within REPORTED_WITHIN by the node's own name (its liveliness lapses
+after LEASE_S, whatever the DDS participant lease); nothing hangs; no log line is lost or
+torn; the system serves again once the node is restarted; with `whip up --respawn` a
+search whose plant or controller dies ends as if it had not been interrupted.
 """
 import json
 import os
+from pathlib import Path
 import signal
 import subprocess
 import threading
 import time
-from pathlib import Path
 
-import pytest
-from whip_common.lockstep import wait_until
-from whip_common.services import ServiceFailed
-from whip_msgs.action import Optimise
 from helpers import local_search
-from whip_tools.launcher import NodeProcesses
+import pytest
+from sensor_msgs.msg import JointState
+from whip_common.liveliness import LEASE_S
+from whip_common.lockstep import wait_until
+from whip_common.services import LOOK_EVERY, ServiceFailed
+from whip_msgs.action import Optimise
+from whip_tools.launcher import NODES
 from whip_tools.ros_client import OptimiseGoal, ros_node
 
 PERIOD = 1e-3
 COMMAND_TIMEOUT = 1.0
-LEASE = 45.0     # s: DDS notices a SIGKILLed participant when its lease runs out (~20 s)
+REPORTED_WITHIN = 3.0     # s from a death to the user's report (the issue's bound)
+# The slowest path to a report: the liveliness lease, a look at the pending call, and the
+# plant's command timeout (a dead controller in mid-episode) are all well inside it.
+assert LEASE_S + LOOK_EVERY < COMMAND_TIMEOUT < REPORTED_WITHIN
+STARTED_NODES = NODES
 
 
-@pytest.fixture(scope='module')
-def output_dir(tmp_path_factory):
-    return tmp_path_factory.mktemp('fault-searches')
-
-
-@pytest.fixture(scope='module')
-def nodes(isolated_ros_domain, tmp_path_factory, output_dir):
-    with NodeProcesses({'whip_optimizer': {'output_dir': output_dir},
-                        'whip_plant': {'command_timeout': COMMAND_TIMEOUT}},
-                       log_dir=tmp_path_factory.mktemp('fault-logs')) as processes:
-        yield processes
-
-
-@pytest.fixture(scope='module')
-def client(nodes):
-    with ros_node('whip_fault_test') as node:
-        yield node
+def node_parameters(output_dir):
+    return {'whip_plant': {'command_timeout': COMMAND_TIMEOUT}}
 
 
 def evaluations(log: Path) -> list:
@@ -52,91 +46,111 @@ def evaluations(log: Path) -> list:
     return lines[1:]
 
 
-def start_search(client, output_dir, log_name, budget=600, resume=False):
-    goal = Optimise.Goal(target=6, max_evaluations=budget, control_period=PERIOD,
-                         log_name=log_name, resume=resume)
-    search = OptimiseGoal(client, goal)
-    outcome = {}
+class Search:
+    """An optimise goal run in a thread; what the user would see, with times."""
 
-    def run():
+    def __init__(self, client, log_name, budget=600, target=6, resume=False):
+        self.reports = []                                  # (time, line)
+        goal = Optimise.Goal(target=target, max_evaluations=budget, control_period=PERIOD,
+                             log_name=log_name, resume=resume)
+        self.goal = OptimiseGoal(client, goal, report=lambda line: self.reports.append(
+            (time.monotonic(), line)))
+        self.outcome = {}
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self):
         try:
-            outcome['result'] = search.run(600.0)
+            self.outcome['result'] = self.goal.run(900.0)
         except ServiceFailed as error:
-            outcome['error'] = str(error)
-        outcome['ended'] = time.monotonic()
+            self.outcome['error'] = str(error)
+        self.outcome['ended'] = time.monotonic()
 
-    thread = threading.Thread(target=run, daemon=True)
-    thread.start()
-    log = output_dir / log_name
-    assert wait_until(lambda: log.exists() and len(log.read_text().splitlines()) >= 4, 60.0)
-    return search, thread, outcome, log
+    def report_about(self, name):
+        """Return the time of the first report line naming `name`, or None."""
+        return next((t for t, line in self.reports if name in line), None)
 
-
-@pytest.mark.parametrize('victim, words, within', [
-    # killed mid-episode: "no torque command ... impedance controller"; killed between
-    # episodes: "impedance_controller/set_movement did not answer"
-    ('impedance_controller', 'impedance', COMMAND_TIMEOUT + 10.0),
-    ('whip_plant', 'whip_plant', LEASE),
-])
-def test_a_node_killed_mid_search_is_reported_and_the_system_serves_again(
-        nodes, client, output_dir, victim, words, within):
-    search, thread, outcome, log = start_search(client, output_dir, f'killed-{victim}.jsonl')
-    nodes.processes[victim].send_signal(signal.SIGKILL)
-    killed_at = time.monotonic()
-    thread.join(timeout=within + 15.0)
-    assert not thread.is_alive(), 'the search hangs'
-    result = outcome.get('result')
-    assert result is not None and search.status == 'aborted', outcome
-    assert words in result.message, result.message
-    assert outcome['ended'] - killed_at < within
-    search.destroy()
-    evaluations(log)                                   # complete, numbered, none torn
-    nodes.start_node(victim)
-    nodes.activate([victim])
-    again = OptimiseGoal(client, Optimise.Goal(target=3, max_evaluations=2,
-                                               control_period=PERIOD))
-    assert again.run(120.0).evaluations == 2 and again.status == 'succeeded'
-    again.destroy()
+    def finish(self, timeout_s):
+        self.thread.join(timeout=timeout_s)
+        assert not self.thread.is_alive(), 'the search hangs'
+        self.goal.destroy()
 
 
-def test_a_killed_optimiser_is_reported_and_its_search_resumes(nodes, client, output_dir,
-                                                               tmp_path):
+def mid_episode(client, evaluations_done, log, timeout_s=120.0):
+    """Wait until `evaluations_done` are logged and joint states of the next one flow."""
+    assert wait_until(lambda: log.exists() and len(log.read_text().splitlines())
+                      > evaluations_done, timeout_s)
+    states = []
+    watch = client.create_subscription(JointState, '/joint_states', states.append, 100)
+    try:
+        assert wait_until(lambda: len(states) >= 100, 30.0), 'no episode running'
+    finally:
+        client.destroy_subscription(watch)
+
+
+@pytest.mark.parametrize('victim', ['impedance_controller', 'whip_plant'])
+def test_a_node_killed_mid_episode_is_reported_by_name_and_the_system_serves_again(
+        nodes, client, output_dir, victim):
+    log = output_dir / f'killed-{victim}.jsonl'
+    search = Search(client, log.name)
+    try:
+        mid_episode(client, 3, log)
+        nodes.processes[victim].send_signal(signal.SIGKILL)
+        killed_at = time.monotonic()
+        search.finish(REPORTED_WITHIN + 30.0)
+        reported = search.report_about(victim)
+        assert reported is not None and reported - killed_at < REPORTED_WITHIN, \
+            (search.reports, search.outcome)
+        result = search.outcome.get('result')
+        assert result is not None and search.goal.status == 'aborted', search.outcome
+        assert victim in result.message, result.message
+        assert search.outcome['ended'] - killed_at < REPORTED_WITHIN, result.message
+        evaluations(log)                                   # complete, numbered, none torn
+    finally:
+        nodes.start_node(victim)
+        nodes.activate([victim])
+    again = Search(client, f'after-{victim}.jsonl', budget=2, target=3)
+    again.finish(120.0)
+    assert again.outcome['result'].evaluations == 2 and again.goal.status == 'succeeded'
+
+
+def test_a_killed_optimiser_is_reported_by_name_and_its_search_resumes(
+        nodes, client, output_dir, tmp_path):
     budget = 12
-    search, thread, outcome, log = start_search(client, output_dir, 'killed-opt.jsonl',
-                                                budget)
-    nodes.processes['whip_optimizer'].send_signal(signal.SIGKILL)
-    killed_at = time.monotonic()
-    thread.join(timeout=LEASE + 15.0)
-    assert not thread.is_alive(), 'the client hangs'
-    assert 'went away' in outcome.get('error', ''), outcome
-    assert outcome['ended'] - killed_at < LEASE
-    search.destroy()
-    logged = len(evaluations(log))
-    assert 3 <= logged < budget
-    nodes.start_node('whip_optimizer')
-    resumed = OptimiseGoal(client, Optimise.Goal(target=6, max_evaluations=budget,
-                                                 control_period=PERIOD,
-                                                 log_name='killed-opt.jsonl', resume=True))
-    result = resumed.run(300.0)
-    resumed.destroy()
-    assert resumed.status == 'succeeded', result.message
+    log = output_dir / 'killed-opt.jsonl'
+    search = Search(client, log.name, budget)
+    try:
+        mid_episode(client, 3, log)
+        nodes.processes['whip_optimizer'].send_signal(signal.SIGKILL)
+        killed_at = time.monotonic()
+        search.finish(REPORTED_WITHIN + 30.0)
+        assert 'whip_optimizer stopped' in search.outcome.get('error', ''), search.outcome
+        assert search.outcome['ended'] - killed_at < REPORTED_WITHIN
+        logged = len(evaluations(log))
+        assert 3 <= logged < budget
+    finally:
+        nodes.start_node('whip_optimizer')
+    resumed = Search(client, log.name, budget, resume=True)
+    resumed.finish(300.0)
+    result = resumed.outcome['result']
+    assert resumed.goal.status == 'succeeded', result.message
     assert [e['evaluation'] for e in evaluations(log)] == list(range(1, budget + 1))
-    uninterrupted = local_search(6, budget, tmp_path / 'whole.jsonl',
-                                      control_period=PERIOD)
+    uninterrupted = local_search(6, budget, tmp_path / 'whole.jsonl', control_period=PERIOD)
     assert result.evaluations == uninterrupted.evaluations == budget
     assert list(result.params) == uninterrupted.params
     assert result.l_star == uninterrupted.l_star
 
 
-def children(pid: int) -> list:
-    found = []
+def children(pid: int) -> dict:
+    """{pid: command line} of a process's children."""
+    found = {}
     for stat in Path('/proc').glob('[0-9]*/stat'):
         try:
             fields = stat.read_text().rsplit(')', 1)[1].split()
+            if int(fields[1]) == pid:
+                found[int(stat.parent.name)] = (stat.parent / 'cmdline').read_bytes()
         except OSError:
             continue
-        if int(fields[1]) == pid:
-            found.append(int(stat.parent.name))
     return found
 
 
@@ -148,18 +162,26 @@ def alive(pid: int) -> bool:
     return state != 'Z'
 
 
-def test_whip_up_refuses_duplicates_and_its_nodes_die_with_it(isolated_ros_domain):
-    env = dict(os.environ, ROS_DOMAIN_ID=str(int(isolated_ros_domain) % 101 + 1))
-    up = subprocess.Popen(['whip', 'up', '--control-period', str(PERIOD)], env=env,
+def whip_up(domain, *options):
+    """`whip up` on its own domain; returns (process, the seconds it took to say running)."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    start = time.monotonic()
+    up = subprocess.Popen(['whip', 'up', '--control-period', str(PERIOD), *options], env=env,
                           stderr=subprocess.PIPE, text=True)
+    line = up.stderr.readline()                   # "running ..." once all are active
+    assert line.startswith('running'), line + up.stderr.read()
+    return up, time.monotonic() - start
+
+
+def test_whip_up_refuses_duplicates_and_its_nodes_die_with_it(isolated_ros_domain):
+    domain = int(isolated_ros_domain) % 101 + 1
+    up, ready_s = whip_up(domain)
     try:
-        line = up.stderr.readline()                   # "running ..." once all are active
-        assert line.startswith('running'), line + up.stderr.read()
-        second = subprocess.run(['whip', 'up'], env=env, capture_output=True, text=True,
-                                timeout=60)
+        second = subprocess.run(['whip', 'up'], env=dict(os.environ, ROS_DOMAIN_ID=str(domain)),
+                                capture_output=True, text=True, timeout=60)
         assert second.returncode == 1 and 'already running' in second.stderr, second.stderr
         assert 'whip_plant' in second.stderr and second.stderr.count('\n') == 1
-        nodes = children(up.pid)
+        nodes = list(children(up.pid))
         assert len(nodes) == 3
         up.send_signal(signal.SIGKILL)
         up.wait(timeout=10)
@@ -168,3 +190,52 @@ def test_whip_up_refuses_duplicates_and_its_nodes_die_with_it(isolated_ros_domai
     finally:
         up.kill()
         up.wait()
+
+
+@pytest.mark.parametrize('victim, executable', [('whip_plant', b'plant_node'),
+                                                ('impedance_controller',
+                                                 b'impedance_controller')])
+def test_with_respawn_a_search_survives_a_killed_node_with_the_uninterrupted_result(
+        isolated_ros_domain, tmp_path, victim, executable):
+    domain = (int(isolated_ros_domain) + 40) % 101 + 1
+    budget = 8
+    up, _ = whip_up(domain, '--respawn')
+    try:
+        os.environ['ROS_DOMAIN_ID'], saved = str(domain), os.environ['ROS_DOMAIN_ID']
+        try:
+            with ros_node('whip_respawn_test') as client:
+                search = Search(client, f'respawn-{victim}-{os.getpid()}.jsonl', budget)
+                mid_episode_by_states(client)
+                pid = next(p for p, cmd in children(up.pid).items() if executable in cmd)
+                os.kill(pid, signal.SIGKILL)
+                killed_at = time.monotonic()
+                search.finish(300.0)
+        finally:
+            os.environ['ROS_DOMAIN_ID'] = saved
+        reported = search.report_about(victim)
+        assert reported is not None and reported - killed_at < REPORTED_WITHIN, search.reports
+        assert any('is back' in line for _, line in search.reports), search.reports
+        result = search.outcome['result']
+        assert search.goal.status == 'succeeded', result.message
+        log = Path(result.log_path)
+        assert [e['evaluation'] for e in evaluations(log)] == list(range(1, budget + 1))
+        uninterrupted = local_search(6, budget, tmp_path / 'whole.jsonl', control_period=PERIOD)
+        assert (result.evaluations, list(result.params), result.l_star) == \
+            (uninterrupted.evaluations, uninterrupted.params, uninterrupted.l_star)
+    finally:
+        up.send_signal(signal.SIGINT)
+        try:
+            up.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            up.kill()
+            up.wait()
+
+
+def mid_episode_by_states(client):
+    """Wait until an episode's joint states flow (the kill lands mid-episode)."""
+    states = []
+    watch = client.create_subscription(JointState, '/joint_states', states.append, 100)
+    try:
+        assert wait_until(lambda: len(states) >= 300, 60.0), 'no episode running'
+    finally:
+        client.destroy_subscription(watch)

@@ -1,21 +1,21 @@
-"""Property-based fuzzing of every service request and the action goal (hypothesis).
+"""
+Property-based fuzzing of every service request and the action goal (hypothesis).
 
 The rule: a clear refusal (success false, a one-line reason) or a correct result, and the
 node keeps serving.
 """
-import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
-from whip_common.study import TABLE1
+import pytest
 from whip_common.movement import Movement
-from whip_common.services import ServiceFailed, call
+from whip_common.services import call, ServiceFailed
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
 from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.msg import Movement as MovementMsg
 from whip_msgs.srv import Optimise, RunEpisode, SetMovement
 from whip_optimizer.node_episodes import NodeEpisodes
-from whip_common.targets import target_position
-from whip_tools.launcher import NodeProcesses
-from whip_tools.ros_client import OptimiseGoal, ros_node
+from whip_tools.ros_client import OptimiseGoal
 
 FUZZ = settings(max_examples=30, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.function_scoped_fixture,
@@ -27,20 +27,6 @@ postures = st.one_of(arrays, st.lists(st.floats(-1.5, 1.5), min_size=4, max_size
 names = st.one_of(st.text(max_size=12), st.sampled_from(['', 'ok-name', '../up', 'a\n',
                                                          'x.jsonl', 'bag.1']))
 periods = st.one_of(floats, st.sampled_from([0.0, 1e-3, 2e-3, 1.5e-4, 1e-5]))
-
-
-@pytest.fixture(scope='module')
-def nodes(isolated_ros_domain, tmp_path_factory):
-    output = tmp_path_factory.mktemp('fuzz-output')
-    with NodeProcesses({'whip_optimizer': {'output_dir': output}},
-                       log_dir=tmp_path_factory.mktemp('fuzz-logs')) as processes:
-        yield processes
-
-
-@pytest.fixture(scope='module')
-def client(nodes):
-    with ros_node('whip_fuzz') as node:
-        yield node
 
 
 @pytest.fixture(scope='module')
@@ -60,7 +46,7 @@ def assert_clear(answer):
 
 
 def still_serving(client):
-    """A correct episode still runs through both nodes."""
+    """Return a correct episode still runs through both nodes."""
     episodes = NodeEpisodes(client, control_period=1e-3)
     assert episodes.run(Movement.from_params(TABLE1[3]), target_position(3)).hit
 

@@ -1,4 +1,5 @@
-"""More than one host: plant and controller in one network namespace, the optimiser in another.
+"""
+More than one host: plant and controller in one network namespace, the optimiser in another.
 
 The namespaces are joined by a veth pair; DDS runs over UDP across the link (no shared
 memory). Results must equal the in-process ones bit for bit. The per-tick cost across the
@@ -6,17 +7,17 @@ link is printed beside the same run on one host (all in one namespace, default t
 """
 import json
 import os
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
-import pytest
-from whip_common.study import TABLE1
-from whip_common.movement import Movement
-from whip_optimizer.episode import EpisodeRunner
 from helpers import local_search
+import pytest
+from whip_common.movement import Movement
+from whip_common.study import TABLE1
 from whip_common.targets import target_position
-from whip_tools.launcher import NODES, bringup_config, executable
+from whip_optimizer.episode import EpisodeRunner
+from whip_tools.launcher import bringup_config, executable, NODES
 
 PERIOD, BUDGET = 1e-3, 3
 SUBNET = '10.213.{}.{}'            # the test's own two hosts, inside its own namespaces
@@ -102,8 +103,8 @@ def run_system(placement, client_ns, env_of, tmp_path):
 
 
 @pytest.mark.skipif(bool(REFUSED), reason=f'network namespaces refused here: {REFUSED}')
-def test_plant_and_controller_on_one_host_optimiser_on_another(hosts, isolated_ros_domain,
-                                                                tmp_path):
+def test_plant_and_controller_on_one_host_optimiser_on_another(
+        hosts, isolated_ros_domain, tmp_path):
     addresses, (robot, planner) = hosts
     env_of = {robot: environment(isolated_ros_domain, addresses[planner]),
               planner: environment(isolated_ros_domain, addresses[robot])}

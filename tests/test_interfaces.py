@@ -5,44 +5,25 @@ import subprocess
 import threading
 import time
 
-import pytest
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
+import pytest
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from whip_common.study import TABLE1
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
-from whip_common.services import ServiceFailed, call, lifecycle_state
+from whip_common.services import call, lifecycle_state, ServiceFailed
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
 from whip_common.timing import to_nanoseconds
 from whip_msgs.action import Optimise
 from whip_optimizer.node_episodes import NodeEpisodes
-from whip_common.targets import target_position
-from whip_tools.launcher import NodeProcesses
-from whip_tools.ros_client import OptimiseGoal, ros_node
+from whip_tools.ros_client import OptimiseGoal
 
 PERIOD = 1e-3                          # fast episodes (~0.3-1 s each)
 ROW3, ROW6 = Movement.from_params(TABLE1[3]), Movement.from_params(TABLE1[6])
-
-
-@pytest.fixture(scope='module')
-def output_dir(tmp_path_factory):
-    return tmp_path_factory.mktemp('searches')
-
-
-@pytest.fixture(scope='module')
-def nodes(isolated_ros_domain, tmp_path_factory, output_dir):
-    with NodeProcesses({'whip_optimizer': {'output_dir': output_dir}},
-                       log_dir=tmp_path_factory.mktemp('node-logs')) as processes:
-        yield processes
-
-
-@pytest.fixture(scope='module')
-def client(nodes):
-    with ros_node('whip_interfaces_test') as node:
-        yield node
 
 
 def goal(target=6, budget=0, **fields):
@@ -50,7 +31,7 @@ def goal(target=6, budget=0, **fields):
 
 
 def log_lines(path):
-    """The evaluation records of a log (its first line holds the settings)."""
+    """Return the evaluation records of a log (its first line holds the settings)."""
     records = [json.loads(line) for line in open(path).read().splitlines()]
     assert 'settings' in records[0]
     return records[1:]
@@ -225,3 +206,39 @@ def test_runtime_parameters_apply_from_the_next_episode(client):
         client.destroy_subscription(subscription)
         set_parameter(client, 'whip_plant', 'control_period', 1e-4)
         set_parameter(client, 'whip_plant', 'episode_duration', 2.1)
+
+
+def test_a_plant_changed_mid_search_ends_the_search_instead_of_mixing_its_evaluations(client):
+    seen = []
+    search = OptimiseGoal(client, goal(target=6, budget=20), on_feedback=seen.append)
+    outcome = {}
+    runner = threading.Thread(target=lambda: outcome.update(result=search.run(300.0)))
+    runner.start()
+    try:
+        assert wait_until(lambda: len(seen) >= 2, 60.0), 'no feedback'
+        assert set_parameter(client, 'whip_plant', 'episode_duration', 2.0).successful
+        runner.join(timeout=120.0)
+    finally:
+        set_parameter(client, 'whip_plant', 'episode_duration', 2.1)
+        search.destroy()
+    result = outcome['result']
+    assert search.status == 'aborted' and not result.success
+    assert 'changed during the run (duration 2.1 -> 2.0)' in result.message, result.message
+    lines = log_lines(result.log_path)
+    assert lines and {json.dumps(e['provenance'], sort_keys=True) for e in lines} == \
+        {json.dumps(lines[0]['provenance'], sort_keys=True)}       # one plant in the log
+    assert all(e['provenance']['duration'] == 2.1 for e in lines)
+
+
+def test_a_resume_against_another_plant_refuses(tmp_path):
+    from whip_optimizer.episode import EpisodeRunner
+    from whip_optimizer.target_search import MixedProvenance, TargetSearch
+    from whip_sim.model import WhipParams
+    log = tmp_path / 'two-plants.jsonl'
+    cut = TargetSearch(target=3, episodes=EpisodeRunner(control_period=PERIOD), budget=5,
+                       log_path=log).run(should_stop=lambda: False)
+    assert cut.evaluations == 5
+    other = EpisodeRunner(control_period=PERIOD, whip=WhipParams(link_length=0.075))
+    with pytest.raises(MixedProvenance, match='log was made by another plant .*model_sha256'):
+        TargetSearch(target=3, episodes=other, budget=8, log_path=log, resume=True).run()
+    assert len(log_lines(log)) == 5                        # nothing of the other plant

@@ -1,7 +1,7 @@
 """The code passes the lint of ruff.toml (the ament_flake8 and ament_pep257 defaults)."""
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 

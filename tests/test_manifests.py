@@ -1,11 +1,11 @@
 """Every package.xml declares what its code imports, and the packages form a stack."""
 import ast
-import sys
 from pathlib import Path
+import sys
 
-import pytest
 from ament_index_python.packages import get_packages_with_prefixes
 from catkin_pkg.package import parse_package
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / 'ros2_ws' / 'src'
@@ -29,7 +29,7 @@ def manifest(name):
 
 
 def declared(package, tests: bool = False) -> set:
-    """What a package declares for its code (`tests`: for its test/ folder too)."""
+    """Return what a package declares for its code (`tests`: for its test/ folder too)."""
     names = {d.name for d in package.build_depends + package.exec_depends
              + package.build_export_depends + package.buildtool_depends}
     return names | {d.name for d in package.test_depends} if tests else names
@@ -40,7 +40,8 @@ def pip_requirements(package) -> set:
 
 
 def imported_modules(name, tests: bool = False) -> dict:
-    """Top-level module -> the first file importing it, over the package's code.
+    """
+    Top-level module -> the first file importing it, over the package's code.
 
     `tests`: over its test/ folder (what `colcon test` runs) instead.
     """

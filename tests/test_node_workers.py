@@ -1,19 +1,19 @@
 """Several plant and controller pairs in their own namespaces, episodes spread over them."""
 import json
-import time
 from pathlib import Path
+import time
 
+from helpers import local_search
 import pytest
 from whip_common.movement import Movement
-from whip_optimizer.episode import EpisodeRunner
-from whip_msgs.srv import Optimise
-from whip_tools.launcher import LOCKSTEP_PAIR, NODES, NodeProcesses
-from whip_optimizer.node_episodes import NodeEpisodePool
-from helpers import local_search
-from whip_optimizer.target_search import SearchSpec
-from whip_tools.ros_client import optimise, ros_node
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
+from whip_msgs.srv import Optimise
+from whip_optimizer.episode import EpisodeRunner
+from whip_optimizer.node_episodes import NodeEpisodePool
+from whip_optimizer.target_search import SearchSpec
+from whip_tools.launcher import LOCKSTEP_PAIR, NodeProcesses, NODES
+from whip_tools.ros_client import optimise, ros_node
 
 NAMESPACES = ('/worker0', '/worker1')
 
@@ -54,7 +54,7 @@ def test_episodes_spread_over_namespaced_pairs_equal_a_serial_run(pairs):
         while not wanted <= set(node.get_node_names_and_namespaces()):
             assert time.monotonic() < deadline, 'namespaced pairs not discovered'
             time.sleep(0.2)
-        spread = NodeEpisodePool(node, NAMESPACES, control_period=1e-3).map(jobs)
+        spread = NodeEpisodePool(node, NAMESPACES, control_period=1e-3).run_all(jobs)
     serial = [EpisodeRunner(control_period=1e-3).run(Movement.from_params(p), xyz)
               for p, xyz in jobs]
     strip = lambda r: {k: v for k, v in r.as_dict().items() if k != 'wall_s'}  # noqa: E731
@@ -70,7 +70,7 @@ def test_the_optimiser_spreads_cma_es_generations_over_the_pairs_as_a_serial_sea
         answer = optimise(node, request, timeout_s=300.0)
     assert answer.success, answer.message
     serial = local_search(6, 12, tmp_path / 'serial.jsonl', control_period=1e-3,
-                               spec=SearchSpec('cma-es', 4))
+                          spec=SearchSpec('cma-es', 4))
     logged = [[json.loads(line) for line in Path(path).read_text().splitlines()[1:]]
               for path in (answer.log_path, tmp_path / 'serial.jsonl')]
     assert [(r['params'], r['l_star']) for r in logged[0]] == \

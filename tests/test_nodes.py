@@ -1,33 +1,32 @@
 """The real ROS graph: plant, controller and optimiser nodes in separate processes."""
+from collections import Counter
 import json
+from pathlib import Path
 import signal
 import subprocess
 import threading
 import time
-from collections import Counter
-from pathlib import Path
 
+from helpers import local_search
 import imageio_ffmpeg
-import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
-from whip_common.movement import Movement
-from whip_msgs.msg import Submovement
-from whip_msgs.srv import Optimise, RunEpisode, SetMovement
-from whip_bag.bag import decode_messages
-from whip_optimizer.episode import EpisodeRunner
-from whip_tools.launcher import NodeProcesses
+import pytest
 from sensor_msgs.msg import JointState
+from whip_bag.bag import decode_messages
 from whip_common.lockstep import wait_until
+from whip_common.movement import Movement
 from whip_common.services import call
-from whip_common.timing import to_nanoseconds
-from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes
-from whip_optimizer.primitives import primitive
-from helpers import local_search
-from whip_optimizer.target_search import SearchSpec
-from whip_tools.ros_client import optimise, ros_node
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
+from whip_common.timing import to_nanoseconds
+from whip_msgs.msg import Submovement
+from whip_msgs.srv import Optimise, RunEpisode, SetMovement
+from whip_optimizer.episode import EpisodeRunner
+from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes
+from whip_optimizer.primitives import primitive
+from whip_optimizer.target_search import SearchSpec
+from whip_tools.ros_client import optimise
 
 COMMAND_TIMEOUT = 1.0
 ROW3, ROW6 = Movement.from_params(TABLE1[3]), Movement.from_params(TABLE1[6])
@@ -38,24 +37,8 @@ VARYING_STIFFNESS = primitive('impedance').movement([*TABLE1[6], 0.8, -1.2, 1.5]
 BEYOND_MOVEMENT = Path(__file__).parents[1] / 'docs' / 'beyond' / 'target6-movement.json'
 
 
-@pytest.fixture(scope='module')
-def bag_dir(tmp_path_factory):
-    return tmp_path_factory.mktemp('bags')
-
-
-@pytest.fixture(scope='module')
-def nodes(isolated_ros_domain, tmp_path_factory, bag_dir):
-    processes = NodeProcesses({'whip_plant': {'command_timeout': COMMAND_TIMEOUT},
-                               'whip_optimizer': {'output_dir': bag_dir}},
-                              log_dir=tmp_path_factory.mktemp('node-logs'))
-    with processes:
-        yield processes
-
-
-@pytest.fixture(scope='module')
-def client(nodes):
-    with ros_node('whip_test') as node:
-        yield node
+def node_parameters(output_dir):
+    return {'whip_plant': {'command_timeout': COMMAND_TIMEOUT}}
 
 
 def wait_for_nodes(client, names, timeout_s=20.0):
@@ -85,9 +68,9 @@ def test_distributed_episode_equals_in_process_bit_for_bit(client, period, targe
 
 @pytest.mark.parametrize('period', [1e-4, 1e-3])
 @pytest.mark.parametrize('target', [3, 6])
-def test_command_delay_one_through_the_nodes_equals_in_process_bit_for_bit(client, period,
-                                                                          target):
-    """A driver's one-tick command delay, in lockstep: deterministic and equal."""
+def test_command_delay_one_through_the_nodes_equals_in_process_bit_for_bit(
+        client, period, target):
+    """Return a driver's one-tick command delay, in lockstep: deterministic and equal."""
     movement, xyz = Movement.from_params(TABLE1[target]), target_position(target)
     delayed = NodeEpisodes(client, control_period=period, command_delay_ticks=1)
     distributed = delayed.run(movement, xyz).as_dict()
@@ -131,7 +114,7 @@ def test_optimise_service_runs_cma_es_on_a_richer_primitive_as_in_process(client
     answer = optimise(client, request, timeout_s=120.0)
     assert answer.success, answer.message
     local = local_search(6, 3, tmp_path / 'local.jsonl', control_period=1e-3,
-                              spec=SearchSpec('cma-es', 2, 'double'))
+                         spec=SearchSpec('cma-es', 2, 'double'))
     assert answer.evaluations == local.evaluations == 3 and len(answer.params) == 15
     assert list(answer.params) == local.params and answer.l_star == local.l_star
     settings = json.loads(Path(answer.log_path).read_text().splitlines()[0])['settings']
@@ -152,12 +135,12 @@ def test_optimise_service_matches_the_in_process_search(client, tmp_path):
     assert [e.number for e in seen] == [1, 2, 3]
 
 
-def test_optimise_records_the_best_episode_as_a_readable_bag(client, bag_dir):
+def test_optimise_records_the_best_episode_as_a_readable_bag(client, output_dir):
     request = Optimise.Request(target=3, max_evaluations=2, control_period=1e-3,
                                record='best', bag_name='best-of-two')
     answer = optimise(client, request, timeout_s=120.0)
     assert answer.success, answer.message
-    assert answer.bag_path == str(bag_dir / 'best-of-two')
+    assert answer.bag_path == str(output_dir / 'best-of-two')
     messages = list(decode_messages(answer.bag_path))                    # all decode
     counts = Counter(topic for topic, _, _ in messages)
     with open(Path(answer.bag_path) / 'best-of-two.mcap', 'rb') as stream:
@@ -183,8 +166,8 @@ def test_optimise_records_the_best_episode_as_a_readable_bag(client, bag_dir):
     assert not refused.success and 'not a path' in refused.message
 
 
-def test_whip_report_renders_the_recorded_throw_to_video(bag_dir, tmp_path):
-    bag = bag_dir / 'best-of-two'                 # recorded by the test above
+def test_whip_report_renders_the_recorded_throw_to_video(output_dir, tmp_path):
+    bag = output_dir / 'best-of-two'                 # recorded by the test above
     assert bag.exists(), 'the best-episode bag test must run first'
     run = subprocess.run(['whip', 'report', str(bag), '--video', '--out', str(tmp_path)],
                          capture_output=True, text=True, timeout=300)

@@ -1,18 +1,18 @@
 """Richer movements: overlapping submovements and a time-varying stiffness (no ROS)."""
 import json
+from pathlib import Path
 import struct
 import zlib
-from pathlib import Path
 
 import numpy as np
 import pytest
-from whip_common.study import TABLE1
 from whip_common.movement import Movement, Submovement
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
 from whip_controller.impedance import ImpedanceController
 from whip_controller.trajectory import minimum_jerk, stiffness_scale
 from whip_optimizer.episode import EpisodeRunner
-from whip_optimizer.primitives import PRIMITIVES, primitive
-from whip_common.targets import target_position
+from whip_optimizer.primitives import primitive, PRIMITIVES
 
 BEYOND_MOVEMENT = Path(__file__).parents[1] / 'docs' / 'beyond' / 'target6-movement.json'
 ROW3 = Movement.from_params(TABLE1[3])
@@ -22,8 +22,8 @@ LATER = Submovement((1.2, -0.5, 0.3, 0.9), 0.4, 0.3)
 def paper_minimum_jerk(start, goal, duration, t):
     """Flash and Hogan's closed form, written out independently of the code."""
     tau = np.clip(t / duration, 0.0, 1.0)
-    return np.asarray(start) + (np.asarray(goal) - start) * (10 * tau**3 - 15 * tau**4
-                                                              + 6 * tau**5)
+    shape = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+    return np.asarray(start) + (np.asarray(goal) - start) * shape
 
 
 def test_the_study_movement_is_unchanged_by_the_extensions():

@@ -1,4 +1,5 @@
-"""The plant on the wall clock: misses, held torques, latency, the guard, forward commands.
+"""
+The plant on the wall clock: misses, held torques, latency, the guard, forward commands.
 
 And the driver's real-time setup of plant and controller.
 """
@@ -11,14 +12,15 @@ import time
 import pytest
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
-from whip_common.study import TABLE1
+from whip_common.episodes import EpisodeFailed
 from whip_common.movement import Movement
 from whip_common.services import call
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
 from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.node_episodes import NodeEpisodes
-from whip_common.targets import target_position
-from whip_common.episodes import EpisodeFailed
-from whip_tools.launcher import LOCKSTEP_PAIR, NodeProcesses, node_parameters
+from whip_tools.launcher import LOCKSTEP_PAIR, NodeProcesses
+from whip_tools.launcher import node_parameters as realtime_setup
 from whip_tools.ros_client import ros_node
 
 PERIOD = 1e-3
@@ -27,20 +29,14 @@ KEYS = ('deadline_misses', 'longest_miss_run', 'latency_p50_us', 'latency_p99_us
 GUARD = 5           # max_consecutive_misses of the guard test
 
 
-@pytest.fixture(scope='module')
-def nodes(isolated_ros_domain, tmp_path_factory):
+STARTED_NODES = LOCKSTEP_PAIR
+
+
+def node_parameters(output_dir):
     """Plant and controller with a driver's real-time setup (whip up --realtime's)."""
-    parameters = node_parameters(realtime=1.0)
+    parameters = realtime_setup(realtime=1.0)
     parameters['whip_plant']['realtime_factor'] = 0.0          # lockstep unless asked
-    with NodeProcesses(parameters, nodes=LOCKSTEP_PAIR,
-                       log_dir=tmp_path_factory.mktemp('rt-logs')) as processes:
-        yield processes
-
-
-@pytest.fixture(scope='module')
-def client(nodes):
-    with ros_node('whip_realtime_test') as node:
-        yield node
+    return parameters
 
 
 def fifo_permitted() -> bool:

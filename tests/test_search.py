@@ -6,9 +6,9 @@ import subprocess
 
 import pytest
 from whip_common.lockstep import wait_until
+from whip_common.study import TABLE1
 from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from whip_optimizer.search import direct_l, start_point
-from whip_common.study import TABLE1
 
 
 def test_starts_at_the_midpoint_and_respects_the_budget():
@@ -81,7 +81,7 @@ def test_a_killed_target_3_search_resumes_to_table_1_row_3_in_39_evaluations(tmp
 
 
 def evaluation_lines_safe(log):
-    """The complete evaluation lines of a log being written (a torn last line skipped)."""
+    """Return the complete evaluation lines of a log being written (a torn last line skipped)."""
     lines = []
     for line in log.read_text().splitlines()[1:]:
         try:
@@ -92,8 +92,8 @@ def evaluation_lines_safe(log):
 
 
 def test_resume_refuses_a_log_of_other_settings(tmp_path):
-    from whip_optimizer.evaluation_log import LogError
     from helpers import local_search
+    from whip_optimizer.evaluation_log import LogError
     log = tmp_path / 'short.jsonl'
     local_search(3, 2, log, control_period=1e-3)
     with pytest.raises(LogError, match='control_period'):

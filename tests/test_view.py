@@ -11,7 +11,7 @@ from websockets.sync.client import connect
 from whip_common.lockstep import wait_until
 from whip_msgs.msg import OptimiseProgress
 from whip_tools.ros_client import ros_node
-from whip_tools.view import VIEW_TOPICS, LiveView
+from whip_tools.view import LiveView, VIEW_TOPICS
 
 PROTOCOL = 'foxglove.sdk.v1'         # the subprotocol foxglove-sdk's server speaks
 MESSAGE_DATA = 0x01            # the binary opcode of a message (Foxglove WebSocket protocol)

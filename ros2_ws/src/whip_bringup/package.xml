@@ -17,6 +17,8 @@
   <exec_depend>whip_optimizer</exec_depend>
   <exec_depend>whip_description</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

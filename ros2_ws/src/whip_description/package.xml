@@ -8,6 +8,8 @@
   <license>Apache-2.0</license>
 
   <exec_depend>whip_common</exec_depend>
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -5,7 +5,8 @@ HAND_PATH_RATE = 60.0      # Hz, as the study sampled the hand path
 
 
 def fit_plane(points):
-    """Best-fit plane of 3D points: (centroid, unit normal, PSD).
+    """
+    Best-fit plane of 3D points: (centroid, unit normal, PSD).
 
     The normal is the eigenvector of the points' covariance with the smallest eigenvalue;
     PSD (planar surface deviation) is the RMS distance of the points to the plane.
@@ -33,7 +34,8 @@ def resample(times, values, rate_hz: float, start: float = None, stop: float = N
 
 
 def sampled_hand_path(times, joint_angles, duration: float, hand_position):
-    """Hand positions at HAND_PATH_RATE over 0..duration.
+    """
+    Hand positions at HAND_PATH_RATE over 0..duration.
 
     From joint angles sampled at `times` (interpolated) and the arm's `hand_position(q)`.
     """
@@ -75,7 +77,8 @@ def task_velocity_weights(jacobians, joint_rates, stiffness) -> np.ndarray:
 
 
 def miss_deviation(hits, value: float, bound: float, step: float, resolution: float):
-    """Smallest |deviation| from `value` toward `bound` at which `hits(x)` turns False.
+    """
+    Smallest |deviation| from `value` toward `bound` at which `hits(x)` turns False.
 
     Walks out in doubling steps (step, 2 step, 4 step ...) to the first miss, then bisects
     between the last hit and it to `resolution`; a miss region narrower than the walk's

@@ -1,31 +1,35 @@
-"""The study beyond the paper (`whip beyond`): its runs, model perturbations, robust search.
+"""
+The study beyond the paper (`whip beyond`): its runs, model perturbations, robust search.
 
 No ROS. Every search is a worker job (EpisodePool.starmap_runner) that writes its own log,
 so a run found complete in the log directory is read, not searched again, and an
 interrupted one is resumed from its log.
 """
+from dataclasses import dataclass, replace
 import json
 import math
-from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 from whip_common.movement import Movement
+from whip_common.targets import target_position
 from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.evaluation_log import EvaluationLog, LogError, read_log
 from whip_optimizer.primitives import primitive
+from whip_optimizer.search import optimise, STOCHASTIC
 from whip_optimizer.target_search import SearchFinished, SearchSpec, TargetSearch
-from whip_optimizer.search import STOCHASTIC, optimise
-from whip_common.targets import target_position
 from whip_sim.model import ModelParams
 from whip_sim.plant import WhipPlant
 
 TARGETS = (1, 2, 3, 4, 5, 6)
 SEEDS = (1, 2, 3, 4, 5)
-PRIMITIVE_SEEDS = (1, 2, 3)  # CMA-ES seeds of the richer primitives on target 6
-BUDGET = 200                 # evaluations per stochastic search (DIRECT-L: its 600)
-DIRECT_L_BUDGET = 600
+PRIMITIVE_SEEDS = SEEDS      # CMA-ES seeds of the richer primitives on target 6
+BUDGET = 600                 # evaluations of every search (the study's DIRECT-L budget)
+EARLY_BUDGET = 200           # every search is also read at this budget
+DIRECT_L_BUDGET = BUDGET
 RICHER_PRIMITIVES = ('double', 'impedance')
+ADAPTATION_BUDGET = 50       # throws an adaptation to a perturbed whip may take
+CAMPAIGN_BUDGET = None       # a campaign's budget (None: the campaign's own, 600 a target)
 # Model error a real whip has: these WhipParams fields, scaled one at a time or jointly.
 PERTURBED = ('node_mass', 'stiffness', 'damping', 'link_length')
 ONE_AT_A_TIME = (0.8, 0.9, 1.1, 1.2)
@@ -60,35 +64,82 @@ class Run:
 
 
 def optimiser_runs():
-    """The optimiser table: CMA-ES and CRS2-LM, 5 seeds each, every target, single primitive.
-
-    DIRECT-L's runs are the paper's (docs/paper/logs), read to the same budget. CMA-ES gets
-    DIRECT-L's 600 on target 6, the one DIRECT-L misses; the table reads its first 200 (the
-    same as a 200 run: a budget only cuts a search short).
     """
-    return [Run(t, o, s, 'single', budget(t, o)) for t in TARGETS for o in STOCHASTIC
-            for s in SEEDS]
+    Return the optimiser table: CMA-ES and CRS2-LM, 5 seeds each, every target.
 
-
-def budget(target: int, optimiser: str) -> int:
-    """The budget of a single-primitive search of the study."""
-    if optimiser == 'direct-l' or (target == 6 and optimiser == 'cma-es'):
-        return DIRECT_L_BUDGET
-    return BUDGET
+    Every search has DIRECT-L's 600 (the paper's runs, docs/paper/logs) and is also read at
+    200 (the same as a 200 run: a budget only cuts a search short, and an old 200 log is
+    extended when resumed with 600).
+    """
+    return [Run(t, o, s, 'single', BUDGET) for t in TARGETS for o in STOCHASTIC for s in SEEDS]
 
 
 def primitive_runs():
-    """Target 6 with the richer primitives: DIRECT-L (600) and CMA-ES (3 seeds, 200).
+    """
+    Target 6 with the richer primitives: DIRECT-L and CMA-ES (5 seeds), 600 each.
 
-    CRS2-LM is left out here: its first 10 (n + 1) points are uniform random (160 of the
-    200 for the 15-parameter primitive), so at this budget it is a random search. The
-    budgets keep the whole study near an hour on 2 cores.
+    CRS2-LM is left out here: its first 10 (n + 1) points are uniform random (160 for the
+    15-parameter primitive), a random search for a quarter of the budget.
     """
     runs = []
     for name in RICHER_PRIMITIVES:
         runs.append(Run(6, 'direct-l', 1, name, DIRECT_L_BUDGET))
         runs += [Run(6, 'cma-es', s, name, BUDGET) for s in PRIMITIVE_SEEDS]
     return runs
+
+
+def campaign_job(runner, job):
+    """
+    Worker job: a campaign for one seed, into its log (resumed); returns the log.
+
+    The job carries its targets and budget (a worker imports this module afresh).
+    """
+    from whip_optimizer.campaign import Campaign
+    seed, targets, budget, log_path = job
+    Campaign(targets=targets, episodes=runner, seed=seed, budget=budget, log_path=log_path,
+             resume=True).run()
+    return log_path
+
+
+def adaptation_job(_runner, job):
+    """Worker job: adapt a model strike to a perturbed whip (resumed); returns the log."""
+    from whip_optimizer.campaign import Campaign
+    target, movement, factors, budget, log_path = job
+    Campaign(targets=[target], episodes=_perturbed.runner(factors), budget=budget,
+             log_path=log_path, resume=True,
+             known={target: Movement.from_json(movement)}).run()
+    return log_path
+
+
+def full_reach(factors: dict = None) -> float:
+    """Arm plus whip fully extended (m), the whip's links scaled by factors['link_length']."""
+    whip = perturbed_params(factors or {}).whip
+    arm = ModelParams().arm
+    return arm.upper_arm_length + arm.forearm_length + whip.nodes * whip.link_length
+
+
+HIT_DISTANCE = ModelParams().target_radius + ModelParams().whip.node_radius   # m
+
+
+def reachable(target: int, factors: dict = None) -> bool:
+    """
+    Whether any movement can bring the whip's tip within a hit of the target.
+
+    A hit needs a node centre within target radius + node radius of the target's centre,
+    and no node gets farther from the shoulder than the full reach.
+    """
+    return full_reach(factors) + HIT_DISTANCE >= math.dist((0, 0, 0), target_position(target))
+
+
+def wilson_interval(hits: int, count: int, z: float = 1.96) -> tuple:
+    """Return the 95% Wilson score interval of a hit rate (0, 1 for no count)."""
+    if count == 0:
+        return 0.0, 1.0
+    rate = hits / count
+    centre = (rate + z * z / (2 * count)) / (1 + z * z / count)
+    half = z * math.sqrt(rate * (1 - rate) / count + z * z / (4 * count * count)) / \
+        (1 + z * z / count)
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def search_job(runner, job):
@@ -122,7 +173,7 @@ def read_run(log_path, budget=None) -> tuple:
 
 
 def summarise(records) -> RunResult:
-    """The RunResult of a search's evaluation records (at least one)."""
+    """Return the RunResult of a search's evaluation records (at least one)."""
     hits = [r['evaluation'] for r in records if r['hit']]
     best = min(records, key=lambda r: r['l_star'])
     return RunResult(len(records), hits[0] if hits else 0, best['l_star'], best['params'])
@@ -154,14 +205,15 @@ def joint_models(count: int, seed=JOINT_SEED, spread=JOINT_RANGE):
 
 
 def perturbed_params(factors: dict) -> ModelParams:
-    """The study's model with the whip's fields scaled by `factors`."""
+    """Return the study's model with the whip's fields scaled by `factors`."""
     nominal = ModelParams()
     return replace(nominal, whip=replace(nominal.whip, **{
         name: getattr(nominal.whip, name) * factor for name, factor in factors.items()}))
 
 
 class PerturbedRunners:
-    """An EpisodeRunner per perturbed model; the controller keeps its nominal model.
+    """
+    An EpisodeRunner per perturbed model; the controller keeps its nominal model.
 
     The controller's gravity compensation uses the nominal whip mass, as a robot's would:
     it does not know the real whip.
@@ -170,11 +222,15 @@ class PerturbedRunners:
     def __init__(self):
         self._runners = {}
 
-    def run(self, factors: dict, movement: Movement, xyz):
+    def runner(self, factors: dict) -> EpisodeRunner:
+        """Return the runner of a perturbed whip (kept)."""
         key = tuple(sorted(factors.items()))
         if key not in self._runners:
             self._runners[key] = EpisodeRunner(WhipPlant(perturbed_params(factors)))
-        return self._runners[key].run(movement, xyz)
+        return self._runners[key]
+
+    def run(self, factors: dict, movement: Movement, xyz):
+        return self.runner(factors).run(movement, xyz)
 
 
 _perturbed = PerturbedRunners()
@@ -195,7 +251,8 @@ def robustness_jobs(movements: dict, models):
 
 # -- robust search -----------------------------------------------------------------------------
 def robust_search_job(_runner, job):
-    """Worker job: CMA-ES about a nominal optimum, minimising L* averaged over models.
+    """
+    Worker job: CMA-ES about a nominal optimum, minimising L* averaged over models.
 
     The objective is the mean L* over the training `models` (factor dicts; 0 when all of
     them hit); the search starts at the nominal movement with a small step and stops when
@@ -240,7 +297,7 @@ def robust_search_settings():
 
 
 def write_movement(path, movement: Movement, note: str) -> None:
-    """A movement JSON file (docs/beyond/README.md documents the format)."""
+    """Return a movement JSON file (docs/beyond/README.md documents the format)."""
     Path(path).write_text(json.dumps({**movement.to_json(), 'note': note}, indent=2) + '\n')
 
 

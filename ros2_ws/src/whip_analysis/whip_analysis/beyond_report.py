@@ -1,26 +1,23 @@
 """`whip beyond`: the paper's open questions on its own model, as docs/beyond/README.md."""
+from dataclasses import replace
+import math
+from pathlib import Path
 import statistics
 import time
-from dataclasses import replace
-from pathlib import Path
 
-import matplotlib
+import numpy as np
+from whip_common.movement import Movement
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
+from whip_optimizer.episode import EpisodeRunner
+from whip_optimizer.primitives import LOWER_BOUNDS, primitive, primitive_of, UPPER_BOUNDS
+from whip_optimizer.search import STOCHASTIC
+from whip_optimizer.workers import EpisodePool
 
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from whip_common.movement import Movement  # noqa: E402
-from whip_optimizer.episode import EpisodeRunner  # noqa: E402
-from whip_optimizer.primitives import (LOWER_BOUNDS, UPPER_BOUNDS, primitive,  # noqa: E402
-                                       primitive_of)
-from whip_optimizer.search import STOCHASTIC  # noqa: E402
-from whip_common.targets import target_position  # noqa: E402
-from whip_optimizer.workers import EpisodePool  # noqa: E402
-
-from . import beyond  # noqa: E402
-from .analysis import fit_plane, miss_deviation  # noqa: E402
-from .paper import SENSITIVITY_RESOLUTION, SENSITIVITY_STEP, hand_path, trace_episode  # noqa: E402
-from whip_common.study import TABLE1  # noqa: E402
+from . import beyond
+from .analysis import fit_plane, miss_deviation
+from .paper import hand_path, SENSITIVITY_RESOLUTION, SENSITIVITY_STEP, trace_episode
+from .plotting import plt
 
 OPTIMISER_LABELS = {'direct-l': 'DIRECT-L', 'cma-es': 'CMA-ES', 'crs2-lm': 'CRS2-LM'}
 MOVEMENT_FILE = 'target6-movement.json'
@@ -40,6 +37,24 @@ def _spread(values, digits=0):
         f'{median} [{form.format(min(values))}-{form.format(max(values))}]'
 
 
+def first_hit_median(first_hits, budget: int) -> str:
+    """
+    Return the median over every run of evaluations to the first hit, misses counted.
+
+    `first_hits` has one entry per run (0: no hit within `budget`); a miss counts as more
+    than the budget, so a median that falls on a miss reads "> budget".
+    """
+    if not first_hits:
+        return '-'
+    median = statistics.median(h if h else math.inf for h in first_hits)
+    return f'> {budget}' if math.isinf(median) else f'{median:.0f}'
+
+
+def hits_of(first_hits) -> str:
+    """'k/n': runs that hit."""
+    return f'{sum(1 for h in first_hits if h)}/{len(first_hits)}'
+
+
 class Study:
     """The study's runs, read from (or written into) a log directory."""
 
@@ -52,7 +67,7 @@ class Study:
                          + beyond.optimiser_runs() + beyond.primitive_runs())
 
     def runs(self, target, optimiser, primitive_name='single'):
-        """The study's runs of one target, optimiser and primitive (one per seed)."""
+        """Return the study's runs of one target, optimiser and primitive (one per seed)."""
         return [r for r in self.all_runs if (r.target, r.optimiser, r.primitive)
                 == (target, optimiser, primitive_name)]
 
@@ -70,8 +85,30 @@ class Study:
             self.report(f'{len(todo)} searches on {self.pool.workers} workers ...')
             self.pool.starmap_runner(beyond.search_job, todo)
 
+    def campaign_log(self, seed: int) -> Path:
+        """Return the log of the six-target campaign of a seed."""
+        return self.log_dir / f'campaign-s{seed}.jsonl'
+
+    def adaptation_log(self, target: int, whip: str) -> Path:
+        """Return the log of adapting target's model strike to a joint whip ('joint 7')."""
+        return self.log_dir / f'adapt-t{target}-{_slug(whip)}.jsonl'
+
+    def run_campaigns(self) -> None:
+        """Run (or resume, or replay: cheap when complete) the campaigns of every seed."""
+        self.report(f'{len(beyond.SEEDS)} campaigns on {self.pool.workers} workers ...')
+        self.pool.starmap_runner(beyond.campaign_job, [
+            (seed, beyond.TARGETS, beyond.CAMPAIGN_BUDGET, self.campaign_log(seed))
+            for seed in beyond.SEEDS])
+
+    def run_adaptations(self, strikes: dict) -> None:
+        """Adapt each target's model strike ({target: (name, Movement)}) to its whips."""
+        jobs = [(t, strikes[t][1].to_json(), f, beyond.ADAPTATION_BUDGET,
+                 self.adaptation_log(t, label)) for t, label, f in adaptation_cases()]
+        self.report(f'{len(jobs)} adaptations on {self.pool.workers} workers ...')
+        self.pool.starmap_runner(beyond.adaptation_job, jobs)
+
     def records(self, run: beyond.Run) -> list:
-        """The evaluations a run's log holds, read once (after the searches)."""
+        """Return the evaluations a run's log holds, read once (after the searches)."""
         path = self.log(run)
         if path not in self._records:
             self._records[path] = beyond.read_run(path)[1]
@@ -83,42 +120,48 @@ class Study:
 
 def machine_time(study: Study):
     """How many episodes the study's searches took and their summed wall time."""
-    records = [r for run in study.all_runs for r in study.records(run)]
+    from whip_optimizer.evaluation_log import read_log
+    logs = [study.log(run) for run in study.all_runs] + sorted(
+        p for p in study.log_dir.glob('*.jsonl') if p.name.startswith(('campaign-', 'adapt-')))
+    records = [r for path in logs for r in read_log(path)[1]]
     hours = sum(r.get('wall_s', 0.0) for r in records) / 3600
-    return [f'The searches: {len(study.all_runs)} runs, {len(records)} episodes, '
-            f"{hours:.2f} h of episode wall time (summed over the workers; DIRECT-L's "
-            "single-primitive runs are the paper reproduction's). The analyses after them "
-            'take minutes.', '']
+    return [f'The study: {len(logs)} logs (searches, campaigns, adaptations), '
+            f'{len(records)} episodes, {hours:.2f} h of episode wall time (summed over the '
+            "workers; DIRECT-L's single-primitive runs are the paper reproduction's). The "
+            'analyses after them take minutes.', '']
+
+
+def first_hits(study: Study, target: int, optimiser: str, budget: int) -> list:
+    """Each seed's first hit within `budget` (0: none), single primitive."""
+    return [study.result(r, budget).first_hit for r in study.runs(target, optimiser)]
 
 
 def optimiser_section(study: Study, out_dir: Path):
-    lines = ['## 1. Evaluations to the first hit, per optimiser (single primitive)', '',
-             f'Budget {beyond.BUDGET} evaluations per stochastic search, seeds '
-             f'{", ".join(map(str, beyond.SEEDS))}; DIRECT-L is deterministic (one run, its '
-             f"log is the paper reproduction's, docs/paper/logs, read to {beyond.BUDGET} and "
-             f'to its own {beyond.DIRECT_L_BUDGET}). "first hit" is the median [range] over '
-             'the seeds that hit; "best L*" the median [range] over seeds of the best L* within '
-             'the budget.', '',
-             '| target | DIRECT-L first hit | DIRECT-L best L* at 200 / 600 (m) '
-             '| CMA-ES hits | CMA-ES first hit | CMA-ES best L* (m) '
-             '| CRS2-LM hits | CRS2-LM first hit | CRS2-LM best L* (m) |',
-             '|---|---|---|---|---|---|---|---|---|']
-    first_hits = {}
+    early, full = beyond.EARLY_BUDGET, beyond.BUDGET
+    lines = ['## 1. Evaluations to the first hit, per optimiser, at equal budgets', '',
+             f"Every search had {full} evaluations (DIRECT-L's: the paper reproduction's "
+             'logs, docs/paper/logs; CMA-ES and CRS2-LM seeds '
+             f'{", ".join(map(str, beyond.SEEDS))}), and each is also read at {early}. '
+             'Cells: runs that hit within the budget, and the median over all runs of the '
+             f'evaluations to the first hit, a miss counted as more than the budget ("> {early}"'
+             f' when the median run misses). DIRECT-L is deterministic: one run.', '',
+             f'| target | DIRECT-L at {early} / {full} | CMA-ES hits at {early} / {full} | '
+             f'CMA-ES median at {early} / {full} | CRS2-LM hits at {early} / {full} | '
+             f'CRS2-LM median at {early} / {full} |', '|---|---|---|---|---|---|']
+    plotted = {}
     for t in beyond.TARGETS:
-        direct, = study.runs(t, 'direct-l')
-        full = study.result(direct)
-        at_budget = study.result(direct, beyond.BUDGET)
-        first_hits[(t, 'direct-l')] = [full.first_hit] if full.first_hit else []
-        cells = [str(full.first_hit or f'none in {full.evaluations}'),
-                 f'{at_budget.best_l_star:.3f} / {full.best_l_star:.3f}']
+        direct = first_hits(study, t, 'direct-l', full)
+        cells = [f'{first_hit_median(first_hits(study, t, "direct-l", early), early)} / '
+                 f'{first_hit_median(direct, full)}']
+        plotted[(t, 'direct-l')] = [h for h in direct if h]
         for optimiser in STOCHASTIC:
-            results = [study.result(r, beyond.BUDGET) for r in study.runs(t, optimiser)]
-            hits = [r.first_hit for r in results if r.first_hit]
-            first_hits[(t, optimiser)] = hits
-            cells += [f'{len(hits)}/{len(results)}', _spread(hits),
-                      _spread([r.best_l_star for r in results], 3)]
+            at_early = first_hits(study, t, optimiser, early)
+            at_full = first_hits(study, t, optimiser, full)
+            plotted[(t, optimiser)] = [h for h in at_full if h]
+            cells += [f'{hits_of(at_early)} / {hits_of(at_full)}',
+                      f'{first_hit_median(at_early, early)} / {first_hit_median(at_full, full)}']
         lines.append(f'| {t} | ' + ' | '.join(cells) + ' |')
-    _plot_first_hits(first_hits, out_dir / 'first-hits.png')
+    _plot_first_hits(plotted, out_dir / 'first-hits.png')
     lines += ['', '![evaluations to the first hit](first-hits.png)', '']
     return lines
 
@@ -133,7 +176,7 @@ def _plot_first_hits(first_hits, path):
             ys += hits
         ax.plot(xs, ys, 'o' if optimiser != 'direct-l' else 'kx', ms=6, alpha=0.75,
                 label=OPTIMISER_LABELS[optimiser])
-    ax.axhline(beyond.BUDGET, color='0.6', ls=':', label=f'stochastic budget ({beyond.BUDGET})')
+    ax.axhline(beyond.BUDGET, color='0.6', ls=':', label=f'budget ({beyond.BUDGET})')
     ax.set(yscale='log', xlabel='target', ylabel='evaluations to the first hit',
            xticks=list(beyond.TARGETS),
            title='first hit per seed (a missing dot: no hit within the budget)')
@@ -147,13 +190,13 @@ def target6_section(study: Study, out_dir: Path):
     """Target 6 per primitive and optimiser; stores the simplest hitting movement."""
     lines = ['## 2. Target 6: is a single primitive sufficient?', '',
              'The paper: "a single primitive movement may not be sufficient to reach all '
-             'targets"; DIRECT-L ended target 6 at L* = 0.102 m after 600 evaluations. The '
-             "single primitive is searched as in section 1 (CMA-ES with DIRECT-L's budget "
-             'here), the richer ones by DIRECT-L and by CMA-ES (seeds '
-             f'{", ".join(map(str, beyond.PRIMITIVE_SEEDS))}); "best L* at '
-             f'{beyond.BUDGET}" compares the primitives at one budget.', '',
-             '| primitive (parameters) | optimiser | budget | hits | first hit | best L* (m) '
-             f'| best L* at {beyond.BUDGET} (m) |', '|---|---|---|---|---|---|---|']
+             'targets"; DIRECT-L ended target 6 at L* = 0.102 m after 600 evaluations. Every '
+             f'primitive is searched with the same budget ({beyond.BUDGET}) by DIRECT-L and by '
+             f'CMA-ES over the same seeds ({", ".join(map(str, beyond.PRIMITIVE_SEEDS))}); '
+             'the median of first hits counts a miss as more than the budget.', '',
+             '| primitive (parameters) | optimiser | budget | hits | median first hit '
+             f'| best L* (m) | best L* at {beyond.EARLY_BUDGET} (m) |',
+             '|---|---|---|---|---|---|---|']
     hitting = []          # (parameters, first hit, run)
     for name in ('single', *beyond.RICHER_PRIMITIVES):
         size = primitive(name).size
@@ -162,11 +205,12 @@ def target6_section(study: Study, out_dir: Path):
             if not runs:
                 continue            # CRS2-LM on richer primitives: see primitive_runs
             results = [study.result(r) for r in runs]
-            hits = [r.first_hit for r in results if r.first_hit]
+            hits = [r.first_hit for r in results]
             hitting += [(size, r.first_hit, run) for r, run in zip(results, runs) if r.first_hit]
-            early = [study.result(r, beyond.BUDGET).best_l_star for r in runs]
+            early = [study.result(r, beyond.EARLY_BUDGET).best_l_star for r in runs]
             lines.append(f'| {name} ({size}) | {OPTIMISER_LABELS[optimiser]} | '
-                         f'{runs[0].budget} | {len(hits)}/{len(results)} | {_spread(hits)} | '
+                         f'{runs[0].budget} | {hits_of(hits)} | '
+                         f'{first_hit_median(hits, runs[0].budget)} | '
                          f'{_spread([r.best_l_star for r in results], 3)} | '
                          f'{_spread(early, 3)} |')
     lines.append('')
@@ -237,7 +281,7 @@ def strikes_section(study: Study, strikes: dict):
     jobs = [(m.to_json(), t, up) for m, t in everything.values() for up in (False, True)]
     study.report(f'duration sensitivity: {len(jobs)} one-sided searches ...')
     windows = study.pool.starmap_runner(duration_job, jobs)
-    lines = ["## 3. The new strikes beside Table 1's: planarity and duration sensitivity", '',
+    lines = ["## 4. The new strikes beside Table 1's: planarity and duration sensitivity", '',
              "Hand path sampled at 60 Hz over the movement (0..D, or to the last submovement's "
              'end); PSD is the RMS distance to the best-fit plane. D window: the smallest '
              'decrease / increase of D that turns the hit into a miss (ms, to 1 ms).', '',
@@ -266,7 +310,7 @@ def robustness_section(study: Study, movements: dict, out_dir: Path):
     table = {}
     for (key, label, _), score in zip(jobs, scores):
         table.setdefault(key, {})[label] = score
-    lines = ['## 4. Robustness: the strikes on whips that differ from the model', '',
+    lines = ['## 5. Robustness: the strikes on whips that differ from the model', '',
              "Each strike re-scored with the whip's node mass, joint stiffness, joint damping "
              f'or link length scaled by {", ".join(map(str, beyond.ONE_AT_A_TIME))} one at a '
              'time, and on '
@@ -274,23 +318,34 @@ def robustness_section(study: Study, movements: dict, out_dir: Path):
              f'1 +- {beyond.JOINT_RANGE}, seed {beyond.JOINT_SEED}). The controller keeps the '
              'nominal model (its gravity compensation does not know the real whip). Cells of '
              'the one-at-a-time columns: hits out of the scalings.', '',
-             '| strike | nominal L* (m) | ' + ' | '.join(beyond.PERTURBED) + ' | joint hit rate '
-             '| joint L* median / max (m) |', '|---' * (len(beyond.PERTURBED) + 4) + '|']
+             '| strike | nominal L* (m) | ' + ' | '.join(beyond.PERTURBED) + ' | joint whips '
+             'hit, of those that can reach (95% interval) | out of reach '
+             '| joint L* median / max (m) |', '|---' * (len(beyond.PERTURBED) + 5) + '|']
     joint_rates = {}             # of the strikes that hit the nominal whip
     for key, results in table.items():
+        target = movements[key][1]
         cells = [f'{sum(results[f"{n} x{f}"][1] for f in beyond.ONE_AT_A_TIME)}/'
                  f'{len(beyond.ONE_AT_A_TIME)}' for n in beyond.PERTURBED]
-        joint_scores = [results[label] for label, _ in joint]
-        rate = beyond.hit_rate(joint_scores)
+        reach = [results[label] for label, f in joint if beyond.reachable(target, f)]
         if results['nominal'][1]:
-            joint_rates[key] = rate
-        l_values = [s[0] for s in joint_scores]
+            joint_rates[key] = beyond.hit_rate(reach)
+        l_values = [results[label][0] for label, _ in joint]
         lines.append(f'| {key} | {results["nominal"][0]:.3f} | ' + ' | '.join(cells)
-                     + f' | {rate:.0%} | '
+                     + f' | {_rate(reach)} | {len(joint) - len(reach)} | '
                      f'{statistics.median(l_values):.3f} / {max(l_values):.3f} |')
     _plot_robustness(table, single, out_dir / 'robustness.png')
     lines += ['', '![hit or miss per strike and model](robustness.png)', '']
+    lines += reach_lines(joint)
     return lines, table, joint_rates
+
+
+def _rate(scores) -> str:
+    """'k/n (p%, interval)' of (L*, hit) scores."""
+    hits = sum(1 for _, hit in scores if hit)
+    if not scores:
+        return 'none can reach'
+    low, high = beyond.wilson_interval(hits, len(scores))
+    return f'{hits}/{len(scores)} ({hits / len(scores):.0%}, {low:.0%}-{high:.0%})'
 
 
 def _plot_robustness(table, single, path):
@@ -308,21 +363,22 @@ def _plot_robustness(table, single, path):
 
 
 def robust_search_section(study: Study, movements: dict, table: dict, joint_rates: dict):
-    """A robust search for the most fragile nominal hits; compared on held-out models.
+    """
+    Return a robust search for the most fragile nominal hits; compared on held-out models.
 
-    `table` holds section 4's scores ({strike: {model label: (L*, hit)}}), the nominal
+    `table` holds section 5's scores ({strike: {model label: (L*, hit)}}), the nominal
     movements' rows.
     """
     fragile = sorted((rate, key) for key, rate in joint_rates.items() if rate < 1.0)[:2]
-    lines = ['## 5. Robust strikes: searching for the movement that hits the most whips', '',
+    lines = ['## 7. Robust strikes: searching for the movement that hits the most whips', '',
              f'For the {len(fragile)} most fragile strikes: CMA-ES (seed 1, step '
              f'{beyond.ROBUST_STEP} of the range) from the nominal movement, minimising the '
              f'mean L* over {beyond.ROBUST_MODELS} jointly perturbed training whips (seed '
              f'{beyond.ROBUST_SEED}), {beyond.ROBUST_BUDGET} evaluations of '
              f'{beyond.ROBUST_MODELS} episodes. Both movements are then scored on the '
-             f'{beyond.JOINT_MODELS} held-out joint whips of section 4 and the nominal one.', '',
-             '| strike | movement | nominal whip | held-out hit rate | L* median / max (m) |',
-             '|---|---|---|---|---|']
+             f'{beyond.JOINT_MODELS} held-out joint whips of section 5 and the nominal one.', '',
+             '| strike | movement | nominal whip | held-out whips hit, of those that can reach '
+             '(95% interval) | L* median / max (m) |', '|---|---|---|---|---|']
     if not fragile:
         return lines + ['No strike missed a perturbed whip.', '']
     jobs = []
@@ -344,10 +400,12 @@ def robust_search_section(study: Study, movements: dict, table: dict, joint_rate
             beyond.perturbed_job,
             [(robust.to_json(), target, f) for f in [{}] + [f for _, f in joint]])
         nominal = [table[key]['nominal']] + [table[key][label] for label, _ in joint]
+        reach = [beyond.reachable(target, f) for _, f in joint]
         for label, (on_nominal, *held_out) in (('nominal', nominal), ('robust', scores)):
             l_values = [s[0] for s in held_out]
+            reachable = [s for s, ok in zip(held_out, reach) if ok]
             lines.append(f'| {key} | {label} | {"hit" if on_nominal[1] else "miss"} '
-                         f'(L* {on_nominal[0]:.3f}) | {beyond.hit_rate(held_out):.0%} | '
+                         f'(L* {on_nominal[0]:.3f}) | {_rate(reachable)} | '
                          f'{statistics.median(l_values):.3f} / {max(l_values):.3f} |')
     lines += ['', 'The robust movements: ' + '; '.join(robust_params) + '.', '']
     return lines
@@ -355,6 +413,156 @@ def robust_search_section(study: Study, movements: dict, table: dict, joint_rate
 
 def _slug(text: str) -> str:
     return ''.join(c if c.isalnum() else '-' for c in text).strip('-').lower()
+
+
+def campaign_section(study: Study) -> list:
+    """Campaigns against each target searched from nothing, at equal budgets, per seed."""
+    from whip_optimizer.campaign import MAX_TARGET_BUDGET, read_campaign
+    budget = beyond.BUDGET
+    lines = ['## 3. Campaigns: all six targets in one run', '',
+             '`whip campaign` searches one target from nothing (DIRECT-L) and each next from '
+             'the strike of the nearest target found so far (BOBYQA, a local trust-region '
+             'method; see `whip campaign --help`); the seed picks the order of the near '
+             'targets. Beside it, each target searched from nothing by each optimiser with '
+             f"the same {budget} evaluations per target (section 1's runs). A cell is the "
+             f'evaluations that target took (a miss: "> {budget}"); the total counts every '
+             'evaluation of the six, and a method hits all six only if no target missed.', '',
+             '| method | seed | order | ' + ' | '.join(f'T{t}' for t in beyond.TARGETS)
+             + ' | total | all hit |', '|---' * (len(beyond.TARGETS) + 5) + '|']
+    totals = {}
+    for seed in beyond.SEEDS:
+        result = read_campaign(study.campaign_log(seed))
+        cells = [str(result.per_target[t].evaluations) if result.per_target[t].hit
+                 else f'> {result.per_target[t].evaluations}' for t in beyond.TARGETS]
+        totals.setdefault('campaign', []).append((result.evaluations, result.all_hit))
+        lines.append(f'| campaign | {seed} | {" ".join(map(str, result.per_target))} | '
+                     + ' | '.join(cells) + f' | {result.evaluations} | '
+                     f'{"yes" if result.all_hit else "no"} |')
+    for optimiser in ('direct-l', *STOCHASTIC):
+        seeds = (1,) if optimiser == 'direct-l' else beyond.SEEDS
+        for k, seed in enumerate(seeds):
+            hits = [first_hits(study, t, optimiser, budget)[k] for t in beyond.TARGETS]
+            spent = [h or budget for h in hits]
+            all_hit = all(hits)
+            totals.setdefault(optimiser, []).append((sum(spent), all_hit))
+            cells = [str(h) if h else f'> {budget}' for h in hits]
+            shown_seed = '-' if optimiser == 'direct-l' else seed
+            lines.append(f'| {OPTIMISER_LABELS[optimiser]} | {shown_seed} | 1-6 | '
+                         + ' | '.join(cells) + f' | {"" if all_hit else "> "}{sum(spent)} | '
+                         f'{"yes" if all_hit else "no"} |')
+    lines += ['', '| method | runs hitting all six | median total evaluations |',
+              '|---|---|---|']
+    for method, runs in totals.items():
+        hit_all = sum(1 for _, ok in runs if ok)
+        median = statistics.median(total if ok else math.inf for total, ok in runs)
+        text = f'{median:.0f}' if math.isfinite(median) else \
+            f'> {max(total for total, _ in runs)} (the median run misses a target)'
+        lines.append(f'| {OPTIMISER_LABELS.get(method, method)} | {hit_all}/{len(runs)} | '
+                     f'{text} |')
+    lines += ['', campaign_verdict(totals['campaign']) + f' The campaign caps each target '
+              f'at {MAX_TARGET_BUDGET}.', '']
+    return lines
+
+
+def campaign_verdict(runs) -> str:
+    """Return the campaign against its aims, from its rows: [(total evaluations, all hit)]."""
+    median = statistics.median(total if ok else math.inf for total, ok in runs)
+    every = all(ok for _, ok in runs)
+    shown = f'{median:.0f}' if math.isfinite(median) else 'beyond the budget (a median ' \
+        'run misses a target)'
+    return (f'Against the aims (all six hit in every seed; a median total of at most 600, 300 '
+            f'the mark): all six were hit in {sum(ok for _, ok in runs)}/{len(runs)} seeds '
+            f'({"met" if every else "not met"}); the median total is {shown} '
+            f'({"met" if median <= 600 else "not met"}; the mark '
+            f'{"met" if median <= 300 else "not met"}).')
+
+
+def reach_lines(models) -> list:
+    """Return the reach limit, computed: which perturbed whips can reach which targets."""
+    nominal = beyond.full_reach()
+    shortest = min(beyond.full_reach(f) for _, f in models)
+    far = math.dist((0, 0, 0), target_position(4))
+    arm = nominal - beyond.full_reach({'link_length': 0.0})
+    shortest_link = (far - beyond.HIT_DISTANCE - arm) / (nominal - arm)
+    lines = [f'Reach: arm plus whip fully extended is {nominal:.3f} m for the model; a hit '
+             f"needs a node centre within {beyond.HIT_DISTANCE} m of the target's, so a target "
+             f'at distance R is out of reach for any movement when the full reach is below '
+             f'R - {beyond.HIT_DISTANCE} m. The far targets lie at {far:.3f} m: links shorter '
+             f"than {shortest_link:.4f} of the model's cannot reach them."]
+    unreachable = {t: sum(not beyond.reachable(t, f) for _, f in models) for t in beyond.TARGETS}
+    lines[-1] += (f' Of the {len(models)} joint whips (full reach {shortest:.3f}-'
+                  f'{max(beyond.full_reach(f) for _, f in models):.3f} m), the number out of '
+                  'reach per target: ' + ', '.join(f'T{t} {n}' for t, n in unreachable.items())
+                  + '. Hit rates below count only the whips that can reach the target; the '
+                  'others are shown apart.')
+    return lines + ['']
+
+
+def model_strikes(target6) -> dict:
+    """
+    {target: (name, Movement)}: the model's strikes adaptation starts from.
+
+    Table 1's for targets 1-5 and the stored target-6 hit (Table 1's target 6 misses).
+    """
+    strikes = {t: ('Table 1', Movement.from_params(TABLE1[t])) for t in beyond.TARGETS
+               if t != 6}
+    if target6 is not None:
+        strikes[6] = (MOVEMENT_FILE, target6[1])
+    return strikes
+
+
+def adaptation_cases():
+    """(target, whip label, factors) of every whip that can reach the target."""
+    models = beyond.joint_models(beyond.JOINT_MODELS)
+    return [(t, label, f) for t in beyond.TARGETS for label, f in models
+            if beyond.reachable(t, f)]
+
+
+def adaptation_section(study: Study, strikes: dict) -> list:
+    """Adapting the model's strikes to each reachable perturbed whip, in throws."""
+    from whip_optimizer.campaign import read_campaign
+    budget = beyond.ADAPTATION_BUDGET
+    throws = {}
+    for target, label, factors in adaptation_cases():
+        outcome = read_campaign(study.adaptation_log(target, label)).per_target[target]
+        throws.setdefault(target, []).append(outcome.evaluations if outcome.hit else 0)
+    everything = [n for values in throws.values() for n in values]
+    lines = ["## 6. Adaptation: from the model's strike to a whip that is not the model", '',
+             "`whip adapt` throws the model's strike at the plant as it is and, if it misses, "
+             'searches about it with BOBYQA (small steps first), the controller and optimiser '
+             "keeping the model's whip. Strikes: " + ', '.join(
+                 f'T{t} {name}' for t, (name, _) in strikes.items()) + f'. Whips: the '
+             f'{beyond.JOINT_MODELS} joint whips of section 5 that can reach the target. A '
+             f'case is recovered when a throw hits within {budget}; throws to recover count '
+             'the first throw (the strike as it is).', '',
+             '| target | reachable whips | recovered | median throws | within 10 | within 20 '
+             '| within 50 |', '|---|---|---|---|---|---|---|']
+    for target in beyond.TARGETS:
+        values = throws.get(target, [])
+        lines.append(f'| {target} | {len(values)} | {hits_of(values)} | '
+                     f'{first_hit_median(values, budget)} | ' + ' | '.join(
+                         _share(values, n) for n in (10, 20, 50)) + ' |')
+    lines.append(f'| all | {len(everything)} | {hits_of(everything)} | '
+                 f'{first_hit_median(everything, budget)} | ' + ' | '.join(
+                     _share(everything, n) for n in (10, 20, 50)) + ' |')
+    lines += ['', adaptation_verdict(everything, budget), '']
+    return lines
+
+
+def adaptation_verdict(throws, budget: int) -> str:
+    """Judge the adaptation against its aims from its rows: throws per case (0: missed)."""
+    median = statistics.median(n if n else math.inf for n in throws)
+    within_30 = sum(1 for n in throws if n and n <= 30) / len(throws)
+    return (f'Against the aims (a median of at most 10 throws, at least 90% within 30): '
+            f'median {first_hit_median(throws, budget)} '
+            f'({"met" if median <= 10 else "not met"}), {within_30:.0%} within 30 '
+            f'({"met" if within_30 >= 0.9 else "not met"}).')
+
+
+def _share(values, limit: int) -> str:
+    """Return the share of cases recovered within `limit` throws, with its count."""
+    count = sum(1 for n in values if n and n <= limit)
+    return f'{count}/{len(values)} ({count / len(values):.0%})' if values else '-'
 
 
 FORMAT_SECTION = [
@@ -373,7 +581,18 @@ FORMAT_SECTION = [
     'diverges.', '',
     "An optional `note` is ignored. A search's log holds the primitive's parameter vector: "
     'the 9 numbers, then per later submovement target(4), duration, onset, then log2 of '
-    'each stiffness scale value (`whip reproduce --help` lists the primitives).', '']
+    'each stiffness scale value (`whip reproduce --help` lists the primitives).', '',
+    '## Whip files', '',
+    'A whip file (`whip episode|reproduce|adapt --whip FILE`, `whip up --whip FILE`) is one '
+    'JSON object with any of `node_mass` (kg, per node), `link_length` (m, per link), '
+    '`stiffness` and `damping` (N m/rad and N m s/rad, of each hinge after the first), '
+    "absolute positive values; the fields it leaves out are the study's (0.012 kg, "
+    '0.072 m, 0.242, 0.092). The plant node takes the same values as its parameters '
+    '`whip_node_mass`, `whip_link_length`, `whip_stiffness`, `whip_damping` (applied at '
+    "configure). Only the plant sees it: the controller's gravity compensation and the "
+    "optimiser keep the study's model, as on a robot. An optional `note` is ignored.", '',
+    '```json', '{"link_length": 0.0756, "node_mass": 0.0108, "note": "5% longer, 10% lighter"}',
+    '```', '']
 
 
 def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
@@ -385,21 +604,27 @@ def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
     with EpisodePool(workers) as pool:
         study = Study(out_dir, paper_logs, pool, report)
         study.search(study.all_runs)
+        study.run_campaigns()
         lines = ['# Beyond the paper: its open questions on its own model', '',
                  'Made by `whip beyond` from the logs in [logs/](logs/) (and the DIRECT-L logs '
                  'of [docs/paper](../paper/README.md)); delete them to search again. Same model, '
                  'bounds, objective (L*) and stop rule (the first hit) as the paper.', '']
-        lines += machine_time(study)
+        head = len(lines)              # the machine time goes here, once every run is done
         lines += optimiser_section(study, out_dir)
         section, target6 = target6_section(study, out_dir)
         lines += section
+        lines += campaign_section(study)
         section, movements = strikes_section(study, new_strikes(study, target6))
         lines += section
         # Table 1's target 6 misses; its L* on perturbed whips is scored all the same.
         movements['T6 Table 1 (a miss)'] = (Movement.from_params(TABLE1[6]), 6)
         section, table, joint_rates = robustness_section(study, movements, out_dir)
         lines += section
+        strikes = model_strikes(target6)
+        study.run_adaptations(strikes)
+        lines += adaptation_section(study, strikes)
         lines += robust_search_section(study, movements, table, joint_rates)
+        lines[head:head] = machine_time(study)
     lines += FORMAT_SECTION
     lines += [f'Regenerated in {time.perf_counter() - start:.0f} s on {workers} workers.', '']
     path = out_dir / 'README.md'

@@ -2,17 +2,22 @@
 from dataclasses import dataclass
 
 import numpy as np
-from whip_controller.arm_model import ArmModel
 from whip_common.movement import Movement
 from whip_common.study import N_JOINTS, STIFFNESS
-from whip_controller.trajectory import minimum_jerk
-
-from .analysis import (contributions, eigenmovement_weights, miss_deviation,
-                       sampled_hand_path, task_velocity_weights)
-from whip_optimizer.evaluation_log import read_log
-from whip_optimizer.target_search import TargetSearch
-from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from whip_common.targets import target_position
+from whip_controller.arm_model import ArmModel
+from whip_controller.trajectory import minimum_jerk
+from whip_optimizer.evaluation_log import read_log
+from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
+from whip_optimizer.target_search import TargetSearch
+
+from .analysis import (
+    contributions,
+    eigenmovement_weights,
+    miss_deviation,
+    sampled_hand_path,
+    task_velocity_weights,
+)
 
 # The paper's Table 2: PSD (m), normal, centroid.
 PAPER_TABLE2 = {
@@ -41,7 +46,7 @@ class Trace:
 
 
 def trace_episode(runner, params, target) -> Trace:
-    """The trace of a movement (a Movement, or the 9 params) until the episode ends."""
+    """Return the trace of a movement (a Movement, or the 9 params) until the episode ends."""
     movement = params if isinstance(params, Movement) else Movement.from_params(params)
     samples = []
     runner.run(movement, target_position(target),
@@ -58,7 +63,8 @@ def hand_path(trace: Trace, arm: ArmModel = ArmModel()) -> np.ndarray:
 
 
 def impedance_contributions(trace: Trace, stiffness=STIFFNESS, arm: ArmModel = ArmModel()):
-    """Contributions of the impedance eigenvectors over 0..D (Figure 8).
+    """
+    Contributions of the impedance eigenvectors over 0..D (Figure 8).
 
     Returns (joint-space contributions of 4 eigenmovements, task-space contributions of 3
     eigenvectors of Kp), each ascending by eigenvalue.
@@ -78,7 +84,7 @@ def search_job(runner, job):
 
 
 def load_search(log_path):
-    """(evaluations, best params, best L*, hit) from an evaluation log."""
+    """Read (evaluations, best params, best L*, hit) from an evaluation log."""
     _, records = read_log(log_path)
     best = min(records, key=lambda r: r['l_star'])
     return len(records), best['params'], best['l_star'], best['hit']

@@ -1,24 +1,37 @@
 """`whip paper`: regenerate every number of the study's analyses, beside the paper's."""
-import time
 from pathlib import Path
+import time
 
-import matplotlib
+import numpy as np
+from whip_common.study import (
+    N_JOINTS,
+    PAPER_EVALUATIONS,
+    TABLE1,
+    TABLE1_L_STAR,
+)
+from whip_optimizer.episode import EpisodeRunner
+from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
+from whip_optimizer.workers import EpisodePool
 
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from whip_common.study import N_JOINTS  # noqa: E402
-
-from whip_optimizer.episode import EpisodeRunner  # noqa: E402
-from .paper import (PAPER_TABLE2, PARAMETER_NAMES, hand_path, impedance_contributions,  # noqa: E402
-                    load_search, search_job, sensitivity_job, sensitivity_jobs, trace_episode)
-from .analysis import fit_plane  # noqa: E402
-from .report import plot_log  # noqa: E402
-from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS  # noqa: E402
-from whip_common.study import PAPER_EVALUATIONS, TABLE1, TABLE1_L_STAR  # noqa: E402
-from whip_optimizer.workers import EpisodePool  # noqa: E402
+from .analysis import fit_plane
+from .paper import (
+    hand_path,
+    impedance_contributions,
+    load_search,
+    PAPER_TABLE2,
+    PARAMETER_NAMES,
+    search_job,
+    sensitivity_job,
+    sensitivity_jobs,
+    trace_episode,
+)
+from .plotting import plt
+from .report import plot_log
 
 TARGETS = (1, 2, 3, 4, 5, 6)
+PARAMETER_TOLERANCE = 1e-3     # rad or s: a Table 1 row matches within this
+PSD_TOLERANCE = 0.002          # m: a Table 2 PSD matches within this
+NORMAL_TOLERANCE_DEG = 5.0     # a Table 2 plane normal matches within this angle
 
 
 def _fmt(values, digits=3):
@@ -37,22 +50,70 @@ def run_searches(log_dir: Path, pool, report):
     return {t: load_search(log_dir / f'target{t}.jsonl') for t in TARGETS}
 
 
+def largest_difference(searches) -> float:
+    """Return the largest difference of our Table 1 parameters to the paper's printed ones."""
+    return max(abs(a - b) for t, (_, params, _, _) in searches.items()
+               for a, b in zip(params, TABLE1[t]))
+
+
 def table1_section(searches):
     lines = ['## Table 1: optimal movements (DIRECT-L, in-process)', '',
              '| target | evaluations (paper) | our parameters | largest difference to Table 1 '
              '| L* ours / paper (m) | verdict |', '|---|---|---|---|---|---|']
+    verdicts = []
     for t, (evals, params, l_star, hit) in searches.items():
         diff = max(abs(a - b) for a, b in zip(params, TABLE1[t]))
         same_l = round(l_star, 3) == TABLE1_L_STAR[t]
         paper_evals = PAPER_EVALUATIONS.get(t)
         evals_ok = paper_evals is None or evals == paper_evals
-        verdict = 'matches' if diff <= 1e-3 and same_l and evals_ok else 'differs'
+        verdict = 'matches' if diff <= PARAMETER_TOLERANCE and same_l and evals_ok else 'differs'
+        verdicts.append(verdict)
         lines.append(f'| {t} | {evals} ({paper_evals or "not stated"}) | {_fmt(params)} | '
                      f'{diff:.4f} | {l_star:.4f} / {TABLE1_L_STAR[t]:.3f} | {verdict} |')
-    lines += ['', 'Parameters are q0i (J1..J4), q0f (J1..J4) in rad and D in s. The paper '
-              'prints DIRECT-L grid values rounded to 3 decimals, so a difference up to 5e-4 '
-              'is rounding.', '']
+    largest = largest_difference(searches)
+    lines += ['', f'{verdicts.count("matches")} of {len(verdicts)} rows match (parameters '
+              f'within {PARAMETER_TOLERANCE:g}, L* to 3 decimals, the evaluation counts the '
+              'paper states). Parameters are q0i (J1..J4), q0f (J1..J4) in rad and D in s. '
+              'The paper prints DIRECT-L grid values rounded to 3 decimals; the largest '
+              f'difference here is {largest:.1e}.', '']
     return lines
+
+
+def table2_rows(traces) -> list:
+    """(target, PSD, normal, angle to the paper's normal in degrees) per trace."""
+    rows = []
+    for t, trace in traces.items():
+        _, normal, psd = fit_plane(hand_path(trace))
+        paper_normal = PAPER_TABLE2[t][1]
+        cosine = abs(np.dot(normal, paper_normal) / np.linalg.norm(paper_normal))
+        rows.append((t, psd, normal, float(np.degrees(np.arccos(min(1.0, cosine))))))
+    return rows
+
+
+def table2_problems(target, psd, normal, angle) -> list:
+    """Return what keeps a Table 2 row from matching the paper's (empty: it matches)."""
+    paper_psd, paper_normal, _ = PAPER_TABLE2[target]
+    problems = []
+    if abs(psd - paper_psd) > PSD_TOLERANCE:
+        problems.append(f'PSD by {abs(psd - paper_psd) * 100:.1f} cm')
+    if angle > NORMAL_TOLERANCE_DEG:
+        same_size = np.allclose(np.abs(normal), np.abs(paper_normal), atol=0.005)
+        problems.append(f'normal by {angle:.0f} deg' +
+                        (' (same |components|: one sign flipped)' if same_size else ''))
+    return problems
+
+
+def table2_verdict(rows) -> str:
+    """Return the verdict over Table 2's rows, from the rows."""
+    differing = [(t, table2_problems(t, psd, normal, angle)) for t, psd, normal, angle in rows]
+    differing = [(t, p) for t, p in differing if p]
+    head = (f'{len(rows) - len(differing)} of {len(rows)} rows match (PSD within '
+            f'{PSD_TOLERANCE * 1000:.0f} mm and plane normal within {NORMAL_TOLERANCE_DEG:g} '
+            'deg)')
+    if not differing:
+        return head + '.'
+    return head + '; ' + '; '.join(f'target {t} differs: {", ".join(p)}'
+                                   for t, p in differing) + '.'
 
 
 def table2_section(traces):
@@ -60,22 +121,14 @@ def table2_section(traces):
              '| target | PSD ours / paper (m) | normal ours | normal paper '
              '| angle between normals '
              '| verdict |', '|---|---|---|---|---|---|']
-    for t, trace in traces.items():
-        _, normal, psd = fit_plane(hand_path(trace))
+    rows = table2_rows(traces)
+    for t, psd, normal, angle in rows:
         paper_psd, paper_normal, _ = PAPER_TABLE2[t]
-        cosine = abs(np.dot(normal, paper_normal) / np.linalg.norm(paper_normal))
-        angle = np.degrees(np.arccos(min(1.0, cosine)))
-        problems = []
-        if abs(psd - paper_psd) > 0.002:
-            problems.append(f'PSD by {abs(psd - paper_psd) * 100:.1f} cm')
-        if angle > 5.0:
-            same_size = np.allclose(np.abs(normal), np.abs(paper_normal), atol=0.005)
-            problems.append(f'normal by {angle:.0f} deg' +
-                            (' (same |components|: one sign flipped)' if same_size else ''))
+        problems = table2_problems(t, psd, normal, angle)
         verdict = 'matches' if not problems else 'differs: ' + ', '.join(problems)
         lines.append(f'| {t} | {psd:.3f} / {paper_psd:.3f} | {_fmt(normal)} | '
                      f'{_fmt(paper_normal)} | {angle:.1f} deg | {verdict} |')
-    lines += ['', 'Verdict: PSD within 2 mm and normals within 5 deg. A plane normal has no '
+    lines += ['', f'Verdict: {table2_verdict(rows)} A plane normal has no '
               'sign, so normals are compared by the angle between the lines; where only one '
               "component's sign differs while every magnitude agrees to 5e-3, the paper's "
               "entry most likely carries a sign slip. The paper's centroids are in a frame it "
@@ -132,8 +185,7 @@ def figure7_section(best_params, deviations, out_dir):
         cells = []
         for i in range(9):
             down, up = deviations[(t, i, False)], deviations[(t, i, True)]
-            cells.append(f'{"none" if down is None else f"{down:.3f}"} / '
-                         f'{"none" if up is None else f"{up:.3f}"}')
+            cells.append(f'{_deviation(down)} / {_deviation(up)}')
             ax = axes.flat[i]
             ax.bar(t, UPPER_BOUNDS[i] - LOWER_BOUNDS[i], bottom=LOWER_BOUNDS[i], color='0.85')
             low = params[i] - (down if down is not None else params[i] - LOWER_BOUNDS[i])
@@ -151,6 +203,7 @@ def figure7_section(best_params, deviations, out_dir):
     narrowest = min(range(9), key=lambda i: np.median([
         min(x for x in (deviations[(t, i, False)], deviations[(t, i, True)], 9.0) if x is not None)
         / (UPPER_BOUNDS[i] - LOWER_BOUNDS[i]) for t in best_params]))
+
     def smallest(t):
         found = {i: min(d for d in (deviations[(t, i, False)], deviations[(t, i, True)], 9.0)
                         if d is not None) for i in range(9)}
@@ -163,15 +216,17 @@ def figure7_section(best_params, deviations, out_dir):
     lines += ['', f'Most sensitive parameter by the median (over targets) of the smallest miss '
               f'deviation relative to its search range: **{PARAMETER_NAMES[narrowest]}**. Paper: '
               'the duration D, with 10 ms (targets 4, 5) to 40 ms (target 3) of error missing. '
-              'Ours, D down / up (ms): '
-              + ', '.join(f'T{t} {_ms(a)}/{_ms(b)}' for t, (a, b) in d_windows.items()) + '. '
+              'Ours, D down / up (s, as in the table): '
+              + ', '.join(f'T{t} {_deviation(a)}/{_deviation(b)}'
+                          for t, (a, b) in d_windows.items()) + '. '
               'Angles and durations have different units, so "most sensitive" depends on the '
               'yardstick; the table gives every interval.', '']
     return lines
 
 
-def _ms(value):
-    return 'none' if value is None else f'{value * 1000:.0f}'
+def _deviation(value) -> str:
+    """Return a deviation to a miss as the table and the text both print it (rounded once)."""
+    return 'none' if value is None else f'{value:.3f}'
 
 
 def write_report(out_dir, workers: int = 2, sensitivity: bool = True, report=print) -> Path:
@@ -192,10 +247,13 @@ def write_report(out_dir, workers: int = 2, sensitivity: bool = True, report=pri
         lines += table1_section(searches)
         lines += ['Figure 2 (L* against evaluation): ' + ', '.join(
             f'[target {t}](figure2-target{t}.png)' for t in TARGETS) + '.', '']
+        printed_psd = fit_plane(hand_path(traces[3]))[2]
+        unrounded_psd = fit_plane(hand_path(trace_episode(runner, searches[3][1], 3)))[2]
         lines += ['The analyses below use the movements of Table 1 as printed, as the paper '
                   'did. Whip strikes are sensitive enough that our unrounded search results '
-                  "(within 5e-4) give slightly different paths: target 3's PSD is 0.044 m "
-                  'with them against 0.039 m with the printed values.', '']
+                  f'(within {largest_difference(searches):.1e}) give slightly different paths: '
+                  f"target 3's PSD is {unrounded_psd:.3f} m with them against "
+                  f'{printed_psd:.3f} m with the printed values.', '']
         lines += table2_section(traces)
         lines += figure8_section(traces, out_dir)
         if sensitivity:

@@ -2,20 +2,15 @@
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from whip_bag.bag import decode_messages, typestore
+from whip_common.study import N_JOINTS
+from whip_common.timing import seconds, to_nanoseconds
+from whip_controller.arm_model import ArmModel
+from whip_optimizer.evaluation_log import read_log
 
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
-from whip_common.study import N_JOINTS  # noqa: E402
-from whip_common.timing import seconds, to_nanoseconds  # noqa: E402
-from whip_controller.arm_model import ArmModel  # noqa: E402
-
-from .analysis import fit_plane, sampled_hand_path  # noqa: E402
-from whip_bag.bag import decode_messages, typestore  # noqa: E402
-from whip_optimizer.evaluation_log import read_log  # noqa: E402
-
+from .analysis import fit_plane, sampled_hand_path
+from .plotting import FuncAnimation, PillowWriter, plt
 
 
 def _seconds(stamp) -> float:
@@ -123,7 +118,7 @@ def plot_snapshots(episode: RecordedEpisode, out_png) -> Path:
 
 
 def plot_hand_path(episode: RecordedEpisode, duration: float, out_png) -> Path:
-    """The hand path over 0..D at 60 Hz with its best-fit plane (Figure 5 style)."""
+    """Return the hand path over 0..D at 60 Hz with its best-fit plane (Figure 5 style)."""
     path = episode.hand_path(duration)
     centroid, normal, psd = fit_plane(path)
     fig = plt.figure(figsize=(6, 6))
@@ -148,7 +143,8 @@ def plot_hand_path(episode: RecordedEpisode, duration: float, out_png) -> Path:
 
 
 def animate(episode: RecordedEpisode, out_gif, fps: int = 30) -> Path:
-    """A GIF of the throw at real time (matplotlib), up to the closest approach.
+    """
+    Return a GIF of the throw at real time (matplotlib), up to the closest approach.
 
     GIF players show at most ~50 frames a second, so the whip_state frames (at the
     viewing rate, 60 Hz) are thinned to `fps` to play at the speed of the simulation.
@@ -187,7 +183,8 @@ def _save(fig, out_png) -> Path:
 
 
 def report(path, out_dir, duration: float = None, video: bool = False) -> list:
-    """Every figure that `path` (an evaluation log or a bag directory) allows.
+    """
+    Every figure that `path` (an evaluation log or a bag directory) allows.
 
     With `video`, a bag also gives MP4s rendered by MuJoCo (real time and slowed down) and
     a PNG of the last frame (see video.py).

@@ -1,4 +1,5 @@
-"""Rendered video of a recorded throw: MuJoCo's own renderer, offscreen, to MP4.
+"""
+Rendered video of a recorded throw: MuJoCo's own renderer, offscreen, to MP4.
 
 The bag holds the arm's joint angles (every control tick) and the whip's node centres (at
 the viewing rate), not the whip's joint angles, so each frame poses the arm from the
@@ -27,7 +28,8 @@ class RenderError(RuntimeError):
 
 
 def scene_model() -> mujoco.MjModel:
-    """The study's model with a sky, a floor and a light to see it against.
+    """
+    Return the study's model with a sky, a floor and a light to see it against.
 
     Visual only: the episode is not simulated here, only posed from the recording.
     """
@@ -50,7 +52,7 @@ def scene_model() -> mujoco.MjModel:
 
 
 def _camera(episode) -> mujoco.MjvCamera:
-    """A fixed camera framing the shoulder, the whip's sweep and the target."""
+    """Return a fixed camera framing the shoulder, the whip's sweep and the target."""
     camera = mujoco.MjvCamera()
     points = np.vstack([episode.nodes.reshape(-1, 3), episode.target[None], [[0.0, 0, 0]]])
     points = points[np.isfinite(points).all(axis=1)]

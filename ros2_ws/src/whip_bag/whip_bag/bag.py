@@ -1,22 +1,29 @@
-"""rosbag2 bags (metadata.yaml + MCAP, profile ros2, CDR, ros2msg schemas) via `rosbags`.
+"""
+rosbag2 bags (metadata.yaml + MCAP, profile ros2, CDR, ros2msg schemas) via `rosbags`.
 
 Messages arrive as the CDR bytes rclpy gives; this module never encodes them itself. The
 whip_msgs definitions are read from the installed package, so the schemas embedded in a
 bag let any reader (ros2 bag, Foxglove, rosbags, mcap-ros2) decode the custom types.
 """
+from pathlib import Path
 import re
 import struct
 import time
-from pathlib import Path
 
 from ament_index_python.packages import get_package_share_directory
-from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
-                                QosTime)
 from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
 # The system's topics and their types: what a recorder records by default.
 SYSTEM_TOPICS = {
@@ -45,7 +52,7 @@ def typestore():
 
 
 def bag_path(directory, name: str = None) -> Path:
-    """A new bag's path inside `directory`; a name may not leave it or reuse a bag."""
+    """Return a new bag's path inside `directory`; a name may not leave it or reuse a bag."""
     name = name or f'whip-{time.strftime("%Y%m%d-%H%M%S")}-{time.time_ns() % 10**6:06d}'
     if not BAG_NAME.fullmatch(name):
         raise ValueError(f'bag name {name!r}: use letters, digits, ".", "_" and "-" only '
@@ -57,7 +64,8 @@ def bag_path(directory, name: str = None) -> Path:
 
 
 class BagWriter:
-    """Writes raw CDR messages into a new rosbag2 bag.
+    """
+    Writes raw CDR messages into a new rosbag2 bag.
 
     A finished MCAP chunk is flushed to the file at once, so a crash loses only the chunk
     being filled.
@@ -92,7 +100,7 @@ class BagError(ValueError):
 
 
 def check_bag(path) -> Path:
-    """The path of a complete bag; BagError saying what is wrong (and how to repair it)."""
+    """Return the path of a complete bag; BagError saying what is wrong (and how to repair it)."""
     path = Path(path)
     if not path.exists():
         raise BagError(f'{path}: no such bag (a bag is a directory with metadata.yaml)')
@@ -115,7 +123,8 @@ def check_bag(path) -> Path:
 
 
 def repair_bag(path, out=None) -> tuple:
-    """Rewrite the readable messages of a damaged bag into a new complete one.
+    """
+    Rewrite the readable messages of a damaged bag into a new complete one.
 
     Reads the MCAP file record by record up to where it is cut off (the chunk a killed
     recorder was filling), and writes every message read, with its log time and topic,

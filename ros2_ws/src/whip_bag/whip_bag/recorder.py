@@ -1,4 +1,5 @@
-"""Record topics of a running system into a rosbag2 bag, from the raw CDR rclpy takes.
+"""
+Record topics of a running system into a rosbag2 bag, from the raw CDR rclpy takes.
 
 A thread takes every queued message of its subscriptions through one wait set (outside
 the executor, so a lockstep run at 10 kHz is recorded without loss) and writes it with
@@ -17,7 +18,7 @@ from rosgraph_msgs.msg import Clock
 from whip_common.lockstep import DirectSubscriptions, wait_until
 from whip_common.timing import to_nanoseconds
 
-from .bag import SYSTEM_TOPICS, BagWriter
+from .bag import BagWriter, SYSTEM_TOPICS
 
 CLOCK_TOPIC, CLOCK_TYPE = '/clock', 'rosgraph_msgs/msg/Clock'
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
@@ -25,7 +26,7 @@ RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 
 
 def message_class(msgtype: str):
-    """The rclpy message class of 'pkg/msg/Type'."""
+    """Return the rclpy message class of 'pkg/msg/Type'."""
     package, _, name = msgtype.split('/')
     return getattr(importlib.import_module(f'{package}.msg'), name)
 
@@ -73,7 +74,8 @@ class Recorder:
         self._thread.start()
 
     def wait_for_publishers(self, topics, timeout_s: float = 5.0) -> bool:
-        """Wait until the subscriptions of `topics` have matched a publisher each.
+        """
+        Wait until the subscriptions of `topics` have matched a publisher each.
 
         Then a recording started just before a run misses none of its first messages.
         """

@@ -1,4 +1,5 @@
-"""whip_recorder: record the system's topics into a bag until SIGINT or SIGTERM.
+"""
+whip_recorder: record the system's topics into a bag until SIGINT or SIGTERM.
 
 Parameters: `topics` (default: all of the system's), `output_dir` (default runs/ at the
 repository root), `bag_name` (default whip-<date>-<time>-<n>; a name, never a path).
@@ -6,11 +7,11 @@ repository root), `bag_name` (default whip-<date>-<time>-<n>; a name, never a pa
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-
-from .bag import SYSTEM_TOPICS, bag_path
-from .recorder import Recorder
 from whip_common.output import runs_directory
 from whip_common.parameters import declare
+
+from .bag import bag_path, SYSTEM_TOPICS
+from .recorder import Recorder
 
 
 class RecorderNode(Node):

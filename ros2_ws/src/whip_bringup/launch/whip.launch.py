@@ -1,4 +1,5 @@
-"""Plant, controller and optimiser nodes, each with its YAML (for full ROS 2 installs).
+"""
+Plant, controller and optimiser nodes, each with its YAML (for full ROS 2 installs).
 
     ros2 launch whip_bringup whip.launch.py control_period:=0.001 respawn:=true
 
@@ -11,17 +12,17 @@ URDF of whip_description, for RViz and Foxglove.
 """
 from pathlib import Path
 
-import lifecycle_msgs.msg
-import yaml
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, EmitEvent, RegisterEventHandler
-from launch.events import matches_action
 from launch.event_handlers import OnProcessStart
+from launch.events import matches_action
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import LifecycleNode, Node
 from launch_ros.event_handlers import OnStateTransition
 from launch_ros.events.lifecycle import ChangeState
+import lifecycle_msgs.msg
+import yaml
 
 
 def _transition(node, transition_id):
@@ -60,9 +61,9 @@ def generate_launch_description():
         parameters = [str(config / entry['parameters'])]
         if entry['name'] in overrides:
             parameters.append(overrides[entry['name']])
-        options = dict(package=entry['package'], executable=entry['executable'],
-                       name=entry['name'], parameters=parameters, output='screen',
-                       respawn=respawn, respawn_delay=system['respawn']['delay'])
+        options = {'package': entry['package'], 'executable': entry['executable'],
+                   'name': entry['name'], 'parameters': parameters, 'output': 'screen',
+                   'respawn': respawn, 'respawn_delay': system['respawn']['delay']}
         if entry['managed']:
             actions += _managed(LifecycleNode(namespace='', **options))
         else:

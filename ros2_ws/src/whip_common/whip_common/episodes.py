@@ -1,4 +1,5 @@
-"""What every episode path shares: how an episode fails, and what produced its result.
+"""
+What every episode path shares: how an episode fails, and what produced its result.
 
 The provenance of an episode result names the plant (the hash of the model it built, the
 simulator, its episode settings) and the controller (the hash of its gains and arm model),
@@ -21,7 +22,7 @@ PROVENANCE_KEYS = PLANT_KEYS + CONTROLLER_KEYS
 
 
 def digest(value) -> str:
-    """A short SHA-256 of a string, or of a JSON-able value (canonical JSON)."""
+    """Return a short SHA-256 of a string, or of a JSON-able value (canonical JSON)."""
     text = value if isinstance(value, str) else json.dumps(value, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 

@@ -1,4 +1,5 @@
-"""Peers seen alive or dead within a second, whatever the DDS participant lease.
+"""
+Peers seen alive or dead within a second, whatever the DDS participant lease.
 
 Each node announces itself with a publisher on `<node>/alive` whose liveliness is
 AUTOMATIC with a lease of LEASE_S: DDS asserts it for as long as the process runs, so a
@@ -23,12 +24,13 @@ ALIVE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 
 
 def announce(node):
-    """The publisher that tells peers `node` is alive (`~/alive`); keep it."""
+    """Return the publisher that tells peers `node` is alive (`~/alive`); keep it."""
     return node.create_publisher(Empty, '~/alive', ALIVE_QOS)
 
 
 class PeerWatch:
-    """Which of the named peers are alive, from their announcements' liveliness.
+    """
+    Which of the named peers are alive, from their announcements' liveliness.
 
     `peers` are node names as the caller resolves them (relative to its namespace, or
     `namespace`); `on_change(name, alive)` is called from the executor on every change.
@@ -38,6 +40,7 @@ class PeerWatch:
         """Watch `peers` (node names) through `node`, which an executor spins."""
         self._node, self._on_change = node, on_change
         self._alive = {}
+        self._deaths = {}          # name -> how many times it was seen to die
         self._changed = threading.Condition()
         self._subscriptions = []
         for name in peers:
@@ -52,17 +55,27 @@ class PeerWatch:
         with self._changed:
             before = self._alive.get(name)
             self._alive[name] = alive
+            if before and not alive:
+                self._deaths[name] = self._deaths.get(name, 0) + 1
             self._changed.notify_all()
         if before is not None and before != alive and self._on_change is not None:
             self._on_change(name, alive)
 
     def alive(self, name):
-        """True or False as last heard, None if never heard of."""
+        """Tell True or False as last heard, None if never heard of."""
         return self._alive.get(name)
 
     def dead(self) -> list:
-        """The peers that were alive and are not any more."""
+        """Return the peers that were alive and are not any more."""
         return [name for name, alive in self._alive.items() if alive is False]
+
+    def deaths(self) -> dict:
+        """{name: how many times it was seen to die}, to compare before and after a call."""
+        return dict(self._deaths)
+
+    def died_since(self, deaths: dict) -> list:
+        """Return the peers seen to die since `deaths` (an earlier `deaths()`)."""
+        return [name for name, count in self._deaths.items() if count > deaths.get(name, 0)]
 
     def wait_alive(self, name, timeout_s: float) -> bool:
         """Wait until `name` is alive; whether it is."""

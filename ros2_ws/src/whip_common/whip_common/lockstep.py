@@ -1,4 +1,5 @@
-"""The lockstep transport: its QoS, direct subscriptions, stamps, and waiting on the graph.
+"""
+The lockstep transport: its QoS, direct subscriptions, stamps, and waiting on the graph.
 
 Lockstep loops (a plant waiting for the torque that answers its state, a controller waiting
 for the next state) cannot afford an executor's per-message overhead; DirectSubscription is
@@ -28,7 +29,8 @@ def set_stamp(stamp, nanoseconds: int) -> None:
 
 
 def wait_until(condition, timeout_s: float, poll_s: float = 0.02) -> bool:
-    """Poll `condition()` until it is true or `timeout_s` passes; whether it became true.
+    """
+    Poll `condition()` until it is true or `timeout_s` passes; whether it became true.
 
     For graph events that rclpy offers no wait for (a publisher or subscriber matched).
     """
@@ -56,7 +58,8 @@ class NeverExecuted(CallbackGroup):
 
 
 class DirectSubscriptions:
-    """Subscriptions of one node read by take, never by callbacks, through one wait set.
+    """
+    Subscriptions of one node read by take, never by callbacks, through one wait set.
 
     The one take loop of the project: the lockstep plant and controller, the recorder and
     the live view read their topics this way. `raw` takes the CDR bytes untouched.
@@ -78,7 +81,8 @@ class DirectSubscriptions:
         self.last_take_s = 0.0
 
     def take_now(self, index: int = 0):
-        """The next queued message of subscription `index`, or None.
+        """
+        Return the next queued message of subscription `index`, or None.
 
         `last_take_s` is the wall time the last successful take cost (deserialising it).
         """
@@ -102,7 +106,8 @@ class DirectSubscriptions:
         return [i for i, pointer in enumerate(self._pointers) if pointer in ready]
 
     def take_any(self, timeout_s: float, poll_s: float = 0.0):
-        """(index, message) of the next message of any subscription, or None after `timeout_s`.
+        """
+        (index, message) of the next message of any subscription, or None after `timeout_s`.
 
         None also on an interrupt. For the first `poll_s` it polls instead of sleeping in the
         wait set: in a lockstep loop the answer is usually microseconds away, and waking a
@@ -162,10 +167,10 @@ class DirectSubscription(DirectSubscriptions):
 
     @property
     def subscription(self):
-        """The rclpy Subscription (for graph queries such as its publisher count)."""
+        """Return the rclpy Subscription (for graph queries such as its publisher count)."""
         return self.subscriptions[0]
 
     def take(self, timeout_s: float, poll_s: float = 0.0):
-        """The next message, waiting up to `timeout_s`; None on timeout or interrupt."""
+        """Return the next message, waiting up to `timeout_s`; None on timeout or interrupt."""
         found = self.take_any(timeout_s, poll_s)
         return None if found is None else found[1]

@@ -3,7 +3,8 @@ from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
 
 class ServingNode(LifecycleNode):
-    """A lifecycle node that serves only while active.
+    """
+    A lifecycle node that serves only while active.
 
     Subclasses build what they need in on_configure and undo it in `_release`;
     `self._active` tells their callbacks whether to serve.

@@ -1,4 +1,5 @@
-"""A movement: the study's minimum-jerk primitive (9 numbers), optionally richer.
+"""
+A movement: the study's minimum-jerk primitive (9 numbers), optionally richer.
 
 The study's movement is one minimum-jerk virtual trajectory from an initial to a final
 posture in a duration D. Two extensions answer the paper's open questions and stay empty
@@ -10,11 +11,11 @@ by default, so a 9-parameter movement is exactly the study's:
   s piecewise linear through the given values spaced evenly over the movement, held after.
 The JSON file format (`to_json`/`from_json`) is documented in docs/beyond/README.md.
 """
+from dataclasses import dataclass
+from functools import cached_property
 import math
 import struct
 import zlib
-from dataclasses import dataclass
-from functools import cached_property
 
 from .study import N_JOINTS
 
@@ -62,7 +63,8 @@ class Movement:
 
     @classmethod
     def from_parts(cls, initial, final, duration, later=(), stiffness_scale=()) -> 'Movement':
-        """Build from the two postures and D, each checked on its own; ValueError if malformed.
+        """
+        Build from the two postures and D, each checked on its own; ValueError if malformed.
 
         `later` holds (target, duration, onset) of each later submovement.
         """
@@ -96,7 +98,7 @@ class Movement:
             raise ValueError(f'malformed movement: {error!r}') from None
 
     def to_json(self) -> dict:
-        """The JSON file format: the study's three fields, and the extensions if used."""
+        """Return the JSON file format: the study's three fields, and the extensions if used."""
         data = {'initial': list(self.initial), 'final': list(self.final),
                 'duration': self.duration}
         if self.later:
@@ -108,7 +110,7 @@ class Movement:
 
     @property
     def params(self) -> list:
-        """The 9-vector [q0i(4), q0f(4), D] of the first submovement."""
+        """Return the 9-vector [q0i(4), q0f(4), D] of the first submovement."""
         return [*self.initial, *self.final, self.duration]
 
     @property
@@ -124,7 +126,8 @@ class Movement:
 
     @cached_property
     def end(self) -> float:
-        """When the virtual trajectory (and the stiffness scale) stops changing (s).
+        """
+        When the virtual trajectory (and the stiffness scale) stops changing (s).
 
         Cached: the controller node reads it every control tick.
         """
@@ -132,7 +135,8 @@ class Movement:
 
     @cached_property
     def movement_id(self) -> int:
-        """A 32-bit id of the exact numbers (for the study's movement, of its 9 params).
+        """
+        Return a 32-bit id of the exact numbers (for the study's movement, of its 9 params).
 
         The controller's commands carry it, so the plant can tell that the controller
         follows the movement of its episode.
@@ -142,7 +146,8 @@ class Movement:
         return zlib.crc32(struct.pack(f'<{len(numbers)}d', *numbers))
 
     def validate(self) -> None:
-        """Raise ValueError unless the numbers make a movement the controller can follow.
+        """
+        Raise ValueError unless the numbers make a movement the controller can follow.
 
         Every posture has 4 finite angles, durations are positive, onsets non-negative and
         stiffness scales in range.

@@ -18,7 +18,7 @@ def to_message(movement: Movement, message: MovementMessage = None) -> MovementM
 
 
 def from_message(message: MovementMessage) -> Movement:
-    """The Movement a message carries; ValueError with the reason if it is malformed."""
+    """Return the Movement a message carries; ValueError with the reason if it is malformed."""
     return Movement.from_parts(message.initial, message.final, message.duration,
                                [(s.target, s.duration, s.onset) for s in message.submovements],
                                message.stiffness_scale)

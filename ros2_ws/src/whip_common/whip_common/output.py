@@ -4,5 +4,5 @@ from pathlib import Path
 
 
 def runs_directory() -> Path:
-    """runs/ at the repository root (WHIP_ROOT, set by scripts/env.sh) or the working dir."""
+    """Return runs/ at the repository root (WHIP_ROOT, set by scripts/env.sh) or here."""
     return Path(os.environ.get('WHIP_ROOT', '.')) / 'runs'

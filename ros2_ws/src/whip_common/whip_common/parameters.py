@@ -1,16 +1,22 @@
-"""Node parameters: one way to declare them, with descriptors, ranges and live checks.
+"""
+Node parameters: one way to declare them, with descriptors, ranges and live checks.
 
 A parameter is declared with a description and, for numbers, the range a `ros2 param set`
 is checked against (rclpy refuses a value outside it with a reason). Checks a range cannot
 express go in the node's on-set callback, which refuses a bad value with a reason too.
 """
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
 
 
 def declare(node, name: str, default, description: str, read_only: bool = False,
             value_range: tuple = None):
-    """Declare `name` on `node` with its default, description and range; return its value.
+    """
+    Declare `name` on `node` with its default, description and range; return its value.
 
     `value_range` is (low, high), inclusive, for a float or integer parameter.
     """
@@ -26,15 +32,15 @@ def declare(node, name: str, default, description: str, read_only: bool = False,
 
 
 def refuse(reason: str) -> SetParametersResult:
-    """The answer of an on-set callback that refuses a change."""
+    """Return the answer of an on-set callback that refuses a change."""
     return SetParametersResult(successful=False, reason=reason)
 
 
 def accept() -> SetParametersResult:
-    """The answer of an on-set callback that accepts a change."""
+    """Return the answer of an on-set callback that accepts a change."""
     return SetParametersResult(successful=True)
 
 
 def values(node, names) -> dict:
-    """The current values of `names` on `node` (read at the start of each episode)."""
+    """Return the current values of `names` on `node` (read at the start of each episode)."""
     return {name: node.get_parameter(name).value for name in names}

@@ -1,4 +1,5 @@
-"""A driver's real-time setup: SCHED_FIFO, CPU affinity, locked memory, a frozen collector.
+"""
+A driver's real-time setup: SCHED_FIFO, CPU affinity, locked memory, a frozen collector.
 
 As ros2_control's controller_manager does for its loop (thread priority 50, cpu_affinity,
 lock_memory). Scheduling and affinity are inherited by threads created afterwards, so the
@@ -20,7 +21,7 @@ _LIBC = ctypes.CDLL(None, use_errno=True)
 
 
 def _threads() -> list:
-    """The ids of this process's threads."""
+    """Return the ids of this process's threads."""
     try:
         return [int(tid) for tid in os.listdir('/proc/self/task')]
     except OSError:
@@ -28,7 +29,8 @@ def _threads() -> list:
 
 
 def set_scheduling(priority: int = 0, cpu: int = -1, all_threads: bool = True) -> list:
-    """SCHED_FIFO at `priority` (0: leave it) and affinity to `cpu` (-1: leave it).
+    """
+    SCHED_FIFO at `priority` (0: leave it) and affinity to `cpu` (-1: leave it).
 
     Applied to every thread of the process (or the calling one only); returns warnings.
     """
@@ -88,7 +90,8 @@ def _quietly(function, *args):
 
 
 class FrozenCollector:
-    """The garbage collector frozen after configure and kept from collecting in episodes.
+    """
+    The garbage collector frozen after configure and kept from collecting in episodes.
 
     `freeze()` moves every object alive after configure out of the collector's sight;
     `with collector.paused():` around an episode disables collection, which runs again
@@ -111,13 +114,13 @@ class FrozenCollector:
             gc.disable()
 
     def resume(self) -> None:
-        """Collection again (an episode ended)."""
+        """Collect again (an episode ended)."""
         if self.enabled:
             gc.enable()
 
 
 def declare_setup(node) -> None:
-    """The real-time setup's parameters (SETUP_PARAMETERS), applied at configure."""
+    """Return the real-time setup's parameters (SETUP_PARAMETERS), applied at configure."""
     declare(node, 'realtime_priority', 0, 'SCHED_FIFO priority set at configure for every '
             'thread of the process (0: normal scheduling); a warning where not permitted',
             value_range=(0, 99))
@@ -129,7 +132,8 @@ def declare_setup(node) -> None:
 
 
 def apply_setup(node, collector: FrozenCollector) -> None:
-    """Apply the node's real-time setup parameters; log a warning for each step refused.
+    """
+    Apply the node's real-time setup parameters; log a warning for each step refused.
 
     The collector is frozen last (call it at the end of configure).
     """

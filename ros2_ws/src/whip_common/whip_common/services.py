@@ -1,4 +1,5 @@
-"""Service calls from a node spun in another thread, and lifecycle states and transitions.
+"""
+Service calls from a node spun in another thread, and lifecycle states and transitions.
 
 The calling node must be spun by an executor in another thread (the optimiser node's
 multi-threaded executor, or a background thread in the `whip` command): calls wait on an
@@ -22,7 +23,8 @@ def resolve(name: str, namespace: str = '') -> str:
 
 
 def call(client, request, timeout_s: float, resend_every: float = None, gone=None):
-    """Call a service and wait for the answer, at most `timeout_s` in all.
+    """
+    Call a service and wait for the answer, at most `timeout_s` in all.
 
     An idempotent request may be sent again every `resend_every` s: a server that has just
     (re)started can lose a request sent before it matched the client, while the graph still
@@ -61,9 +63,8 @@ def call(client, request, timeout_s: float, resend_every: float = None, gone=Non
         start = time.monotonic()
 
 
-
 def lifecycle_state(node, managed: str, timeout_s: float = 5.0) -> str:
-    """The lifecycle state label ('active', 'inactive', ...) of the node named `managed`."""
+    """Return the lifecycle state label ('active', 'inactive', ...) of the node named `managed`."""
     client = node.create_client(GetState, f'{managed}/get_state')
     try:
         return call(client, GetState.Request(), timeout_s, RESEND_EVERY).current_state.label
@@ -82,7 +83,8 @@ TRANSITIONS_TO_ACTIVE = {
 
 
 def bring_to_active(node, managed: str, timeout_s: float = 30.0) -> None:
-    """Configure and activate the managed node `managed`, as a lifecycle manager does.
+    """
+    Configure and activate the managed node `managed`, as a lifecycle manager does.
 
     A request sent just after the node started can be lost before its service has matched
     this client; get_state is re-sent, and a transition that got no answer is retried

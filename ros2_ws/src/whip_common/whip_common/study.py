@@ -1,4 +1,5 @@
-"""The study's constants (Nah et al. 2023 and the authors' code), each in one place.
+"""
+The study's constants (Nah et al. 2023 and the authors' code), each in one place.
 
 The plant's model (whip_sim), the controller's own arm model (whip_controller) and the
 node parameter files (whip_bringup/config, checked by a test) take their defaults from here.

@@ -1,4 +1,5 @@
-"""The physics/control tick loop that every episode runs, in-process or through nodes.
+"""
+The physics/control tick loop that every episode runs, in-process or through nodes.
 
 One loop for both paths is what makes a distributed episode equal to the in-process one by
 construction: they differ only in where the torque of a tick comes from (a direct call to
@@ -7,7 +8,8 @@ the impedance law, or a TorqueCommand answering a published JointState).
 
 
 def run_ticks(plant, schedule, command, after_step=None):
-    """Run the ticks of `schedule` on `plant` from its current state; return (Approach, ticks).
+    """
+    Run the ticks of `schedule` on `plant` from its current state; return (Approach, ticks).
 
     `command(tick, q, dq)` gives the arm torque for a tick from the joint state at its
     start; `after_step(tick)`, if given, runs after the tick's physics steps (viewing).
@@ -30,7 +32,8 @@ def run_ticks(plant, schedule, command, after_step=None):
 
 
 def delayed(command):
-    """`command` with each answer applied one tick later, from tick k + 1.
+    """
+    `command` with each answer applied one tick later, from tick k + 1.
 
     Tick 0 applies the answer to its own state (an episode starts from rest with the
     controller's first answer); tick k >= 1 the answer to tick k - 1's state.

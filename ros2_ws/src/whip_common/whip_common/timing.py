@@ -1,4 +1,5 @@
-"""Episode timing shared by every runner: steps, control ticks, integer-nanosecond stamps.
+"""
+Episode timing shared by every runner: steps, control ticks, integer-nanosecond stamps.
 
 Times are derived from integer nanoseconds, exactly as a stamped message carries them,
 so that in-process and distributed runs feed the controller the same floats.
@@ -9,7 +10,7 @@ EVALUATE_EVERY = 200         # physics steps between checks for a hit or an inst
 
 
 def step_count(duration: float, timestep: float) -> int:
-    """Steps taken by `while t <= duration`, t = 0, dt, 2 dt, ..."""
+    """Count the steps taken by `while t <= duration`, t = 0, dt, 2 dt, ..."""
     return int(duration / timestep + 1e-7) + 1
 
 
@@ -26,7 +27,7 @@ def period_steps(control_period: float, timestep: float) -> int:
 
 
 def to_nanoseconds(stamp) -> int:
-    """A stamp (builtin_interfaces/Time, or any object with sec and nanosec) in integer ns."""
+    """Return a stamp (builtin_interfaces/Time, or any with sec and nanosec) in integer ns."""
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
@@ -36,7 +37,8 @@ def seconds(stamp_ns: int) -> float:
 
 
 class TickSchedule:
-    """The control ticks of one episode.
+    """
+    The control ticks of one episode.
 
     Tick i starts at step i * hold and holds its torque for `hold` physics steps (the last
     tick for what remains).
@@ -44,7 +46,8 @@ class TickSchedule:
 
     def __init__(self, steps: int, hold: int, timestep_ns: int, duration: float = None,
                  period: float = None):
-        """`steps` physics steps of `timestep_ns` each, `hold` steps per control tick.
+        """
+        Hold `steps` physics steps of `timestep_ns` each, `hold` steps per control tick.
 
         `duration` and `period` (s) are the episode length and control period asked for.
         """
@@ -56,7 +59,8 @@ class TickSchedule:
 
     @classmethod
     def for_episode(cls, duration: float, control_period: float, timestep: float):
-        """The schedule of an episode of `duration` s.
+        """
+        Return the schedule of an episode of `duration` s.
 
         ValueError for a period that is not a whole number of physics steps.
         """
@@ -64,11 +68,11 @@ class TickSchedule:
                    round(timestep * 1e9), duration, control_period)
 
     def stamp_ns(self, tick: int) -> int:
-        """Simulation time of tick `tick` in integer nanoseconds."""
+        """Return the simulation time of tick `tick` in integer nanoseconds."""
         return tick * self.hold * self.timestep_ns
 
     def time(self, tick: int) -> float:
-        """Simulation time of tick `tick` in seconds, as a stamped message gives it."""
+        """Return the simulation time of tick `tick` in seconds, as a stamp gives it."""
         return seconds(self.stamp_ns(tick))
 
     def hold_steps(self, tick: int) -> int:
@@ -93,7 +97,7 @@ class StageTimes:
 
     @property
     def count(self) -> int:
-        """Samples of the first stage."""
+        """Count the samples of the first stage."""
         return len(next(iter(self.samples.values())))
 
     def summary(self) -> dict:

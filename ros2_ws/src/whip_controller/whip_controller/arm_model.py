@@ -1,11 +1,12 @@
-"""The controller's own kinematic model of the 4-DOF arm (no simulator inside).
+"""
+The controller's own kinematic model of the 4-DOF arm (no simulator inside).
 
 Joint order and axes as in the study: J1 flexion about -y, J2 adduction about -x,
 J3 rotation about z (composed in that order at the shoulder), J4 elbow about -y.
 At zero angles the arm hangs along -z.
 """
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 from whip_common import study
@@ -25,7 +26,8 @@ class ArmModel:
     gravity: float = study.GRAVITY
 
     def gravity_torque(self, q):
-        """Joint torques that cancel gravity on the arm and the payload: dU/dq.
+        """
+        Joint torques that cancel gravity on the arm and the payload: dU/dq.
 
         U = g * z-coordinates weighted by mass; the closed form follows from
         z = e_z^T Ry(-q1) Rx(-q2) Rz(q3) w(q4), w being the mass-weighted segment
@@ -53,11 +55,11 @@ class ArmModel:
         return _rot_y(-q[0]) @ _rot_x(-q[1]) @ _rot_z(q[2])
 
     def elbow_position(self, q) -> np.ndarray:
-        """The elbow's position for joint angles q."""
+        """Return the elbow's position for joint angles q."""
         return self.shoulder_rotation(q) @ np.array([0.0, 0.0, -self.upper_arm_length])
 
     def hand_position(self, q) -> np.ndarray:
-        """The hand's position for joint angles q."""
+        """Return the hand's position for joint angles q."""
         forearm = _rot_y(-q[3]) @ np.array([0.0, 0.0, -self.forearm_length])
         return self.shoulder_rotation(q) @ (np.array([0.0, 0.0, -self.upper_arm_length]) + forearm)
 

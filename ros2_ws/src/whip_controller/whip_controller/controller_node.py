@@ -1,4 +1,5 @@
-"""impedance_controller: joint states in, torque commands out.
+"""
+impedance_controller: joint states in, torque commands out.
 
 Subscribes to sensor_msgs/JointState on `joint_states` and answers each one with a
 whip_msgs/TorqueCommand on `torque_command`, stamped with the state's stamp, or (parameter
@@ -17,20 +18,20 @@ import math
 import threading
 import time
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Header
-from whip_common.lockstep import LOCKSTEP_QOS, DirectSubscription
 from whip_common.liveliness import announce
+from whip_common.lockstep import DirectSubscription, LOCKSTEP_QOS
 from whip_common.managed import ServingNode
 from whip_common.movement_message import from_message
 from whip_common.parameters import accept, declare, refuse
-from whip_common.realtime import SETUP_PARAMETERS, FrozenCollector, apply_setup, declare_setup
+from whip_common.realtime import apply_setup, declare_setup, FrozenCollector, SETUP_PARAMETERS
 from whip_common.study import JOINT_NAMES, N_JOINTS, STIFFNESS
-from whip_common.timing import StageTimes, seconds, to_nanoseconds
+from whip_common.timing import seconds, StageTimes, to_nanoseconds
 from whip_msgs.msg import TorqueCommand
 from whip_msgs.srv import SetMovement
 
@@ -125,7 +126,7 @@ class ImpedanceControllerNode(ServingNode):
         self.controller = None
 
     def _law(self, movement=None) -> ImpedanceController:
-        """A controller with the current stiffness and damping parameters."""
+        """Return a controller with the current stiffness and damping parameters."""
         stiffness = self.get_parameter('stiffness').value
         damping = self.get_parameter('damping').value
         controller = ImpedanceController(
@@ -181,7 +182,7 @@ class ImpedanceControllerNode(ServingNode):
                 self._answer(state)
 
     def _publish_diagnostics(self):
-        """The answer loop's times per stage since the movement was set, on /diagnostics."""
+        """Return the answer loop's times per stage since the movement was set, on /diagnostics."""
         times = self._times
         count = times.count
         if count == self._reported:

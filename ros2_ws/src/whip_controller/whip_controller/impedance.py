@@ -1,4 +1,5 @@
-"""Joint impedance about a virtual trajectory, with gravity compensation.
+"""
+Joint impedance about a virtual trajectory, with gravity compensation.
 
 tau = Kq (q0 - q) + Bq (dq0 - dq) + tau_G(q), computed from measured joint angles and
 rates only, as a real robot's controller would. Kq and Bq are the study's constants unless
@@ -33,7 +34,7 @@ class ImpedanceController:
 
     @cached_property
     def gains_sha256(self) -> str:
-        """A hash of Kq, Bq and the arm model: the controller's part of a result's provenance."""
+        """Return a hash of Kq, Bq and the arm model: the controller's part of a provenance."""
         return digest({'stiffness': self.stiffness, 'damping': self.damping,
                        'arm': asdict(self.arm)})
 
@@ -43,7 +44,7 @@ class ImpedanceController:
         self.movement = movement
 
     def reference_torque(self, t: float):
-        """The state-independent part Kq q0(t) + Bq dq0(t), which can be precomputed."""
+        """Return the state-independent part Kq q0(t) + Bq dq0(t), which can be precomputed."""
         q0, dq0 = minimum_jerk(self.movement, t)
         return [
             (k[0] * q0[0] + k[1] * q0[1] + k[2] * q0[2] + k[3] * q0[3])
@@ -52,7 +53,7 @@ class ImpedanceController:
         ]
 
     def feedback_torque(self, reference, q, dq):
-        """Reference - Kq q - Bq dq + tau_G(q), for the measured q, dq."""
+        """Return reference - Kq q - Bq dq + tau_G(q), for the measured q, dq."""
         # Unrolled: this runs once per control tick, the hot path of every episode.
         q1, q2, q3, q4 = q
         w1, w2, w3, w4 = dq
@@ -83,7 +84,7 @@ class ImpedanceController:
         ]
 
     def torque(self, t: float, q, dq):
-        """The full law at time t for the measured q, dq."""
+        """Return the full law at time t for the measured q, dq."""
         if self.movement.stiffness_scale:
             return self.scaled_feedback_torque(self.reference_torque(t),
                                                stiffness_scale(self.movement, t), q, dq)

@@ -6,7 +6,8 @@ from whip_common.study import N_JOINTS
 
 
 def minimum_jerk(movement: Movement, t: float):
-    """Virtual posture q0(t) and velocity dq0(t); holds the last target after the end.
+    """
+    Virtual posture q0(t) and velocity dq0(t); holds the last target after the end.
 
     The first submovement goes from q0i to q0f in D; each later one adds the minimum-jerk
     step from the previous target to its own, from its onset (Flash and Henis 1991).

@@ -1,6 +1,6 @@
 """The URDF file is the generated description, and its ros2_control block is complete."""
-import xml.etree.ElementTree as ElementTree
 from pathlib import Path
+import xml.etree.ElementTree as ElementTree
 
 from whip_common.study import JOINT_NAMES
 from whip_description.urdf import build_urdf

@@ -1,4 +1,5 @@
-"""The URDF of the study's arm, built from whip_common.study (urdf/whip_arm.urdf is its output).
+"""
+The URDF of the study's arm, built from whip_common.study (urdf/whip_arm.urdf is its output).
 
 The joints have the names and axes of the MuJoCo model (whip_sim.model): the three shoulder
 hinges meet at the origin, composed J1 (about -y), J2 (about -x), J3 (about z), through two
@@ -55,7 +56,7 @@ def _ros2_control() -> str:
 
 
 def build_urdf() -> str:
-    """The URDF text of the arm."""
+    """Return the URDF text of the arm."""
     j1, j2, j3, elbow = study.JOINT_NAMES
     body = (_link('world') + _link('shoulder_link_1') + _link('shoulder_link_2')
             + _link('upper_arm', study.UPPER_ARM_MASS, study.UPPER_ARM_COM,

@@ -1,47 +1,60 @@
-"""A campaign: several targets learned in one run, each from what the earlier ones found.
-
-The six strikes are neighbours (one arm, one whip, targets at two radii and three
-directions), and the hard ones, at the full reach of arm and whip, lie close to the easy
-ones in movement space. So a campaign searches one target from nothing (DIRECT-L, the
-study's), then each next target locally from the strikes found so far:
-
-1. the known strikes, nearest target first, are thrown at the new target as they are
-   (a strike at a far target also hits the near target in the same direction);
-2. then BOBYQA (NLopt's trust-region method on a quadratic model of L*) starts from the
-   best of them, with a small initial step and then a larger one, a few tens of
-   evaluations each: a far target's hit lies a few hundredths of each range away from
-   its near neighbour's;
-3. only if that fails, DIRECT-L from nothing with what is left of the budget.
-
-The order: the near targets first, each followed by its far partner; the seed permutes
-the near targets (so seeds differ in which target is searched from nothing). Every
-evaluation goes into one log (target, phase, parameters, L*), and an interrupted campaign
-resumes: it is deterministic for its seed, so the logged evaluations are fed back.
 """
-import random
-import time
-from dataclasses import dataclass, field
-from pathlib import Path
+A campaign: several targets learned in one run, the hard ones from the easy ones' strikes.
 
-from whip_common.study import TARGETS
+The six targets lie at two radii in three directions. The near ones are cheap from
+nothing (DIRECT-L, the study's search: 39-78 evaluations); the far ones, at the full reach
+of arm and whip, are not (DIRECT-L: 170, 249 and a miss after 600). But a far target's hit
+lies a few hundredths of each parameter's range from its near partner's strike, and BOBYQA
+(NLopt's trust-region method on a quadratic model of L*), started at that strike, finds it
+in about a hundred throws. So a campaign searches each near target from nothing and each
+far target from its near partner's strike: BOBYQA's first throw is the strike as it is,
+and a search that ends without a hit is followed by one with the next step, then from the
+next nearest strike, and last by DIRECT-L from nothing. The outcome is sensitive to the
+initial step (a share of each parameter's range): from DIRECT-L's strikes of targets 1-3,
+step 0.04 hits targets 4 and 5 in 93 and 89 throws and misses 6 (L* 0.052 after 150);
+0.06 hits all three in 78, 104 and 143 (0.05, 0.07 and 0.08 miss target 6). The steps
+below are those pilot runs' best. Measured too: a near strike found by BOBYQA (which stops
+at the first throw inside the hit region, at its edge) is a poor start for the far partner
+(2 of 2 such transfers failed), which is why near targets are not searched from each other.
+
+The order: each near target, then its far partner; the seed permutes the near targets.
+With every near target asked for, each far one starts from its partner whatever the
+order, so the campaign is deterministic: every seed gives the same counts. Every
+evaluation goes into one log (target, phase, parameters, L*), and an interrupted campaign
+resumes: the logged evaluations are fed back.
+"""
+from dataclasses import dataclass, field
+import itertools
+from pathlib import Path
+import time
+
+from whip_common.study import NEAR_RADIUS, TARGETS
 from whip_common.targets import target_position
 
 from .evaluation_log import LogError
 from .primitives import primitive, primitive_of
-from .search import Evaluation, SearchStopped, optimise
-from .target_search import LoggedEvaluations, default_log_path
+from .search import Evaluation, optimise, SearchStopped
+from .target_search import default_log_path, LoggedEvaluations
 
 CAMPAIGN_FORMAT = 1
 MAX_TARGET_BUDGET = 600        # evaluations per target at most (the study's budget)
-STRIKES_TRIED = 2              # known strikes thrown as they are at a new target
-# Local searches per target: (initial step as a share of each range, evaluations).
-LOCAL_SEARCHES = ((0.02, 60), (0.06, 60), (0.02, 60), (0.06, 60))
+LOCAL_BUDGET = 150             # evaluations per local search
+# Initial steps of the local searches from a strike, in turn, by where the strike's target
+# lies: the same target (adaptation), the same direction (a near and a far target), another.
+LOCAL_STEPS = {'same target': (0.02, 0.05, 0.1), 'same direction': (0.06, 0.04, 0.02),
+               'other direction': (0.06, 0.15)}
 
 
 def campaign_order(targets, seed: int) -> list:
-    """Near targets in a seeded order, each followed by its far partner if asked for."""
-    near = sorted(t for t in targets if TARGETS[t][0] == min(r for r, _, _ in TARGETS.values()))
-    random.Random(seed).shuffle(near)
+    """
+    Near targets in an order the seed picks, each followed by its far partner if asked for.
+
+    Seed s takes the s-th of the near targets' permutations (in itertools' order, cyclic),
+    so that seeds 1-6 give six different orders of all six targets.
+    """
+    near = sorted(t for t in targets if TARGETS[t][0] == NEAR_RADIUS)
+    orders = list(itertools.permutations(near))
+    near = list(orders[(seed - 1) % len(orders)])
     order = []
     for target in near:
         order.append(target)
@@ -52,10 +65,18 @@ def campaign_order(targets, seed: int) -> list:
 
 
 def _partner(target: int):
-    """The far target in the near target's direction (or the near one of a far one)."""
+    """Return the far target in the near target's direction (or the near one of a far one)."""
     radius, azimuth, elevation = TARGETS[target]
     return next((t for t, (r, a, e) in TARGETS.items()
                  if (a, e) == (azimuth, elevation) and r != radius), None)
+
+
+def relation(source: int, target: int) -> str:
+    """How a strike's target lies to another: a key of LOCAL_STEPS."""
+    if source == target:
+        return 'same target'
+    return 'same direction' if TARGETS[source][1:] == TARGETS[target][1:] else \
+        'other direction'
 
 
 def target_distance(a: int, b: int) -> float:
@@ -74,7 +95,7 @@ class TargetOutcome:
     params: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
-        """The `per_target` entry of the campaign's JSON."""
+        """Return the `per_target` entry of the campaign's JSON."""
         return {'evaluations': self.evaluations, 'hit': self.hit, 'l_star': self.l_star,
                 'params': list(self.params)}
 
@@ -95,7 +116,7 @@ class CampaignResult:
         return all(outcome.hit for outcome in self.per_target.values())
 
     def as_dict(self) -> dict:
-        """The campaign's JSON: evaluations, per_target (keyed by target), all_hit ..."""
+        """Return the campaign's JSON: evaluations, per_target (keyed by target), all_hit ..."""
         return {'evaluations': self.evaluations,
                 'per_target': {str(t): o.as_dict() for t, o in self.per_target.items()},
                 'all_hit': self.all_hit, 'order': list(self.per_target),
@@ -103,7 +124,8 @@ class CampaignResult:
 
 
 class Campaign:
-    """Several targets in one run over any episode runner (see the module's docstring).
+    """
+    Several targets in one run over any episode runner (see the module's docstring).
 
     `known` strikes ({target: Movement}, found before, e.g. on the model) start the
     campaign: with them, no target is searched from nothing first. An adaptation to a whip
@@ -112,7 +134,8 @@ class Campaign:
 
     def __init__(self, *, targets, episodes, seed: int = 1, budget: int = None,
                  log_path=None, resume: bool = False, known: dict = None):
-        """Check everything before anything is written; ValueError or LogError if wrong.
+        """
+        Check everything before anything is written; ValueError or LogError if wrong.
 
         `budget` is the whole campaign's (default MAX_TARGET_BUDGET per target). The
         movements searched are of the known strikes' family (the study's 9 numbers if none).
@@ -138,8 +161,8 @@ class Campaign:
         settings = {'campaign': CAMPAIGN_FORMAT, 'targets': self.order, 'seed': seed,
                     'max_evaluations': self.budget, 'backend': episodes.backend,
                     'control_period': float(episodes.control_period),
-                    'local_searches': [list(s) for s in LOCAL_SEARCHES],
-                    'strikes_tried': STRIKES_TRIED}
+                    'local_budget': LOCAL_BUDGET,
+                    'local_steps': {k: list(v) for k, v in LOCAL_STEPS.items()}}
         if self.known:
             settings['known'] = {str(t): v for t, v in sorted(self.known.items())}
             settings['primitive'] = self.primitive.name
@@ -155,7 +178,7 @@ class Campaign:
         self._strikes = dict(self.known)                # target -> params of its hit
         outcomes = {t: TargetOutcome(t) for t in self.order}
         stopped = False
-        self.evaluations.open()
+        self.evaluations.start()
         try:
             for target in self.order:
                 try:
@@ -170,51 +193,26 @@ class Campaign:
 
     # -- one target ----------------------------------------------------------------------
     def _learn(self, target: int, outcome: TargetOutcome) -> None:
+        """Search one target: near ones from nothing, far ones from the known strikes."""
         cap = min(MAX_TARGET_BUDGET, self.budget - self._count)
 
         def left():
             return cap - outcome.evaluations
-        if not self._strikes:
-            self._search(target, outcome, 'global', left(), 'direct-l')
-        else:
-            self._throw_strikes(target, outcome, left())
-            for k, (step, budget) in enumerate(LOCAL_SEARCHES):
+        from_strikes = self._strikes and (TARGETS[target][0] != NEAR_RADIUS or self.known)
+        if from_strikes:
+            sources = sorted(self._strikes, key=lambda t: (target_distance(t, target), t))
+            attempts = [(source, step) for source in sources
+                        for step in LOCAL_STEPS[relation(source, target)]]
+            for source, step in attempts:
                 if outcome.hit or left() <= 0:
                     break
-                self._search(target, outcome, f'local{k + 1}', min(left(), budget), 'bobyqa',
-                             start=outcome.params, step=step)
-            if not outcome.hit and left() > 0:
-                self._search(target, outcome, 'global', left(), 'direct-l')
+                self._search(target, outcome, f'local from T{source} step {step:g}',
+                             min(left(), LOCAL_BUDGET), 'bobyqa', start=self._strikes[source],
+                             step=step)
+        if not outcome.hit and left() > 0:
+            self._search(target, outcome, 'global', left(), 'direct-l')
         if outcome.hit:
             self._strikes[target] = outcome.params
-
-    def _throw_strikes(self, target, outcome, left) -> None:
-        """The nearest known strikes, thrown at the target as they are.
-
-        Side by side when the episodes have a pool; the first hit ends the phase, as in a
-        serial run (a later throw is neither counted nor logged).
-        """
-        nearest = sorted(self._strikes, key=lambda t: target_distance(t, target))
-        throws = [[float(v) for v in self._strikes[t]]
-                  for t in nearest[:min(STRIKES_TRIED, left)]]
-        answers = []
-        for params in throws:
-            answer = self.evaluations.replay(params, target=target, phase='strikes')
-            if answer is None:
-                break
-            answers.append(answer)
-            if answer[1]:
-                break
-        rest = [] if answers and answers[-1][1] else throws[len(answers):]
-        if rest and hasattr(self.episodes, 'run_batch'):
-            results = self.episodes.run_batch([self.primitive.movement(p) for p in rest],
-                                              target_position(target))
-            answers += [self.evaluations.score(r) for r in results]
-        for k, params in enumerate(throws):
-            self._evaluate(target, outcome, 'strikes', params,
-                           answers[k] if k < len(answers) else None)
-            if outcome.hit:
-                return
 
     def _search(self, target, outcome, phase, budget, optimiser, start=None, step=None):
         """One search of the target (DIRECT-L from nothing, or BOBYQA from `start`)."""
@@ -225,17 +223,13 @@ class Campaign:
         if result.stopped:
             raise SearchStopped()
 
-    def _evaluate(self, target, outcome, phase, params, answer=None):
-        """(l_star, hit) of one throw at a target: replayed from the log, or an episode.
-
-        `answer`, if given, is the throw's (l_star, hit) already (a batch, or replayed).
-        """
+    def _evaluate(self, target, outcome, phase, params):
+        """(l_star, hit) of one throw at a target: replayed from the log, or an episode."""
         if self._should_stop():
             raise SearchStopped()
         t0 = time.perf_counter()
         params = [float(v) for v in params]
-        if answer is None:
-            answer = self.evaluations.replay(params, target=target, phase=phase)
+        answer = self.evaluations.replay(params, target=target, phase=phase)
         if answer is None:
             result = self.episodes.run(self.primitive.movement(params), target_position(target))
             answer = self.evaluations.score(result)
@@ -254,7 +248,7 @@ class Campaign:
 
 
 def read_campaign(log_path) -> CampaignResult:
-    """A campaign's result from its log (LogError if it is not a campaign's)."""
+    """Return a campaign's result from its log (LogError if it is not a campaign's)."""
     from .evaluation_log import read_log
     settings, records = read_log(Path(log_path))
     if not settings or 'campaign' not in settings:

@@ -14,7 +14,8 @@ from .episode_result import EpisodeResult, l_star
 
 
 class EpisodeRunner:
-    """Runs movements against targets; keeps its plant and controller between episodes.
+    """
+    Runs movements against targets; keeps its plant and controller between episodes.
 
     `command_delay_ticks` 1 applies the torque answering tick k's state from tick k + 1
     (tick 0 applies the answer to its own state), as a driver that overlaps the exchange
@@ -26,7 +27,8 @@ class EpisodeRunner:
     def __init__(self, plant: WhipPlant = None, controller: ImpedanceController = None,
                  duration: float = EPISODE_DURATION, control_period: float = None,
                  command_delay_ticks: int = 0, whip: WhipParams = None):
-        """A runner of `duration` s episodes; the control period defaults to the step.
+        """
+        Return a runner of `duration` s episodes; the control period defaults to the step.
 
         `whip` builds the plant with that whip (the controller does not know it).
         """

@@ -3,7 +3,7 @@ from dataclasses import asdict, dataclass, field
 
 
 def l_star(hit: bool, distance: float) -> float:
-    """The study's objective: 0 for a hit, else the closest centre distance."""
+    """Return the study's objective: 0 for a hit, else the closest centre distance."""
     return 0.0 if hit else distance
 
 
@@ -32,5 +32,5 @@ class EpisodeResult:
     provenance: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
-        """The fields as a dict (the `--json` keys of `whip episode`)."""
+        """Return the fields as a dict (the `--json` keys of `whip episode`)."""
         return asdict(self)

@@ -1,4 +1,5 @@
-"""The JSON-lines evaluation log of a search: settings first, then one line per evaluation.
+"""
+The JSON-lines evaluation log of a search: settings first, then one line per evaluation.
 
 Line 1 is {"settings": {...}}: target, backend, control period, budget, optimiser and its
 version, everything the search asks for; a resumed search must match it. Each further line
@@ -29,7 +30,8 @@ LEGACY_KEYS = ('mujoco', 'model_sha256')     # format 2: the optimiser host's ow
 def search_settings(target_xyz, backend: str, control_period: float, budget: int,
                     optimiser: str = 'direct-l', seed: int = None, primitive: str = 'single',
                     start=None, step: float = None) -> dict:
-    """What a search's evaluations depend on, as its log's first line records it.
+    """
+    Return what a search's evaluations depend on, as its log's first line records it.
 
     The study's search (DIRECT-L, single primitive) has no seed or primitive key; a
     CMA-ES search from a given movement records its `start` and `step`.
@@ -58,7 +60,8 @@ class LogError(ValueError):
 
 
 def read_log(path):
-    """(settings or None, evaluation records) of a log; LogError for a damaged one.
+    """
+    Read a log: (settings or None, evaluation records); LogError for a damaged one.
 
     Logs written before the settings line existed (format 1) give settings None.
     """
@@ -89,7 +92,8 @@ def read_log(path):
 
 
 def resumable_records(path, settings: dict) -> list:
-    """The evaluations of a log to resume with `settings`; LogError if it cannot be.
+    """
+    Return the evaluations of a log to resume with `settings`; LogError if it cannot be.
 
     The log's settings must be these, but a smaller budget (the search is extended: a
     budget only cuts a search short); a format 2 log of an in-process search is migrated
@@ -127,7 +131,7 @@ def resumable_records(path, settings: dict) -> list:
 
 
 def _legacy_provenance(legacy: dict, control_period: float) -> dict:
-    """What produced a format 2 in-process log: the defaults of that time's runner."""
+    """Return what produced a format 2 in-process log: the defaults of that time's runner."""
     from whip_controller.impedance import ImpedanceController
     return {'simulator': f'MuJoCo {legacy["mujoco"]}', 'model_sha256': legacy['model_sha256'],
             'duration': EPISODE_DURATION, 'control_period': float(control_period),
@@ -146,7 +150,7 @@ def _rewrite(path: Path, settings: dict, records: list) -> None:
 
 
 def _strict(record: dict) -> dict:
-    """A record as strict JSON: an L* that is not finite becomes null with a reason."""
+    """Return a record as strict JSON: an L* that is not finite becomes null with a reason."""
     l_star = record.get('l_star')
     if l_star is not None and not math.isfinite(l_star):
         return {**record, 'l_star': None,

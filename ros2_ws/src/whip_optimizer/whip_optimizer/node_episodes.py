@@ -1,4 +1,5 @@
-"""Episodes run by the plant and controller nodes, called through their services.
+"""
+Episodes run by the plant and controller nodes, called through their services.
 
 The calling node must be spun by an executor in another thread (the optimiser node's
 multi-threaded executor, or a background thread in the `whip` command): calls wait on an
@@ -11,18 +12,18 @@ import time
 from rcl_interfaces.srv import GetParameters
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.parameter import parameter_value_to_python
-from whip_common.episodes import PLANT_KEYS, EpisodeFailed
+from whip_common.episodes import EpisodeFailed, PLANT_KEYS
 from whip_common.liveliness import PeerWatch
 from whip_common.movement import Movement
 from whip_common.movement_message import to_message
-from whip_common.services import ServiceFailed, call, lifecycle_state, resolve
+from whip_common.services import call, lifecycle_state, resolve, ServiceFailed
 from whip_msgs.srv import RunEpisode, SetMovement
 
 from .episode_result import EpisodeResult, l_star
 
 PLANT = 'whip_plant'
 CONTROLLER = 'impedance_controller'
-SET_MOVEMENT_TIMEOUT = 10.0   # s: a trivial call, re-sent every 2 s until answered
+SET_MOVEMENT_TIMEOUT = 10.0   # s: a trivial call, re-sent every 0.5 s until answered
 # EpisodeResult fields copied from the message as they are.
 RESULT_FIELDS = ('hit', 'closest_node', 'closest_time', 'unstable', 'steps', 'wall_s',
                  'deadline_misses', 'longest_miss_run', 'latency_p50_us', 'latency_p99_us',
@@ -39,7 +40,8 @@ class NodeEpisodes:
                  timeout_s: float = 300.0, namespace: str = '', realtime_factor: float = -1.0,
                  command_delay_ticks: int = -1, restart_timeout: float = 0.0, report=None,
                  interrupted=None):
-        """Clients of the pair in `namespace` (default: the caller's, e.g. '/worker1').
+        """
+        Clients of the pair in `namespace` (default: the caller's, e.g. '/worker1').
 
         `control_period` 0 is the plant's parameter, read once (`resolve_control_period`)
         so that a search records the period its episodes run at. `realtime_factor`: -1
@@ -60,6 +62,7 @@ class NodeEpisodes:
         self._names = {name: name if not namespace else resolve(name, namespace)
                        for name in (PLANT, CONTROLLER)}
         self._watch = PeerWatch(node, list(self._names.values()))
+        self._deaths = {}
         self._plant = node.create_client(RunEpisode, f'{self._names[PLANT]}/run_episode',
                                          callback_group=group)
         self._controller = node.create_client(
@@ -78,7 +81,7 @@ class NodeEpisodes:
                                     f'does; or ros2 lifecycle set {name} activate)')
 
     def plant_parameter(self, name: str, timeout_s: float = 10.0):
-        """The current value of one of the plant's parameters."""
+        """Return the current value of one of the plant's parameters."""
         client = self._node.create_client(GetParameters,
                                           f'{self._names[PLANT]}/get_parameters')
         try:
@@ -88,21 +91,23 @@ class NodeEpisodes:
         return parameter_value_to_python(answer.values[0])
 
     def resolve_control_period(self) -> float:
-        """The control period episodes run at: the one asked for, else the plant's."""
+        """Return the control period episodes run at: the one asked for, else the plant's."""
         if not self.control_period:
             self.control_period = self.plant_parameter('control_period')
         return self.control_period
 
     def run(self, movement, xyz) -> EpisodeResult:
-        """One episode: the movement to the controller, then the plant's episode.
+        """
+        One episode: the movement to the controller, then the plant's episode.
 
         Run again once a plant or controller that died during it is back (restart_timeout).
         """
         while True:
+            self._deaths = self._watch.deaths()
             try:
                 return self._run_once(movement, xyz)
             except EpisodeFailed as failure:
-                dead = self._watch.dead()
+                dead = self._watch.died_since(self._deaths)
                 if not dead or not self.restart_timeout:
                     raise
                 self._report(f'{", ".join(dead)} stopped during an episode ({failure}); '
@@ -112,7 +117,7 @@ class NodeEpisodes:
     def _run_once(self, movement, xyz) -> EpisodeResult:
         set_movement = SetMovement.Request()
         to_message(movement, set_movement.movement)
-        answer = _call(self._controller, set_movement, SET_MOVEMENT_TIMEOUT, resend_every=2.0,
+        answer = _call(self._controller, set_movement, SET_MOVEMENT_TIMEOUT, resend_every=0.5,
                        gone=self._gone)
         if not answer.success:
             raise EpisodeFailed(f'controller refused the movement: {answer.message}')
@@ -132,7 +137,7 @@ class NodeEpisodes:
         reason = self._interrupted()
         if reason:
             return reason
-        dead = self._watch.dead()
+        dead = self._watch.died_since(self._deaths)
         return f'{" and ".join(dead)} stopped (its liveliness lapsed)' if dead else None
 
     def _wait_for_restart(self, names) -> None:
@@ -154,7 +159,7 @@ class NodeEpisodes:
 
 
 def result_of(message, controller_sha256: str) -> EpisodeResult:
-    """The EpisodeResult of a whip_msgs/EpisodeResult and the controller's gains hash."""
+    """Return the EpisodeResult of a whip_msgs/EpisodeResult and the controller's gains hash."""
     provenance = {key: getattr(message, key) for key in PLANT_KEYS}
     provenance['controller_sha256'] = controller_sha256
     return EpisodeResult(l_star=l_star(message.hit, message.closest_distance),
@@ -170,7 +175,8 @@ def _call(client, request, timeout_s, resend_every=None, gone=None):
 
 
 class NodeEpisodePool:
-    """Spread independent episodes over plant and controller pairs in `namespaces`.
+    """
+    Spread independent episodes over plant and controller pairs in `namespaces`.
 
     One thread per pair; `map(jobs)` returns results in job order, as a serial run would.
     """
@@ -180,11 +186,11 @@ class NodeEpisodePool:
                          for ns in namespaces]
 
     def check_active(self) -> None:
-        """EpisodeFailed naming the first pair whose plant or controller is not active."""
+        """Raise EpisodeFailed naming the first pair whose plant or controller is not active."""
         for worker in self._workers:
             worker.check_active()
 
-    def map(self, jobs):
+    def run_all(self, jobs):
         from concurrent.futures import ThreadPoolExecutor
         jobs = list(jobs)
         results = [None] * len(jobs)

@@ -1,4 +1,5 @@
-"""whip_optimizer: searches over episodes of the plant and controller, as an action and a service.
+"""
+whip_optimizer: searches over episodes of the plant and controller, as an action and a service.
 
 DIRECT-L over the study's 9-parameter movement unless a request names another optimiser
 (cma-es, crs2-lm, with a seed) or primitive. With `worker_namespaces` naming several plant
@@ -13,10 +14,10 @@ comes while one runs is refused at once (the service answers why). Every evaluat
 into a JSON-lines log. The "inprocess" backend runs the same search without the other nodes.
 """
 import math
+from pathlib import Path
 import re
 import threading
 import time
-from pathlib import Path
 
 import rclpy
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
@@ -40,8 +41,13 @@ from whip_msgs.srv import Optimise
 from .campaign import Campaign
 from .node_episodes import NodeEpisodePool, NodeEpisodes
 from .search import MAX_BUDGET, MAX_EVALUATIONS
-from .target_search import (PooledEpisodes, SearchFinished, SearchSpec, TargetSearch,
-                            default_log_path)
+from .target_search import (
+    default_log_path,
+    PooledEpisodes,
+    SearchFinished,
+    SearchSpec,
+    TargetSearch,
+)
 from .workers import in_process_episodes
 
 BACKENDS = ('nodes', 'inprocess')
@@ -139,7 +145,7 @@ class OptimiserNode(Node):
             self._free_slot()
 
     def _execute_campaign(self, goal_handle):
-        """A campaign over the plant and controller pair, feedback per evaluation."""
+        """Return a campaign over the plant and controller pair, feedback per evaluation."""
         try:
             result = CampaignAction.Result()
             self._campaign_over_nodes(goal_handle, result)
@@ -253,8 +259,8 @@ class OptimiserNode(Node):
         progress = _Progress(self._progress, budget, feedback)
         self.get_logger().info(f'optimising target {target} ({backend}, {spec.optimiser}, '
                                f'{spec.primitive}, budget {budget}), log {log_path}')
-        search = dict(target=target, budget=budget, spec=spec, log_path=log_path,
-                      resume=request.resume)
+        search = {'target': target, 'budget': budget, 'spec': spec, 'log_path': log_path,
+                  'resume': request.resume}
         try:
             if backend == 'inprocess':
                 with in_process_episodes(period or None) as episodes:
@@ -280,7 +286,7 @@ class OptimiserNode(Node):
         self.get_logger().info(answer.message)
 
     def _search_nodes(self, search, record, bag, period, settings, progress, cancelled):
-        """The search over the plant and controller pairs; the bag it asks for."""
+        """Return the search over the plant and controller pairs; the bag it asks for."""
         namespaces = [n for n in settings['worker_namespaces'] if n] or ['']
         episodes = self._episodes(namespaces[0], settings['episode_timeout'])
         episodes.check_active()
@@ -306,7 +312,7 @@ class OptimiserNode(Node):
         return result
 
     def _episodes(self, namespace: str, timeout_s: float) -> NodeEpisodes:
-        """The clients of the pair in `namespace` (kept: a new client must match first)."""
+        """Return the clients of the pair in `namespace` (kept: a new client must match first)."""
         key = (namespace, timeout_s)
         if key not in self._episode_clients:
             self._episode_clients[key] = NodeEpisodes(
@@ -315,7 +321,7 @@ class OptimiserNode(Node):
         return self._episode_clients[key]
 
     def _bag_request(self, request, backend, output_dir):
-        """The bag to record into, or None; ValueError for a bad request."""
+        """Return the bag to record into, or None; ValueError for a bad request."""
         if not request.record:
             return None
         if request.record not in RECORD_MODES:
@@ -325,7 +331,8 @@ class OptimiserNode(Node):
         return bag_path(output_dir, request.bag_name or None)
 
     def _record_episode(self, bag, episodes, movement, xyz):
-        """Run the best movement once more with the recorder on.
+        """
+        Run the best movement once more with the recorder on.
 
         Episodes are deterministic, so this is the best evaluation's episode again. Log
         time is simulation time (/clock), so a replay runs at the strike's own pace. The
@@ -388,7 +395,8 @@ class _Progress:
 
 
 def main(args=None):
-    """Run the optimiser node until Ctrl-C or shutdown.
+    """
+    Run the optimiser node until Ctrl-C or shutdown.
 
     Ctrl-C (SIGINT) stops a running search before the node goes (its goal aborted, its log
     complete), so nothing is done on a destroyed node.

@@ -1,4 +1,5 @@
-"""Search spaces: how a parameter vector becomes a Movement, and the bounds searched.
+"""
+Search spaces: how a parameter vector becomes a Movement, and the bounds searched.
 
 `single` is the study's: [q0i(4), q0f(4), D] in the authors' bounds, and its vector is the
 Movement's 9 params. The richer primitives append to it, in this order: each later
@@ -6,8 +7,8 @@ submovement as [target(4), duration, onset], then the stiffness scale as log2 s 
 SCALE_KNOTS evenly spaced times (0 is the study's constant impedance, the middle of its
 range, so DIRECT-L's first evaluation is the study's impedance).
 """
-import math
 from dataclasses import dataclass
+import math
 
 from whip_common.movement import MAX_STIFFNESS_SCALE, MIN_STIFFNESS_SCALE, Movement
 from whip_common.study import N_JOINTS
@@ -52,13 +53,13 @@ class Primitive:
 
     @property
     def names(self) -> list:
-        """A name per number of the vector."""
+        """Return a name per number of the vector."""
         later = [f'{name}{k}' for k in range(2, self.submovements + 1)
                  for name in ('g1_', 'g2_', 'g3_', 'g4_', 'D', 'T')]
         return [*SINGLE_NAMES, *later, *(f'log2s{j}' for j in range(self.scale_knots))]
 
     def movement(self, params) -> Movement:
-        """The Movement of a vector; ValueError if it has the wrong length or is invalid."""
+        """Return the Movement of a vector; ValueError if it has the wrong length or is invalid."""
         values = [float(v) for v in params]
         if len(values) != self.size:
             raise ValueError(f'a {self.name} movement has {self.size} parameters, '
@@ -74,7 +75,7 @@ class Primitive:
                                    later, scale)
 
     def vector(self, movement: Movement) -> list:
-        """The vector of a movement of this family (log2 of its stiffness scale)."""
+        """Return the vector of a movement of this family (log2 of its stiffness scale)."""
         return [*movement.params, *(v for s in movement.later for v in s.numbers),
                 *(math.log2(v) for v in movement.stiffness_scale)]
 
@@ -91,7 +92,7 @@ DEFAULT_PRIMITIVE = 'single'
 
 
 def primitive_of(movement: Movement) -> Primitive:
-    """The family a movement belongs to; ValueError if none has its shape."""
+    """Return the family a movement belongs to; ValueError if none has its shape."""
     shape = (len(movement.later) + 1, len(movement.stiffness_scale))
     for family in PRIMITIVES.values():
         if (family.submovements, family.scale_knots) == shape:
@@ -101,7 +102,7 @@ def primitive_of(movement: Movement) -> Primitive:
 
 
 def primitive(name: str) -> Primitive:
-    """The primitive called `name`; ValueError naming the known ones otherwise."""
+    """Return the primitive called `name`; ValueError naming the known ones otherwise."""
     if name not in PRIMITIVES:
         raise ValueError(f'unknown primitive {name!r}: use one of {", ".join(PRIMITIVES)}')
     return PRIMITIVES[name]

@@ -1,4 +1,5 @@
-"""The searches over movement parameters: DIRECT-L (the study's), CMA-ES and CRS2-LM.
+"""
+The searches over movement parameters: DIRECT-L (the study's), CMA-ES and CRS2-LM.
 
 - `direct-l`: NLopt's GN_DIRECT_L from the bounds' midpoint, the study's settings;
   deterministic (no seed).
@@ -16,9 +17,9 @@ before each evaluation, or before each generation when it is evaluated in parall
 early with the best so far. The evaluations and their order depend only on the objective
 and the seed, so a parallel generation gives exactly the serial run's results.
 """
+from dataclasses import dataclass
 import math
 import time
-from dataclasses import dataclass
 
 import nlopt
 
@@ -79,7 +80,7 @@ class _Ledger:
 
     @property
     def finished(self) -> bool:
-        """A hit, the whole budget, or a requested stop."""
+        """Return a hit, the whole budget, or a requested stop."""
         return (self.stop_requested or len(self.history) >= self.budget
                 or (bool(self.history) and self.history[-1].l_star <= self.stop_value))
 
@@ -104,7 +105,8 @@ def optimise(evaluate, optimiser: str = DEFAULT_OPTIMISER, seed: int = 1,
              lower=LOWER_BOUNDS, upper=UPPER_BOUNDS, max_evaluations: int = MAX_EVALUATIONS,
              stop_value: float = STOP_VALUE, on_evaluation=None, should_stop=None,
              evaluate_batch=None, start=None, step: float = None) -> SearchResult:
-    """Minimise `evaluate(params) -> (l_star, hit)` over the box with `optimiser`.
+    """
+    Minimise `evaluate(params) -> (l_star, hit)` over the box with `optimiser`.
 
     `on_evaluation(Evaluation)` is called after each evaluation (progress, logging);
     `should_stop()` ends the search early with the best so far. `evaluate_batch(list of
@@ -131,14 +133,15 @@ def optimise(evaluate, optimiser: str = DEFAULT_OPTIMISER, seed: int = 1,
 
 def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float = STOP_VALUE,
              on_evaluation=None, should_stop=None) -> SearchResult:
-    """The study's search: DIRECT-L over the study's bounds from their midpoint."""
+    """Return the study's search: DIRECT-L over the study's bounds from their midpoint."""
     return optimise(evaluate, 'direct-l', max_evaluations=max_evaluations,
                     stop_value=stop_value, on_evaluation=on_evaluation,
                     should_stop=should_stop)
 
 
 def _nlopt(algorithm, evaluate, lower, upper, ledger, start=None, step=None) -> None:
-    """An NLopt search; from `start` with initial `step` (a share of each range) if given.
+    """
+    Return an NLopt search; from `start` with initial `step` (a share of each range) if given.
 
     A local method (a `step`) is told UNSCORED for an L* that is not finite: its model
     needs a number. DIRECT-L and CRS2-LM see L* as it is (Table 1 depends on it).
@@ -217,7 +220,8 @@ def _generation(evaluate, evaluate_batch, points, ledger) -> list:
 
 
 def _answers(evaluate, evaluate_batch, points, ledger):
-    """(params, (l_star, hit), wall_s) per point: all at once in a batch, else one by one.
+    """
+    (params, (l_star, hit), wall_s) per point: all at once in a batch, else one by one.
 
     A stop request is honoured before the batch, or before each serial evaluation.
     """
@@ -237,7 +241,7 @@ def _answers(evaluate, evaluate_batch, points, ledger):
 
 
 def best_of(history, wall_s: float, stopped: bool = False) -> SearchResult:
-    """The SearchResult of a list of Evaluations (no evaluation: L* infinite, no params)."""
+    """Return the SearchResult of a list of Evaluations (no evaluation: L* infinite, no params)."""
     if not history:
         return SearchResult(0, [], math.inf, False, wall_s, stopped)
     best = min(history, key=lambda e: e.l_star)

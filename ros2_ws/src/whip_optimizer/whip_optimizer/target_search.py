@@ -1,4 +1,5 @@
-"""A search of one target over any episode runner, logged evaluation by evaluation.
+"""
+A search of one target over any episode runner, logged evaluation by evaluation.
 
 Every caller (the optimiser node, `whip reproduce`, the benchmarks, the studies) builds a
 TargetSearch with keywords and calls `run`:
@@ -9,26 +10,35 @@ TargetSearch with keywords and calls `run`:
 EpisodeResult, and names its `backend` and `control_period`; if it has
 `run_batch(movements, xyz)` (a worker pool) a CMA-ES generation is evaluated at once.
 """
-import os
-import time
 from dataclasses import dataclass, replace
+import os
 from pathlib import Path
+import time
 
 from whip_common.episodes import difference
 from whip_common.output import runs_directory
 from whip_common.targets import target_position
 
-from .evaluation_log import (EvaluationLog, LogError, read_log, resumable_records,
-                             search_settings)
-from .primitives import DEFAULT_PRIMITIVE, primitive as primitive_named
-from .search import (DEFAULT_OPTIMISER, MAX_BUDGET, MAX_EVALUATIONS, OPTIMISERS, STOCHASTIC,
-                     Evaluation, SearchResult, best_of, optimise)
+from .evaluation_log import EvaluationLog, LogError, read_log, resumable_records, search_settings
+from .primitives import DEFAULT_PRIMITIVE
+from .primitives import primitive as primitive_named
+from .search import (
+    best_of,
+    DEFAULT_OPTIMISER,
+    Evaluation,
+    MAX_BUDGET,
+    MAX_EVALUATIONS,
+    optimise,
+    OPTIMISERS,
+    SearchResult,
+    STOCHASTIC,
+)
 
 MAX_SEED = 2**31 - 1
 
 
 def default_log_path(target, directory=None) -> Path:
-    """A new log's path: target, date, time, pid and a counter, in `directory` or runs/."""
+    """Return a new log's path: target, date, time, pid and a counter, in `directory` or runs/."""
     name = f'target{target}' if isinstance(target, int) else 'target-xyz'
     stamp = f'{time.strftime("%Y%m%d-%H%M%S")}-{os.getpid()}-{time.time_ns() % 10**6:06d}'
     return Path(directory or runs_directory()) / f'{name}-{stamp}.jsonl'
@@ -54,7 +64,7 @@ class SearchSpec:
 
     @property
     def logged_seed(self):
-        """The seed as the log records it: None for DIRECT-L, which has none."""
+        """Return the seed as the log records it: None for DIRECT-L, which has none."""
         return self.seed if self.optimiser in STOCHASTIC else None
 
 
@@ -62,7 +72,7 @@ class SearchFinished(Exception):
     """A resumed log holds a finished search (a hit, or the whole budget): nothing to do."""
 
     def __init__(self, log_path, result: SearchResult):
-        """The finished search of `log_path` and its best evaluation."""
+        """Return the finished search of `log_path` and its best evaluation."""
         super().__init__(f'{log_path} holds a finished search: {result.evaluations} '
                          f'evaluations, {"hit" if result.hit else "no hit"}')
         self.result = result
@@ -76,7 +86,7 @@ class PooledEpisodes:
     """Episodes one at a time from `episodes`, batches from `pool.map` (same results)."""
 
     def __init__(self, episodes, pool):
-        """`pool.map([(movement, xyz)])` -> [EpisodeResult], in order."""
+        """`pool.run_all([(movement, xyz)])` -> [EpisodeResult], in order."""
         self.episodes, self.pool = episodes, pool
         self.backend, self.control_period = episodes.backend, episodes.control_period
 
@@ -86,18 +96,19 @@ class PooledEpisodes:
 
     def run_batch(self, movements, xyz):
         """Several independent episodes at once."""
-        return self.pool.map([(m, xyz) for m in movements])
+        return self.pool.run_all([(m, xyz) for m in movements])
 
 
 class LoggedEvaluations:
-    """A run's evaluations: replayed from its log when resumed, else run and logged.
+    """
+    A run's evaluations: replayed from its log when resumed, else run and logged.
 
     Every evaluation made by an episode is checked to come from the plant and controller
     of the run's first (or logged) one: a mix is refused with MixedProvenance.
     """
 
     def __init__(self, log_path, settings: dict, resume: bool = False):
-        """The evaluations of `log_path` to replay (with `resume`), none otherwise."""
+        """Return the evaluations of `log_path` to replay (with `resume`), none otherwise."""
         self.log_path, self.settings, self.resume = Path(log_path), settings, resume
         if self.log_path.is_dir():
             raise ValueError(f'{self.log_path} is a directory, not a log file')
@@ -109,7 +120,7 @@ class LoggedEvaluations:
         self.replayed = 0
         self._log = None
 
-    def open(self) -> None:
+    def start(self) -> None:
         """Open the log for writing (appending to a resumed one)."""
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         self._log = EvaluationLog(self.log_path, self.settings,
@@ -121,7 +132,8 @@ class LoggedEvaluations:
             self._log.close()
 
     def replay(self, params, **fields):
-        """The logged (l_star, hit) of the next evaluation, or None past the log's end.
+        """
+        Return the logged (l_star, hit) of the next evaluation, or None past the log's end.
 
         LogError if the logged evaluation is not these params (and `fields`, e.g. target).
         """
@@ -154,7 +166,8 @@ class LoggedEvaluations:
 
 
 class TargetSearch:
-    """One target's search: its spec, budget, log and the episodes it runs.
+    """
+    One target's search: its spec, budget, log and the episodes it runs.
 
     With `resume`, the log of an interrupted search with the same settings is continued:
     every search is deterministic for its seed, so the logged evaluations are fed back to
@@ -195,7 +208,7 @@ class TargetSearch:
                 [_evaluation(r) for r in self.evaluations.logged], 0.0))
         self._on_evaluation = on_evaluation
         batch = self.evaluate_batch if hasattr(self.episodes, 'run_batch') else None
-        self.evaluations.open()
+        self.evaluations.start()
         try:
             result = optimise(self.evaluate, self.spec.optimiser, self.spec.seed,
                               self.primitive.lower, self.primitive.upper, self.budget,
@@ -206,7 +219,7 @@ class TargetSearch:
         return replace(result, replayed=self.evaluations.replayed)
 
     def replay(self, params):
-        """The logged (l_star, hit) of the next evaluation, or None past the log's end."""
+        """Return the logged (l_star, hit) of the next evaluation, or None past the log's end."""
         return self.evaluations.replay(params)
 
     def evaluate(self, params):
@@ -244,7 +257,7 @@ class TargetSearch:
 
 
 def read_search(log_path) -> SearchResult:
-    """The best evaluation of a search log (LogError if it holds none)."""
+    """Return the best evaluation of a search log (LogError if it holds none)."""
     _, records = read_log(log_path)
     if not records:
         raise LogError(f'{log_path}: no evaluations')

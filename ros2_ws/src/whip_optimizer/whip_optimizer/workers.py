@@ -1,11 +1,12 @@
-"""Independent episodes on a pool of worker processes, each with its own plant.
+"""
+Independent episodes on a pool of worker processes, each with its own plant.
 
 Episodes are deterministic and share nothing, so a pool gives the results of a serial
 run, in order; only the wall time changes.
 """
+from contextlib import contextmanager
 import multiprocessing
 import os
-from contextlib import contextmanager
 
 from whip_common.movement import Movement
 
@@ -17,6 +18,7 @@ _runner = None
 def _start_worker(runner_options):
     global _runner
     from whip_common.processes import die_with_parent
+
     from .episode import EpisodeRunner
     die_with_parent()          # a killed search leaves no workers running on
     _runner = EpisodeRunner(**runner_options)
@@ -35,7 +37,8 @@ def _call_job(job):
 
 
 class EpisodePool:
-    """`map(jobs)`: [(movement or 9 params, xyz)] -> [EpisodeResult], over `workers` processes.
+    """
+    `map(jobs)`: [(movement or 9 params, xyz)] -> [EpisodeResult], over `workers` processes.
 
     Each worker runs an EpisodeRunner(**runner_options) (control period, whip ...).
     """
@@ -47,7 +50,7 @@ class EpisodePool:
                                   initargs=({'control_period': control_period,
                                              **runner_options},))
 
-    def map(self, jobs):
+    def run_all(self, jobs):
         return self._pool.map(_run_job, list(jobs), chunksize=1)
 
     def starmap_runner(self, function, arguments):
@@ -67,7 +70,8 @@ class EpisodePool:
 
 @contextmanager
 def in_process_episodes(control_period: float = None, workers: int = 1, **runner_options):
-    """An in-process episode runner; with `workers` > 1 its batches go to a process pool.
+    """
+    Return an in-process episode runner; with `workers` > 1 its batches go to a process pool.
 
     `runner_options` are EpisodeRunner's (duration, whip, command_delay_ticks ...).
     """

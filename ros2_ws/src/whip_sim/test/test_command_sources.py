@@ -1,4 +1,5 @@
-"""The plant's command sources without ROS: a fake controller on a virtual wall clock.
+"""
+The plant's command sources without ROS: a fake controller on a virtual wall clock.
 
 The fake answers each joint state after a latency chosen per tick (or never); a command's
 effort carries the stamp it answers, so the torque each tick applied shows which answer
@@ -9,8 +10,7 @@ import heapq
 import pytest
 from whip_common.episodes import EpisodeFailed
 from whip_common.timing import TickSchedule
-from whip_sim.command_sources import (Command, DeadlineStats, LockstepCommands,
-                                      RealtimeCommands)
+from whip_sim.command_sources import Command, DeadlineStats, LockstepCommands, RealtimeCommands
 
 MOVEMENT_ID = 7
 PERIOD = 1e-3                                   # s of wall time per tick (factor 1)
@@ -57,7 +57,7 @@ class FakeController:
 
 
 def run(source, ticks=SCHEDULE.count):
-    """The torque of each tick, as the stamp (in ticks) of the answer that acted."""
+    """Return the torque of each tick, as the stamp (in ticks) of the answer that acted."""
     return [int(source(tick, [0.0] * 4, [0.0] * 4)[0]) // SCHEDULE.stamp_ns(1)
             for tick in range(ticks)]
 

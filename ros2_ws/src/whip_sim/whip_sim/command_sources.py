@@ -1,4 +1,5 @@
-"""Where the plant's torque of each tick comes from: lockstep or a driver's real-time loop.
+"""
+Where the plant's torque of each tick comes from: lockstep or a driver's real-time loop.
 
 Both are called once per control tick by the shared tick loop, `source(tick, q, dq)`, and
 return the torque that acts for that tick. They talk to the controller through a
@@ -15,10 +16,10 @@ past `max_consecutive_misses` in a row the episode stops (Franka's communication
 `delay_ticks` 1 applies the answer to tick k's state from tick k + 1, as drivers that
 overlap the exchange with the next cycle do: the controller has a whole period.
 """
-import math
-import time
 from array import array
 from dataclasses import dataclass
+import math
+import time
 
 from whip_common.episodes import EpisodeFailed
 from whip_common.study import N_JOINTS
@@ -45,7 +46,7 @@ class _Answers:
 
     def wait_for(self, stamp_ns: int, timeout_s: float, poll_s: float = 0.0,
                  clock=time.perf_counter):
-        """The effort answering the state stamped `stamp_ns`, or None after `timeout_s`."""
+        """Return the effort answering the state stamped `stamp_ns`, or None after `timeout_s`."""
         if stamp_ns in self._early:
             return self._early.pop(stamp_ns)
         give_up = clock() + timeout_s
@@ -64,7 +65,8 @@ class _Answers:
                 return None
 
     def _check(self, command: Command) -> list:
-        """The effort of a command; EpisodeFailed for another movement's or a malformed one.
+        """
+        Return the effort of a command; EpisodeFailed for another movement's or a malformed one.
 
         A forward command (ros2_control's) carries no movement id: it is not checked.
         """
@@ -81,7 +83,8 @@ class _Answers:
 
 
 class LockstepCommands:
-    """Each tick publishes its state and waits for the command it needs, however long.
+    """
+    Each tick publishes its state and waits for the command it needs, however long.
 
     Delay 0: tick k applies the answer to its own state; delay 1: the answer to tick
     k - 1's state (tick 0 its own), so the answer to tick k is computed while tick k's
@@ -101,7 +104,7 @@ class LockstepCommands:
         self.stats = None         # lockstep keeps no deadline statistics
 
     def __call__(self, tick: int, q, dq):
-        """The torque of tick `tick`, whose state is q, dq."""
+        """Return the torque of tick `tick`, whose state is q, dq."""
         stamp_ns = self._schedule.stamp_ns(tick)
         self._publish(stamp_ns, q, dq)
         wanted = stamp_ns if self._delay == 0 or tick == 0 else self._schedule.stamp_ns(tick - 1)
@@ -161,7 +164,7 @@ class DeadlineStats:
         self.latencies.append(latency_s)
 
     def percentile_us(self, fraction: float) -> float:
-        """The latency below which `fraction` of the commands came (us); 0 if none came."""
+        """Return the latency below which `fraction` of the commands came (us); 0 if none came."""
         if not self.latencies:
             return 0.0
         ordered = sorted(self.latencies)
@@ -170,7 +173,8 @@ class DeadlineStats:
 
 
 class RealtimeCommands:
-    """A driver's loop: tick k starts at its wall time, start + k period / factor.
+    """
+    A driver's loop: tick k starts at its wall time, start + k period / factor.
 
     Tick 0 is a lockstep handshake (the episode starts when the controller first answers).
     Delay 0: tick k publishes its state and waits for the answer until tick k + 1 is due.
@@ -187,7 +191,8 @@ class RealtimeCommands:
                  start_timeout: float, command_timeout: float, delay_ticks: int = 0,
                  max_consecutive_misses: int = 20, controller: str = 'the controller',
                  spin_s: float = 0.0, clock=time.perf_counter, sleep=time.sleep):
-        """Real-time commands for `schedule`, a control period of `period_wall` s of wall time.
+        """
+        Real-time commands for `schedule`, a control period of `period_wall` s of wall time.
 
         `controller` names the command's sender in the reason an episode stops.
         """
@@ -204,7 +209,7 @@ class RealtimeCommands:
         self.stats = DeadlineStats(schedule.count)
 
     def __call__(self, tick: int, q, dq):
-        """The torque of tick `tick`, whose state is q, dq."""
+        """Return the torque of tick `tick`, whose state is q, dq."""
         stamp_ns = self._schedule.stamp_ns(tick)
         if tick == 0:
             self._returned = self._handshake(stamp_ns, q, dq)
@@ -268,7 +273,8 @@ class RealtimeCommands:
                 return
 
     def _until(self, due) -> None:
-        """Until tick `due`: answers as they come, viewing work in the time left, then wait.
+        """
+        Until tick `due`: answers as they come, viewing work in the time left, then wait.
 
         The last `spin_s` are spent polling for answers, not sleeping (a sleep overshoots).
         """

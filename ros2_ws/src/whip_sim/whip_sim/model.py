@@ -1,10 +1,11 @@
-"""The arm-and-whip model of the study, as MJCF built from a parameter set.
+"""
+The arm-and-whip model of the study, as MJCF built from a parameter set.
 
 Defaults are the study's values (Nah et al. 2023, Table 3 and the authors' code):
 shoulder at the origin, z up, everything hanging along -z at zero joint angles.
 """
-import math
 from dataclasses import dataclass, field, replace
+import math
 
 import mujoco
 from whip_common import study
@@ -43,7 +44,8 @@ WHIP_FIELDS = {'node_mass': 'kg', 'link_length': 'm', 'stiffness': 'N m/rad',
 
 
 def whip_from_json(data) -> WhipParams:
-    """The study's whip with the fields a whip file sets; ValueError if it is malformed.
+    """
+    Return the study's whip with the fields a whip file sets; ValueError if it is malformed.
 
     A JSON object with any of node_mass (kg), link_length (m), stiffness (N m/rad) and
     damping (N m s/rad), absolute positive values; the rest are the study's.
@@ -144,5 +146,5 @@ def build_mjcf(params: ModelParams = ModelParams()) -> str:
 
 
 def load_model(params: ModelParams = ModelParams()) -> mujoco.MjModel:
-    """The compiled MuJoCo model of `params`."""
+    """Return the compiled MuJoCo model of `params`."""
     return mujoco.MjModel.from_xml_string(build_mjcf(params))

@@ -1,19 +1,20 @@
-"""The MuJoCo plant: reset to a posture, apply arm torques, step, sense the whip.
+"""
+The MuJoCo plant: reset to a posture, apply arm torques, step, sense the whip.
 
 A target sensor watches the scored whip nodes after every physics step, the way a motion
 capture system or a contact sensor at the target would, so that an episode can stop at the
 first hit. Nothing here knows about ROS.
 """
+from dataclasses import dataclass
 import logging
 import math
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 from whip_common.episodes import digest
 from whip_common.study import N_JOINTS, SCORED_NODES
 
-from .model import ModelParams, build_mjcf
+from .model import build_mjcf, ModelParams
 
 INSTABILITY_QACC = 1e6   # |qacc| above this means the integration is blowing up
 
@@ -65,14 +66,14 @@ class WhipPlant:
 
     def provenance(self, duration: float, control_period: float,
                    command_delay_ticks: int = 0) -> dict:
-        """The plant's part of an episode result's provenance (whip_common.episodes)."""
+        """Give the plant's part of an episode's provenance: see whip_common.episodes."""
         return {'simulator': f'MuJoCo {mujoco.__version__}', 'model_sha256': digest(self.mjcf),
                 'duration': float(duration), 'control_period': float(control_period),
                 'scored_nodes': self.scored_nodes, 'command_delay_ticks': command_delay_ticks}
 
     @property
     def timestep(self) -> float:
-        """The physics step (s)."""
+        """Return the physics step (s)."""
         return self.model.opt.timestep
 
     def reset(self, arm_angles, target) -> None:
@@ -94,15 +95,15 @@ class WhipPlant:
         return self._node_view.copy()
 
     def hand_position(self) -> np.ndarray:
-        """The hand's position (m)."""
+        """Return the hand's position (m)."""
         return self.data.site_xpos[self._hand_site].copy()
 
     def elbow_position(self) -> np.ndarray:
-        """The elbow's position (m)."""
+        """Return the elbow's position (m)."""
         return self.data.xpos[self._forearm].copy()
 
     def start_sensing(self, max_steps: int) -> 'TargetSensor':
-        """A new target sensor for an episode of at most `max_steps` steps."""
+        """Return a new target sensor for an episode of at most `max_steps` steps."""
         self._sensor = TargetSensor(self, max_steps)
         return self._sensor
 
@@ -116,7 +117,8 @@ class WhipPlant:
 
 
 class TargetSensor:
-    """Per-step samples of the scored nodes and the arm's peak |qacc|.
+    """
+    Per-step samples of the scored nodes and the arm's peak |qacc|.
 
     Samples are taken after mj_step, so at the step's start state, as the study did; they
     are evaluated in blocks to keep the per-step cost to two array copies.
@@ -168,7 +170,7 @@ class TargetSensor:
         return self.finished is not None
 
     def approach(self) -> Approach:
-        """The closest approach so far (or the hit)."""
+        """Return the closest approach so far (or the hit)."""
         self.evaluate()
         distance, step, node = self._best
         return Approach(distance=distance, hit=self.finished == 'hit',
@@ -178,7 +180,8 @@ class TargetSensor:
 
 
 def _hanging_whip_angles(hand_rotation) -> list:
-    """Angles of whip node 1's two hinges (x, then -y) that point the whip straight down.
+    """
+    Angles of whip node 1's two hinges (x, then -y) that point the whip straight down.
 
     Solves Rx(a) Ry(-b) e_z = u, u being world up in the hand frame.
     """

@@ -1,4 +1,5 @@
-"""whip_plant: the MuJoCo arm and whip as a ROS 2 node, the stand-in for a robot's driver.
+"""
+whip_plant: the MuJoCo arm and whip as a ROS 2 node, the stand-in for a robot's driver.
 
 Per control period it publishes the arm's sensor_msgs/JointState on `joint_states`
 (stamped with simulation time; /clock, always absolute, follows) and applies the torque
@@ -29,14 +30,14 @@ from whip_common.liveliness import announce
 from whip_common.managed import ServingNode
 from whip_common.movement_message import from_message
 from whip_common.parameters import accept, declare, refuse, values
-from whip_common.realtime import SETUP_PARAMETERS, FrozenCollector, apply_setup, declare_setup
+from whip_common.realtime import apply_setup, declare_setup, FrozenCollector, SETUP_PARAMETERS
 from whip_common.tick_loop import run_ticks
-from whip_common.timing import TickSchedule, period_steps
+from whip_common.timing import period_steps, TickSchedule
 from whip_description.urdf import build_urdf
 from whip_msgs.srv import RunEpisode
 
 from .command_sources import LockstepCommands, RealtimeCommands
-from .model import WHIP_FIELDS, ModelParams, WhipParams
+from .model import ModelParams, WHIP_FIELDS, WhipParams
 from .plant import WhipPlant
 from .plant_transport import PlantTransport
 
@@ -52,7 +53,8 @@ STRUCTURAL_PARAMETERS = ('scored_nodes', *(f'whip_{name}' for name in WHIP_FIELD
 
 
 class PlantNode(ServingNode):
-    """The plant as a managed node: episodes served by `~/run_episode`.
+    """
+    The plant as a managed node: episodes served by `~/run_episode`.
 
     configure builds the plant from the parameters and creates its topics and service;
     activate starts serving episodes; deactivate stops (after the running episode);

@@ -1,4 +1,5 @@
-"""The plant node's side of the wire: joint states out, torque commands in, the view.
+"""
+The plant node's side of the wire: joint states out, torque commands in, the view.
 
 What the command sources (command_sources.py) see of ROS: `publish_state`, `take` and
 `idle`. Messages are built once and filled in place on the hot path. The viewing messages
@@ -8,15 +9,15 @@ wait for the time a tick leaves (`idle`), so they never make a tick late.
 import time
 
 from geometry_msgs.msg import Point
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from visualization_msgs.msg import Marker, MarkerArray
 from whip_common import study
-from whip_common.lockstep import LOCKSTEP_QOS, DirectSubscriptions, set_stamp
+from whip_common.lockstep import DirectSubscriptions, LOCKSTEP_QOS, set_stamp
 from whip_common.timing import to_nanoseconds
 from whip_msgs.msg import TorqueCommand, WhipState
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from .command_sources import Command
 
@@ -51,14 +52,15 @@ class PlantTransport:
 
     # -- what the command sources use ------------------------------------------------------
     def publish_state(self, stamp_ns: int, q, dq, effort) -> None:
-        """The joint state of a tick (and the effort acting before it)."""
+        """Return the joint state of a tick (and the effort acting before it)."""
         state = self._state
         set_stamp(state.header.stamp, stamp_ns)
         state.position, state.velocity, state.effort = q, dq, effort
         self._state_pub.publish(state)
 
     def take(self, timeout_s: float, poll_s: float = 0.0):
-        """The next torque command, or None after `timeout_s`.
+        """
+        Return the next torque command, or None after `timeout_s`.
 
         A TorqueCommand carries the stamp of the state it answers; a Float64MultiArray
         (forward command, real time only) does not: it answers the latest state.
@@ -86,7 +88,7 @@ class PlantTransport:
             self._costs[kind] = max(0.8 * self._costs[kind], time.perf_counter() - t0)
 
     def controller_name(self) -> str:
-        """The node(s) publishing torque commands, as a reason names them."""
+        """Return the node(s) publishing torque commands, as a reason names them."""
         names = sorted({info.node_name for topic in (TORQUE_TOPIC, FORWARD_TOPIC)
                         for info in self._node.get_publishers_info_by_topic(
                             self._node.resolve_topic_name(topic))})
@@ -117,7 +119,7 @@ class PlantTransport:
                         self._view.capture())
 
     def end_episode(self, ticks: int) -> None:
-        """The pending viewing work, and the view at the episode's last instant."""
+        """Return the pending viewing work, and the view at the episode's last instant."""
         for _, work in self._pending:
             work()
         self._pending.clear()
@@ -173,7 +175,7 @@ class SceneView:
         ])
 
     def capture(self):
-        """The positions to show, copied now (the plant moves on)."""
+        """Return the positions to show, copied now (the plant moves on)."""
         plant = self._plant
         return (plant.node_positions(), plant.elbow_position(), plant.hand_position(),
                 plant.target.copy())

@@ -1,4 +1,5 @@
-"""What several `whip` commands share: argument types, option groups, files they read.
+"""
+What several `whip` commands share: argument types, option groups, files they read.
 
 A type raises argparse.ArgumentTypeError with the reason, so a bad value ends in the one
 line of the error contract before anything runs; a file that cannot be used raises
@@ -26,7 +27,7 @@ class UsageError(Exception):
 
 
 def target(text: str):
-    """A study target number (1-6) or 'x,y,z' in metres."""
+    """Return a study target number (1-6) or 'x,y,z' in metres."""
     try:
         if ',' in text:
             return target_position([float(v) for v in text.split(',')])
@@ -37,14 +38,14 @@ def target(text: str):
 
 
 def study_target(text: str) -> int:
-    """A study target number, 1-6."""
+    """Return a study target number, 1-6."""
     if text.strip() not in {str(t) for t in TARGETS}:
         raise argparse.ArgumentTypeError(f'the study has targets 1-6, got {text!r}')
     return int(text)
 
 
 def positive_float(text: str) -> float:
-    """A positive finite number."""
+    """Return a positive finite number."""
     value = float(text)
     if not (math.isfinite(value) and value > 0):
         raise argparse.ArgumentTypeError(f'must be a positive finite number, got {text}')
@@ -52,7 +53,7 @@ def positive_float(text: str) -> float:
 
 
 def control_period(text: str) -> float:
-    """A control period: a whole number of physics steps."""
+    """Return a control period: a whole number of physics steps."""
     value = positive_float(text)
     try:
         period_steps(value, TIMESTEP)
@@ -62,7 +63,7 @@ def control_period(text: str) -> float:
 
 
 def realtime_factor(text: str) -> float:
-    """A real-time factor in (0, 100]."""
+    """Return a real-time factor in (0, 100]."""
     value = positive_float(text)
     if value > MAX_REALTIME_FACTOR:
         raise argparse.ArgumentTypeError(f'must be at most {MAX_REALTIME_FACTOR:g}, got {value}')
@@ -70,7 +71,7 @@ def realtime_factor(text: str) -> float:
 
 
 def port(text: str) -> int:
-    """A TCP port."""
+    """Return a TCP port."""
     value = int(text)
     if not 1 <= value <= 65535:
         raise argparse.ArgumentTypeError(f'must be a TCP port in 1..65535, got {value}')
@@ -78,7 +79,7 @@ def port(text: str) -> int:
 
 
 def budget(text: str) -> int:
-    """An evaluation budget (or any count of the same range)."""
+    """Parse an evaluation budget, or any count of the same range."""
     value = int(text)
     if not 1 <= value <= MAX_BUDGET:
         raise argparse.ArgumentTypeError(f'must be in 1..{MAX_BUDGET}, got {value}')
@@ -86,7 +87,7 @@ def budget(text: str) -> int:
 
 
 def seed(text: str) -> int:
-    """A seed of the stochastic optimisers."""
+    """Return a seed of the stochastic optimisers."""
     value = int(text)
     if not 1 <= value <= MAX_SEED:
         raise argparse.ArgumentTypeError(f'must be in 1..{MAX_SEED}, got {value}')
@@ -102,7 +103,7 @@ def command_delay(text: str) -> int:
 
 
 def cpu(text: str) -> int:
-    """A CPU this process may run on, or -1 for any."""
+    """Return a CPU this process may run on, or -1 for any."""
     value = int(text)
     if value != -1 and value not in os.sched_getaffinity(0):
         raise argparse.ArgumentTypeError(f'CPU {value} is not one this process may use '
@@ -111,7 +112,7 @@ def cpu(text: str) -> int:
 
 
 def last_cpu() -> int:
-    """The highest CPU this process may use."""
+    """Return the highest CPU this process may use."""
     return max(os.sched_getaffinity(0))
 
 
@@ -145,7 +146,7 @@ def add_whip_option(command) -> None:
 
 
 def read_json(path, option: str):
-    """The JSON value of a file an option names; UsageError if unreadable or not JSON."""
+    """Return the JSON value of a file an option names; UsageError if unreadable or not JSON."""
     try:
         return json.loads(Path(path).read_text())
     except OSError as error:
@@ -155,7 +156,7 @@ def read_json(path, option: str):
 
 
 def whip_of(args):
-    """The WhipParams of --whip FILE, or None; UsageError if the file is malformed."""
+    """Return the WhipParams of --whip FILE, or None; UsageError if the file is malformed."""
     from whip_sim.model import whip_from_json
     if not getattr(args, 'whip', None):
         return None
@@ -166,7 +167,7 @@ def whip_of(args):
 
 
 def movement_of(args):
-    """The movement of --params or --movement FILE; UsageError if it is malformed."""
+    """Return the movement of --params or --movement FILE; UsageError if it is malformed."""
     from whip_common.movement import Movement
     if getattr(args, 'movement', None) is None:
         try:
@@ -180,7 +181,7 @@ def movement_of(args):
 
 
 def search_spec(args):
-    """The SearchSpec of --optimiser, --seed and --primitive."""
+    """Return the SearchSpec of --optimiser, --seed and --primitive."""
     from whip_optimizer.target_search import SearchSpec
     try:
         return SearchSpec(args.optimiser, args.seed, args.primitive).check()
@@ -189,7 +190,7 @@ def search_spec(args):
 
 
 def report_search(args, result) -> None:
-    """A search's outcome: one JSON line with --json, else two readable lines."""
+    """Return a search's outcome: one JSON line with --json, else two readable lines."""
     summary = {'target': args.target, 'evaluations': result.evaluations,
                'params': list(result.params), 'l_star': result.l_star, 'hit': result.hit,
                'wall_s': result.wall_s, 'replayed': getattr(result, 'replayed', 0)}

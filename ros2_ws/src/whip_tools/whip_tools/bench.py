@@ -2,14 +2,13 @@
 import statistics
 import time
 
-import mujoco
 from diagnostic_msgs.msg import DiagnosticArray
+import mujoco
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
-
-from whip_optimizer.episode import EpisodeRunner
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
+from whip_optimizer.episode import EpisodeRunner
 
 
 class BenchmarkError(RuntimeError):
@@ -22,7 +21,7 @@ def _check(condition: bool, problem: str) -> None:
 
 
 def bare_physics_seconds(runner: EpisodeRunner, movement: Movement, target, steps: int) -> float:
-    """A plain loop of mj_step over `steps` steps from the episode's initial state."""
+    """Return a plain loop of mj_step over `steps` steps from the episode's initial state."""
     plant = runner.plant
     plant.reset(movement.initial, target)
     model, data = plant.model, plant.data
@@ -51,7 +50,8 @@ def episode_vs_bare(repeats: int = 5, target: int = 6, report=print) -> float:
 
 
 def nodes_vs_inprocess(repeats: int = 3, target: int = 6, report=print) -> dict:
-    """Distributed episode wall time (client side) / in-process, at 0.1 ms and 1 ms.
+    """
+    Distributed episode wall time (client side) / in-process, at 0.1 ms and 1 ms.
 
     With plant and controller free to run on any CPU, and pinned to one CPU.
 
@@ -67,8 +67,9 @@ def nodes_vs_inprocess(repeats: int = 3, target: int = 6, report=print) -> dict:
 
 
 def _nodes_vs_inprocess(repeats, target, report, cpu) -> dict:
-    from .launcher import LOCKSTEP_PAIR, NodeProcesses
     from whip_optimizer.node_episodes import NodeEpisodes
+
+    from .launcher import LOCKSTEP_PAIR, NodeProcesses
     from .ros_client import ros_node
     movement = Movement.from_params(TABLE1[target])
     xyz = target_position(target)
@@ -101,14 +102,15 @@ def _nodes_vs_inprocess(repeats, target, report, cpu) -> dict:
 def workers_speedup(episodes: int = 16, report=print) -> dict:
     """Wall time of the same batch of episodes on 1, 2 (... cpu_count) workers."""
     import os
+
     from whip_optimizer.workers import EpisodePool
     jobs = [(TABLE1[1 + i % 6], target_position(1 + i % 6)) for i in range(episodes)]
     times, results = {}, {}
     for workers in sorted({1, 2, os.cpu_count() or 1}):
         with EpisodePool(workers) as pool:
-            pool.map(jobs[:workers])                      # warm up every worker
+            pool.run_all(jobs[:workers])                      # warm up every worker
             start = time.perf_counter()
-            results[workers] = pool.map(jobs)
+            results[workers] = pool.run_all(jobs)
             times[workers] = time.perf_counter() - start
         speedup = times[1] / times[workers]
         report(f'{workers} worker(s): {episodes} episodes in {times[workers]:.2f} s, '
@@ -122,9 +124,10 @@ def workers_speedup(episodes: int = 16, report=print) -> dict:
 
 
 def cma_es_speedup(evaluations: int = 30, report=print) -> float:
-    """A CMA-ES search of target 6 serial and with its generations over 2 workers."""
-    import tempfile
+    """Return a CMA-ES search of target 6 serial and with its generations over 2 workers."""
     from pathlib import Path
+    import tempfile
+
     from whip_optimizer.target_search import SearchSpec, TargetSearch
     from whip_optimizer.workers import in_process_episodes
     spec, times, results = SearchSpec('cma-es', 1), {}, {}
@@ -145,11 +148,13 @@ def cma_es_speedup(evaluations: int = 30, report=print) -> float:
 
 
 def _node_workers_speedup(jobs, report, period=1e-3) -> float:
-    """The same with plant and controller pairs in namespaces, pair k pinned to CPU k."""
-    import os
+    """Return the same with plant and controller pairs in namespaces, pair k pinned to CPU k."""
     from contextlib import ExitStack
-    from .launcher import LOCKSTEP_PAIR, NodeProcesses
+    import os
+
     from whip_optimizer.node_episodes import NodeEpisodePool
+
+    from .launcher import LOCKSTEP_PAIR, NodeProcesses
     from .ros_client import ros_node
     cpus = sorted(os.sched_getaffinity(0))
     runner = EpisodeRunner(control_period=period)
@@ -162,9 +167,9 @@ def _node_workers_speedup(jobs, report, period=1e-3) -> float:
         node = stack.enter_context(ros_node('whip_bench_workers'))
         for pairs in (1, 2):
             pool = NodeEpisodePool(node, [f'/worker{k}' for k in range(pairs)], period)
-            pool.map(jobs[:pairs])                        # warm up
+            pool.run_all(jobs[:pairs])                        # warm up
             start = time.perf_counter()
-            results = pool.map(jobs)
+            results = pool.run_all(jobs)
             times[pairs] = time.perf_counter() - start
             _check([r.l_star for r in results] == in_process,
                    'node workers differ from in-process')
@@ -178,7 +183,8 @@ SETUPS = ('plain', 'real-time setup')
 
 
 def realtime(repeats: int = 1, report=print) -> dict:
-    """The real-time loop beside its floor, at 1 kHz and factor 1, in one sitting.
+    """
+    Return the real-time loop beside its floor, at 1 kHz and factor 1, in one sitting.
 
     For each setup (plain scheduling; a driver's: SCHED_FIFO, plant and controller on CPUs
     of their own, locked memory, frozen collector) and command delay (0, 1): the system's
@@ -235,9 +241,10 @@ def _realtime_row(setup, delay, path, runs) -> str:
 
 
 def _system_realtime(setup, delay):
-    """The six Table 1 movements in real time: a summary row and the episode results."""
-    from .launcher import LOCKSTEP_PAIR, NodeProcesses, node_parameters
+    """Return the six Table 1 movements in real time: a summary row and the episode results."""
     from whip_optimizer.node_episodes import NodeEpisodes
+
+    from .launcher import LOCKSTEP_PAIR, node_parameters, NodeProcesses
     from .ros_client import ros_node
     parameters = node_parameters(realtime=1.0 if setup != 'plain' else None,
                                  command_delay=delay)
@@ -272,7 +279,7 @@ def _system_realtime(setup, delay):
 
 
 def _answer_times(diagnostics) -> dict:
-    """The controller's times per answer from its latest /diagnostics status."""
+    """Return the controller's times per answer from its latest /diagnostics status."""
     if not diagnostics:
         return {}
     status = diagnostics[-1].status[0]
@@ -280,11 +287,12 @@ def _answer_times(diagnostics) -> dict:
 
 
 def _floor_realtime(setup, delay, system) -> dict:
-    """The floor for as many ticks as the system ran, with its measured physics time."""
+    """Return the floor for as many ticks as the system ran, with its measured physics time."""
     import json
     import os
     import subprocess
     import sys
+
     from .launcher import REALTIME_PRIORITY
     cpus = sorted(os.sched_getaffinity(0))
     common = ['--period', str(REALTIME_PERIOD), '--delay', str(delay)]

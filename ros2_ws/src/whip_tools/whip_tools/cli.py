@@ -1,4 +1,5 @@
-"""`whip`: score movements, search strikes in-process or through the ROS 2 nodes, benchmark.
+"""
+`whip`: score movements, search strikes in-process or through the ROS 2 nodes, benchmark.
 
 Each command is a module of whip_tools.commands (HELP, DESCRIPTION, add_arguments, main),
 as ros2cli's verbs are; this module holds the table of commands and the error contract.
@@ -27,12 +28,12 @@ class WhipParser(argparse.ArgumentParser):
 
 
 def command_module(name: str):
-    """The module of command `name`."""
+    """Return the module of command `name`."""
     return importlib.import_module(f'whip_tools.commands.{name}')
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The parser of every command."""
+    """Return the parser of every command."""
     parser = WhipParser(
         prog='whip', description='Whip-targeting with motor primitives (Nah et al. 2023): '
         'score movements, search strikes in-process or through the ROS 2 nodes, learn '

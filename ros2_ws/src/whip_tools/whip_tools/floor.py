@@ -1,4 +1,5 @@
-"""The floor of the real-time loop: what bare rclpy achieves with the same messages and deadline.
+"""
+The floor of the real-time loop: what bare rclpy achieves with the same messages and deadline.
 
 Two processes, as plant and controller are: `python -m whip_tools.floor controller` answers
 each sensor_msgs/JointState on `joint_states` with a whip_msgs/TorqueCommand carrying its
@@ -30,7 +31,7 @@ class BareTransport:
     """Joint states out, torque commands in: nothing else (no view, no clock)."""
 
     def __init__(self, node):
-        """The two topics of `node`."""
+        """Return the two topics of `node`."""
         self._state = JointState(name=list(JOINT_NAMES))
         self._publisher = node.create_publisher(JointState, 'joint_states', LOCKSTEP_QOS)
         self.commands = DirectSubscription(node, TorqueCommand, 'torque_command')
@@ -60,7 +61,7 @@ def burn(seconds: float) -> None:
 
 
 def run_plant(node, args) -> dict:
-    """The floor's episode: real-time ticks, burning `args.burn_us` of CPU per tick."""
+    """Return the floor's episode: real-time ticks, burning `args.burn_us` of CPU per tick."""
     transport = BareTransport(node)
     wait_until(lambda: transport.commands.subscription.get_publisher_count() > 0, 10.0)
     schedule = TickSchedule.for_episode(args.duration, args.period, 1e-4)

@@ -1,21 +1,24 @@
-"""Start the plant, controller and optimiser nodes as separate processes, and stop them.
+"""
+Start the plant, controller and optimiser nodes as separate processes, and stop them.
 
 The pip-based stand-in for `ros2 launch whip_bringup whip.launch.py`: it reads the same
 system table (whip_bringup/config/system.yaml) and runs the executables `ros2 run` would
 (install/<pkg>/lib/<pkg>/<exe>) with each node's YAML.
 """
+from dataclasses import dataclass
+import fcntl
 import os
+from pathlib import Path
 import signal
 import subprocess
+import tempfile
 import time
-from dataclasses import dataclass
-from pathlib import Path
 
-import yaml
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 from whip_common.processes import die_with_parent
 from whip_common.realtime import set_scheduling
 from whip_common.services import ServiceFailed
+import yaml
 
 
 @dataclass(frozen=True)
@@ -31,7 +34,7 @@ class SystemNode:
 
 
 def bringup_config() -> Path:
-    """The installed config directory of whip_bringup."""
+    """Return the installed config directory of whip_bringup."""
     return Path(get_package_share_directory('whip_bringup')) / 'config'
 
 
@@ -41,11 +44,14 @@ def system_table() -> dict:
 
 
 def system_nodes() -> tuple:
-    """The system's nodes."""
+    """Return the system's nodes."""
     return tuple(SystemNode(**entry) for entry in system_table()['nodes'])
 
 
-DISCOVERY_WAIT = 4.0    # s to look for running nodes before starting new ones (slow when loaded)
+# s to look in the graph for the system's nodes started by something else than `whip up`
+# (a launch file, another host) before starting new ones; another `whip up` on this
+# machine and domain is found at once by its lock.
+DISCOVERY_WAIT = 1.5
 
 NODES = system_nodes()
 LOCKSTEP_PAIR = tuple(node for node in NODES if node.lockstep)
@@ -54,6 +60,7 @@ LOCKSTEP_PAIR = tuple(node for node in NODES if node.lockstep)
 def running_duplicates(namespace: str = '', nodes=NODES, wait_s: float = DISCOVERY_WAIT):
     """Names of the system's nodes that already run on this ROS domain (in `namespace`)."""
     from whip_common.lockstep import wait_until
+
     from .ros_client import ros_node
     wanted = {(n.name, namespace or '/') for n in nodes}
     found = set()
@@ -67,19 +74,42 @@ def running_duplicates(namespace: str = '', nodes=NODES, wait_s: float = DISCOVE
     return sorted(name for name, _ in found)
 
 
-def refuse_duplicates(namespace: str = '') -> None:
-    """RuntimeError naming the system's nodes if they already run on this ROS domain."""
+def refuse_duplicates(namespace: str = ''):
+    """
+    Raise RuntimeError naming what runs if the system's nodes run on this ROS domain.
+
+    Takes the machine's lock of the domain first (held until the returned lock is closed
+    or the process ends): a second `whip up` here is refused at once; then looks in the
+    graph for DISCOVERY_WAIT, for nodes started by other means or on other hosts.
+    """
+    domain = os.environ.get('ROS_DOMAIN_ID', '0')
+    suffix = namespace.replace('/', '-')
+    lock = open(Path(tempfile.gettempdir()) / f'whip-up-domain-{domain}{suffix}.lock', 'a+')
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        lock.seek(0)
+        holder = lock.read().strip() or 'another process'
+        lock.close()
+        raise RuntimeError(f'whip_plant, impedance_controller and whip_optimizer already run '
+                           f'on ROS_DOMAIN_ID {domain} (`whip up`, {holder}): stop it (Ctrl-C), '
+                           'or use another ROS_DOMAIN_ID') from None
+    lock.truncate(0)
+    lock.write(f'pid {os.getpid()}')
+    lock.flush()
     duplicates = running_duplicates(namespace)
     if duplicates:
+        lock.close()
         raise RuntimeError(
-            f'{", ".join(duplicates)} already running on ROS_DOMAIN_ID '
-            f'{os.environ.get("ROS_DOMAIN_ID", "0")}: stop that `whip up` (Ctrl-C), or use '
-            'another ROS_DOMAIN_ID')
+            f'{", ".join(duplicates)} already running on ROS_DOMAIN_ID {domain}: stop them '
+            '(Ctrl-C where they were started), or use another ROS_DOMAIN_ID')
+    return lock
 
 
 def node_parameters(control_period: float = None, realtime: float = None,
                     command_delay: int = None, whip=None, respawn: bool = False) -> dict:
-    """Parameter overrides per node for the options of `whip up` and `whip demo`.
+    """
+    Parameter overrides per node for the options of `whip up` and `whip demo`.
 
     `realtime` (a factor) also turns on the real-time setup of plant and controller, each
     on a CPU of its own where there are two; `respawn` makes the optimiser wait for a
@@ -111,7 +141,8 @@ SUPERVISE_EVERY = 0.05        # s between looks at the node processes
 
 
 def supervise(nodes: 'NodeProcesses', respawn: bool = False, report=print) -> int:
-    """Watch the node processes until SIGTERM or Ctrl-C (0); a death is reported at once.
+    """
+    Watch the node processes until SIGTERM or Ctrl-C (0); a death is reported at once.
 
     With `respawn` a node that died is started again and, if managed, brought back to
     active, as launch_ros's respawn does; without, the others go on (as in a launch file)
@@ -145,12 +176,12 @@ def _stop_on_signal(signum, frame):
 
 
 def executable(package: str, name: str) -> str:
-    """What `ros2 run package name` runs."""
+    """Return what `ros2 run package name` runs."""
     return str(Path(get_package_prefix(package)) / 'lib' / package / name)
 
 
 def node_command(node: SystemNode, parameters: dict = None, namespace: str = '') -> list:
-    """The command line of one node, with its YAML, namespace and parameter overrides."""
+    """Return the command line of one node, with its YAML, namespace and parameter overrides."""
     command = [executable(node.package, node.executable), '--ros-args',
                '--params-file', str(bringup_config() / node.parameters)]
     if namespace:
@@ -165,7 +196,8 @@ class NodeProcesses:
 
     def __init__(self, parameters: dict = None, log_dir=None, nodes=NODES,
                  lockstep_cpu: int = None, namespace: str = ''):
-        """Nodes of the system table, not yet started.
+        """
+        Nodes of the system table, not yet started.
 
         `lockstep_cpu`: run plant and controller on this one CPU. They alternate strictly,
         so one CPU is enough, and a wake-up on the same CPU is cheaper than across CPUs
@@ -192,6 +224,7 @@ class NodeProcesses:
     def activate(self, names=None, timeout_s: float = 30.0) -> None:
         """Configure and activate the managed nodes (of `names`), as a lifecycle manager."""
         from whip_common.services import bring_to_active, resolve
+
         from .ros_client import ros_node
         managed = [n.name for n in self.nodes if n.managed and (names is None or n.name in names)]
         if not managed:

@@ -3,17 +3,17 @@ import time
 
 from rclpy.duration import Duration
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from whip_common.lockstep import wait_until
-
 from whip_bag.bag import bag_topics, read_messages
 from whip_bag.recorder import message_class
+from whip_common.lockstep import wait_until
 
 REPLAY_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def replay(node, bag, rate: float = 1.0, topics=None, loop: bool = False,
            wait_for_subscribers_s: float = 5.0, report=None) -> int:
-    """Publish the bag's messages (of `topics`, default all) at `rate` x recorded speed.
+    """
+    Publish the bag's messages (of `topics`, default all) at `rate` x recorded speed.
 
     /clock is replayed from the bag like any topic. Returns the messages published.
     """

@@ -1,17 +1,17 @@
 """The `whip` command's side of the ROS graph: a node spun in a background thread."""
+from contextlib import contextmanager
 import os
 import threading
 import time
-from contextlib import contextmanager
 
-import rclpy
 from action_msgs.msg import GoalStatus
+import rclpy
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 from whip_common.liveliness import PeerWatch
 from whip_common.lockstep import wait_until
-from whip_common.services import ServiceFailed, call
+from whip_common.services import call, ServiceFailed
 from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
@@ -63,7 +63,8 @@ def optimise(node, request: Optimise.Request, on_progress=None, timeout_s: float
 
 
 class ActionGoal:
-    """One goal of an action of the optimiser: feedback as it runs, cancel, the result.
+    """
+    One goal of an action of the optimiser: feedback as it runs, cancel, the result.
 
     `run()` sends the goal and waits for the result; `cancel()` (from another thread, or
     after a KeyboardInterrupt in `run`) asks the server to stop and waits for its answer.
@@ -73,8 +74,8 @@ class ActionGoal:
     """
 
     def __init__(self, node, action_type, name: str, goal, on_feedback=None,
-                 server_timeout_s: float = 10.0, report=None):
-        """A goal for the action server `name` of `node`'s namespace."""
+                 server_timeout_s: float = 30.0, report=None):
+        """Return a goal for the action server `name` of `node`'s namespace."""
         self._client = ActionClient(node, action_type, name)
         self._name = name
         self._goal, self._on_feedback = goal, on_feedback
@@ -146,8 +147,8 @@ class OptimiseGoal(ActionGoal):
     """One goal of the `optimise` action; feedback as whip_optimizer.search.Evaluation."""
 
     def __init__(self, node, goal: OptimiseAction.Goal, on_feedback=None,
-                 server_timeout_s: float = 10.0, report=None):
-        """A goal for the action server `optimise` of `node`'s namespace."""
+                 server_timeout_s: float = 30.0, report=None):
+        """Return a goal for the action server `optimise` of `node`'s namespace."""
         def evaluation(f):
             on_feedback(Evaluation(f.evaluation, list(f.params), f.l_star, f.hit, f.elapsed_s))
         super().__init__(node, OptimiseAction, 'optimise', goal,

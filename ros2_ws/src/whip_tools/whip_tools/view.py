@@ -1,4 +1,5 @@
-"""A live view for the Foxglove app: the system's topics relayed to a Foxglove WebSocket server.
+"""
+A live view for the Foxglove app: the system's topics relayed to a Foxglove WebSocket server.
 
 Every message of the plant's markers, joint states, whip state, /clock and the
 optimisation progress is taken as the CDR bytes rclpy receives and logged, untouched, to a

@@ -18,7 +18,7 @@ DEFAULT_BUDGET = 50
 
 
 def add_arguments(parser) -> None:
-    """The options of `whip adapt`."""
+    """Return the options of `whip adapt`."""
     parser.add_argument('--target', type=arguments.study_target, required=True,
                         help='study target 1-6')
     parser.add_argument('--movement', metavar='FILE', required=True,
@@ -83,6 +83,7 @@ def _episodes(args, whip):
     @contextmanager
     def over_the_nodes():
         from whip_optimizer.node_episodes import NodeEpisodes
+
         from ..ros_client import ros_node
         with ros_node() as node:
             episodes = NodeEpisodes(node, control_period=args.control_period or 0.0)

@@ -15,7 +15,7 @@ BENCHMARKS = {
 
 
 def add_arguments(parser) -> None:
-    """The benchmark to run."""
+    """Return the benchmark to run."""
     parser.add_argument('what', choices=list(BENCHMARKS),
                         help='; '.join(f'{name}: {text}' for name, text in BENCHMARKS.items()))
     parser.add_argument('--repeats', type=arguments.budget, default=5,

@@ -13,7 +13,7 @@ DESCRIPTION = ('Run the searches whose logs are missing from OUT/logs (all of th
 
 
 def add_arguments(parser) -> None:
-    """The options of `whip beyond`."""
+    """Return the options of `whip beyond`."""
     parser.add_argument('--out', default='docs/beyond', help='report directory (default '
                         'docs/beyond)')
     parser.add_argument('--paper-logs', default='docs/paper/logs', metavar='DIR',

@@ -1,24 +1,24 @@
 """whip campaign: learn several targets in one run, each from what the earlier ones found."""
 import json
-import sys
 from pathlib import Path
+import sys
 
 from .. import arguments
 from ..arguments import UsageError
 from ..progress import SearchProgress
 
 HELP = 'learn several targets in one run (warm starts from the strikes found so far)'
-DESCRIPTION = ('Search one target from nothing (DIRECT-L), then each next one from the strikes '
-               'already found: the nearest strikes thrown as they are, then BOBYQA (a local '
-               'trust-region method) from the best of them, DIRECT-L only if that fails. The '
-               'seed orders the near targets; each far target follows its near partner. '
-               'Every evaluation goes into one log, and --resume continues an interrupted '
+DESCRIPTION = ('Search one target from nothing (DIRECT-L), then each next one from the strike of '
+               'the nearest target already found, with BOBYQA (a local trust-region method '
+               'whose first throw is that strike), DIRECT-L only if that fails. The seed '
+               'orders the near targets; each far target follows its near partner. Every '
+               'evaluation goes into one log, and --resume continues an interrupted '
                'campaign. The JSON (the last line) has evaluations, per_target (keyed by '
                'target: evaluations, hit, l_star, params) and all_hit.')
 
 
 def add_arguments(parser) -> None:
-    """The options of `whip campaign`."""
+    """Return the options of `whip campaign`."""
     parser.add_argument('--targets', type=arguments.study_target, nargs='+',
                         default=[1, 2, 3, 4, 5, 6], metavar='T',
                         help='study targets 1-6 (default all six)')
@@ -32,9 +32,6 @@ def add_arguments(parser) -> None:
     parser.add_argument('--control-period', type=arguments.control_period, default=None,
                         metavar='SECONDS', help='control period of the episodes (default: '
                         "the physics step in-process, the plant's parameter with nodes)")
-    parser.add_argument('--workers', type=arguments.budget, default=1,
-                        help='in-process episode processes: the known strikes thrown at a '
-                        'new target run side by side (the searches are serial; default 1)')
     parser.add_argument('--log', help='campaign log path (in-process; JSON lines)')
     parser.add_argument('--log-name', help="name of the campaign log inside the optimiser's "
                         'output_dir (nodes)')
@@ -77,7 +74,7 @@ def _in_process(args) -> dict:
     budget = args.max_evaluations or 600 * len(args.targets)
     progress = SearchProgress(budget)
     try:
-        with in_process_episodes(args.control_period, args.workers) as episodes:
+        with in_process_episodes(args.control_period) as episodes:
             campaign = Campaign(targets=args.targets, episodes=episodes, seed=args.seed,
                                 budget=args.max_evaluations, log_path=args.log,
                                 resume=args.resume)
@@ -90,6 +87,7 @@ def _in_process(args) -> dict:
 def _over_the_nodes(args) -> dict:
     from whip_common.services import ServiceFailed
     from whip_msgs.action import Campaign
+
     from ..ros_client import ActionGoal, ros_node
     goal = Campaign.Goal(targets=list(args.targets), seed=args.seed,
                          max_evaluations=args.max_evaluations or 0,

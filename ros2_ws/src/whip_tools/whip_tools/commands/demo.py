@@ -2,8 +2,8 @@
 import sys
 import time
 
-from .. import arguments
 from . import optimise
+from .. import arguments
 
 HELP = 'start the nodes, optimise target 3 through them, stop them'
 DESCRIPTION = ('The main job: three node processes, the optimise service for a target at the '
@@ -11,7 +11,7 @@ DESCRIPTION = ('The main job: three node processes, the optimise service for a t
 
 
 def add_arguments(parser) -> None:
-    """The options of `whip demo`."""
+    """Return the options of `whip demo`."""
     optimise.add_search_options(parser, "plant control period (default: the study's 0.1 ms)",
                                 record='best')
     parser.add_argument('--lockstep-cpu', type=arguments.cpu, metavar='CPU',
@@ -24,7 +24,8 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     """Start the nodes, run `whip optimise` against them, stop them."""
     from whip_common.output import runs_directory
-    from ..launcher import NodeProcesses, node_parameters
+
+    from ..launcher import node_parameters, NodeProcesses
     log_dir = runs_directory() / f'nodes-{time.strftime("%Y%m%d-%H%M%S")}'
     print(f'starting whip_plant, impedance_controller, whip_optimizer (logs in {log_dir})',
           file=sys.stderr)

@@ -11,7 +11,7 @@ DESCRIPTION = 'Simulate one movement (2.1 s or until a hit) and report L*.'
 
 
 def add_arguments(parser) -> None:
-    """The options of `whip episode`."""
+    """Return the options of `whip episode`."""
     parser.add_argument('--target', type=arguments.target, required=True,
                         help='study target 1-6, or x,y,z in metres (shoulder frame)')
     which = parser.add_mutually_exclusive_group(required=True)
@@ -50,6 +50,7 @@ def main(args) -> int:
             raise UsageError("--whip is for the in-process plant; the nodes' whip is the "
                              "plant's whip_* parameters (whip up --whip FILE)")
         from whip_optimizer.node_episodes import NodeEpisodes
+
         from ..ros_client import ros_node
         with ros_node() as node:
             episodes = NodeEpisodes(node, control_period=args.control_period or 0.0,

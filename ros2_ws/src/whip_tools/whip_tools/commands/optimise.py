@@ -12,7 +12,7 @@ DESCRIPTION = ('Ask the whip_optimizer node (started by `whip up`) to search a s
 
 
 def add_search_options(parser, default_period_help: str, record: str = 'none') -> None:
-    """The options of a search through the optimiser node (optimise and demo)."""
+    """Return the options of a search through the optimiser node (optimise and demo)."""
     parser.add_argument('--target', type=arguments.target, default=3,
                         help='study target 1-6, or x,y,z in metres (default 3)')
     arguments.add_budget(parser)
@@ -34,12 +34,12 @@ def add_search_options(parser, default_period_help: str, record: str = 'none') -
 
 
 def add_arguments(parser) -> None:
-    """The options of `whip optimise`."""
+    """Return the options of `whip optimise`."""
     add_search_options(parser, 'control period of the episodes (default: the plant parameter)')
 
 
 def goal_of(args):
-    """The action goal (the service request's fields) that `args` ask for."""
+    """Return the action goal (the service request's fields) that `args` ask for."""
     from whip_msgs.action import Optimise
     goal = Optimise.Goal(max_evaluations=args.max_evaluations, backend=args.backend,
                          control_period=args.control_period or 0.0,
@@ -57,6 +57,7 @@ def goal_of(args):
 def main(args) -> int:
     """Send the goal; feedback as a progress bar; Ctrl-C cancels it on the server."""
     from whip_common.services import ServiceFailed
+
     from ..ros_client import OptimiseGoal, ros_node
     progress = SearchProgress(args.max_evaluations)
     interrupted = False
@@ -96,6 +97,6 @@ def main(args) -> int:
 
 
 def _report(progress, line: str) -> None:
-    """A line about the system (a node stopped or came back), on its own line of stderr."""
+    """Return a line about the system (a node stopped or came back), on its own line of stderr."""
     progress.close()
     print(f'whip optimise: {line}', file=sys.stderr)

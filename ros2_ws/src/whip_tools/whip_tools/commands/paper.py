@@ -11,7 +11,7 @@ DESCRIPTION = ('Run the six Table 1 searches (or reuse the logs in OUT/logs), th
 
 
 def add_arguments(parser) -> None:
-    """The options of `whip paper`."""
+    """Return the options of `whip paper`."""
     parser.add_argument('--out', default='docs/paper', help='report directory (default '
                         'docs/paper)')
     parser.add_argument('--workers', type=arguments.budget, default=2,

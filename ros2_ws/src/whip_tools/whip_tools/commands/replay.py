@@ -9,7 +9,7 @@ DESCRIPTION = ('Publish the messages of a rosbag2 bag (MCAP) to running nodes or
 
 
 def add_arguments(parser) -> None:
-    """The options of `whip replay`."""
+    """Return the options of `whip replay`."""
     parser.add_argument('bag', help='bag directory (metadata.yaml + .mcap)')
     parser.add_argument('--rate', type=arguments.positive_float, default=1.0,
                         help='speed factor')
@@ -24,6 +24,7 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     """Replay the bag."""
     from whip_bag.bag import check_bag
+
     from ..replay import replay
     from ..ros_client import ros_node
     check_bag(args.bag)

@@ -11,7 +11,7 @@ DESCRIPTION = ('From an evaluation log (.jsonl): L* against evaluation (Figure 2
 
 
 def add_arguments(parser) -> None:
-    """The options of `whip report`."""
+    """Return the options of `whip report`."""
     parser.add_argument('path', help='evaluation log (.jsonl) or bag directory')
     parser.add_argument('--out', help='output directory (default: figures/ beside the input)')
     parser.add_argument('--duration', type=arguments.positive_float,

@@ -1,6 +1,6 @@
 """whip reproduce: a search in-process (DIRECT-L by default), or the rest of an interrupted one."""
-import sys
 from pathlib import Path
+import sys
 
 from .. import arguments
 from ..arguments import UsageError
@@ -15,7 +15,7 @@ DESCRIPTION = ("Search the 9 movement parameters with NLopt DIRECT-L and the stu
 
 
 def add_arguments(parser) -> None:
-    """The options of `whip reproduce`."""
+    """Return the options of `whip reproduce`."""
     parser.add_argument('--target', type=arguments.target, required=True,
                         help='study target 1-6, or x,y,z in metres')
     arguments.add_budget(parser)

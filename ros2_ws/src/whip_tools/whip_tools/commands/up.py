@@ -1,8 +1,8 @@
 """whip up: start the plant, controller and optimiser nodes and keep them up until Ctrl-C."""
 import sys
 
-from .. import arguments
 from . import view
+from .. import arguments
 
 HELP = 'start the plant, controller and optimiser nodes until Ctrl-C'
 DESCRIPTION = ('Start whip_plant, impedance_controller and whip_optimizer, each in its own '
@@ -13,7 +13,7 @@ DESCRIPTION = ('Start whip_plant, impedance_controller and whip_optimizer, each 
 
 
 def add_arguments(parser) -> None:
-    """The options of `whip up`."""
+    """Return the options of `whip up`."""
     parser.add_argument('--control-period', type=arguments.control_period, default=None,
                         metavar='SECONDS', help="override the plant's control_period parameter")
     parser.add_argument('--realtime', type=arguments.realtime_factor, nargs='?', const=1.0,
@@ -41,11 +41,11 @@ def add_arguments(parser) -> None:
 
 def main(args) -> int:
     """Start, supervise until Ctrl-C or SIGTERM, stop."""
-    from ..launcher import NodeProcesses, node_parameters, refuse_duplicates, supervise
+    from ..launcher import node_parameters, NodeProcesses, refuse_duplicates, supervise
     parameters = node_parameters(control_period=args.control_period, realtime=args.realtime,
                                  command_delay=args.command_delay,
                                  whip=arguments.whip_of(args), respawn=args.respawn)
-    refuse_duplicates()
+    lock = refuse_duplicates()            # held while the nodes run
     cpu = None if args.lockstep_cpu in (None, -1) else args.lockstep_cpu
     nodes = NodeProcesses(parameters, lockstep_cpu=cpu).start()
     live = view.start_view(args.view) if args.view else None
@@ -57,3 +57,4 @@ def main(args) -> int:
         if live is not None:
             live.close()
         nodes.stop()
+        lock.close()

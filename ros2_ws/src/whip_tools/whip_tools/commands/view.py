@@ -12,14 +12,15 @@ DESCRIPTION = ("Start a Foxglove WebSocket server that relays the plant's marker
 
 
 def add_arguments(parser) -> None:
-    """The options of `whip view`."""
+    """Return the options of `whip view`."""
     parser.add_argument('--port', type=arguments.port, default=8765,
                         help='WebSocket port (default 8765)')
 
 
 def start_view(port: int):
-    """A live view in this process (a relay node spun in a thread); `.close()` ends it."""
+    """Return a live view in this process (a relay node spun in a thread); `.close()` ends it."""
     from contextlib import ExitStack
+
     from ..ros_client import ros_node
     from ..view import LiveView
     stack = ExitStack()

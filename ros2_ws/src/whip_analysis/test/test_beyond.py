@@ -4,13 +4,15 @@ import json
 import pytest
 from whip_analysis import beyond, beyond_report
 from whip_analysis.beyond import read_run
+from whip_optimizer.campaign import read_campaign
 
 
 @pytest.fixture
 def small_study(monkeypatch):
-    """The study's plan cut to target 3, one seed and a few evaluations a search."""
+    """Return the study's plan cut to target 3, one seed and a few evaluations a search."""
     for name, value in (('TARGETS', (3,)), ('SEEDS', (1,)), ('PRIMITIVE_SEEDS', (1,)),
-                        ('BUDGET', 3),
+                        ('BUDGET', 3), ('EARLY_BUDGET', 2), ('CAMPAIGN_BUDGET', 3),
+                        ('ADAPTATION_BUDGET', 2),
                         ('DIRECT_L_BUDGET', 4), ('JOINT_MODELS', 2), ('ROBUST_MODELS', 2),
                         ('ROBUST_BUDGET', 2), ('ONE_AT_A_TIME', (0.8, 1.2))):
         monkeypatch.setattr(beyond, name, value)
@@ -22,15 +24,21 @@ def test_beyond_searches_reports_and_then_reuses_its_logs(small_study, tmp_path)
     readme = beyond_report.write_report(out, tmp_path / 'paper-logs', workers=2,
                                         report=said.append)
     text = readme.read_text()
-    for heading in ('## 1. Evaluations to the first hit', '## 2. Target 6',
-                    '## 3. The new strikes', '## 4. Robustness', '## Movement files'):
+    for heading in ('## 1. Evaluations to the first hit', '## 2. Target 6', '## 3. Campaigns',
+                    '## 4. The new strikes', '## 5. Robustness', '## 6. Adaptation',
+                    '## Movement files', '## Whip files'):
         assert heading in text
     # The table row of target 3 holds what the logs hold.
     cma, _ = read_run(out / 'logs' / 'cma-es-single-t3-s1.jsonl')
     direct, records = read_run(tmp_path / 'paper-logs' / 'target3.jsonl')
     assert cma.evaluations == 3 and direct.evaluations == len(records) == 4
     row = next(line for line in text.splitlines() if line.startswith('| 3 |'))
-    assert f'{cma.best_l_star:.3f}' in row and f'{direct.best_l_star:.3f}' in row
+    hits = f'{int(cma.first_hit > 0)}/1'
+    assert row.count(hits) >= 1, row
+    campaign = read_campaign(out / 'logs' / 'campaign-s1.jsonl')
+    assert campaign.evaluations == 3
+    row = next(line for line in text.splitlines() if line.startswith('| campaign | 1 |'))
+    assert f'| {campaign.evaluations} |' in row
     assert (out / 'first-hits.png').stat().st_size and (out / 'robustness.png').stat().st_size
     # The richer primitives were searched on target 6 and logged with their primitive.
     settings = json.loads((out / 'logs' / 'cma-es-double-t6-s1.jsonl').read_text()
@@ -42,3 +50,22 @@ def test_beyond_searches_reports_and_then_reuses_its_logs(small_study, tmp_path)
     beyond_report.write_report(out, tmp_path / 'paper-logs', workers=2, report=said.append)
     assert not any('searches on' in line for line in said), said
     assert readme.read_text().split('Regenerated in')[0] == text.split('Regenerated in')[0]
+
+
+def test_the_verdicts_follow_the_rows_they_judge():
+    from whip_analysis.paper_report import table2_verdict
+    from whip_common.study import TABLE1  # noqa: F401  (the rows below are made up)
+    assert 'met' in beyond_report.campaign_verdict([(350, True), (420, True), (380, True)])
+    assert '(met; the mark not met)' in beyond_report.campaign_verdict([(350, True)] * 3)
+    assert '(met; the mark met)' in beyond_report.campaign_verdict([(250, True)] * 3)
+    assert '(not met; the mark not met)' in beyond_report.campaign_verdict(
+        [(700, True), (800, True), (350, True)])
+    assert '2/3 seeds (not met)' in beyond_report.campaign_verdict(
+        [(350, True), (420, False), (380, True)])
+    assert 'median 8 (met), 100% within 30 (met)' in beyond_report.adaptation_verdict(
+        [8, 5, 12], 50)
+    assert '(not met)' in beyond_report.adaptation_verdict([8, 0, 40], 50)
+    good = [(1, 0.012, (-0.002, -0.976, 0.220), 1.0)]
+    assert table2_verdict(good).startswith('1 of 1 rows match')
+    bad = [(1, 0.030, (-0.002, -0.976, 0.220), 40.0)]
+    assert '0 of 1 rows match' in table2_verdict(bad) and 'normal by 40 deg' in table2_verdict(bad)

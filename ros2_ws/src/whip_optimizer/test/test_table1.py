@@ -1,9 +1,9 @@
 """Each row of the paper's Table 1, evaluated as one in-process episode."""
 import pytest
 from whip_common.movement import Movement
-from whip_optimizer.episode import EpisodeRunner
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
+from whip_optimizer.episode import EpisodeRunner
 
 
 @pytest.fixture(scope='module')

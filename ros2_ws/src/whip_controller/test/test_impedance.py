@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
+from whip_common.movement import Movement
 from whip_controller.arm_model import ArmModel
 from whip_controller.impedance import ImpedanceController
-from whip_common.movement import Movement
 from whip_controller.trajectory import minimum_jerk
 
 # The paper's Kq (the symmetric part of a measured arm stiffness), N m / rad.

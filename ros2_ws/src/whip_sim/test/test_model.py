@@ -2,7 +2,7 @@ import mujoco
 import numpy as np
 import pytest
 from whip_common.study import JOINT_NAMES
-from whip_sim.model import ModelParams, WhipParams, load_model
+from whip_sim.model import load_model, ModelParams, WhipParams
 from whip_sim.plant import WhipPlant
 
 

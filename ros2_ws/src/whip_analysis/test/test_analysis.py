@@ -1,15 +1,21 @@
 """The analyses on constructed inputs, the sensitivity search on a stand-in, the workers."""
 import numpy as np
 import pytest
-from whip_analysis.analysis import (ascending_eigen, contributions, eigenmovement_weights,
-                                     fit_plane, miss_deviation, task_stiffness,
-                                     task_velocity_weights)
-from whip_optimizer.episode import EpisodeRunner
+from whip_analysis.analysis import (
+    ascending_eigen,
+    contributions,
+    eigenmovement_weights,
+    fit_plane,
+    miss_deviation,
+    task_stiffness,
+    task_velocity_weights,
+)
 from whip_analysis.paper import hand_path, impedance_contributions, trace_episode
+from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
+from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.workers import EpisodePool
-from whip_common.movement import Movement
 
 
 def test_a_planar_path_has_zero_psd_and_the_plane_normal():
@@ -82,6 +88,6 @@ def test_worker_results_equal_serial_results():
     jobs = [(TABLE1[t], target_position(t)) for t in (3, 6, 1)]
     serial = [EpisodeRunner().run(Movement.from_params(p), xyz) for p, xyz in jobs]
     with EpisodePool(2) as pool:
-        parallel = pool.map(jobs)
+        parallel = pool.run_all(jobs)
     strip = lambda r: {k: v for k, v in r.as_dict().items() if k != 'wall_s'}  # noqa: E731
     assert [strip(r) for r in parallel] == [strip(r) for r in serial]

@@ -4,15 +4,24 @@ import math
 
 import pytest
 from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
-from helpers import local_search
-from whip_optimizer.target_search import SearchSpec
 from whip_optimizer.search import optimise
+from whip_optimizer.target_search import SearchSpec, TargetSearch
+from whip_optimizer.workers import in_process_episodes
+
+
+def local_search(target, budget, log_path, control_period=None, spec=SearchSpec(),
+                 workers: int = 1, should_stop=None, resume: bool = False):
+    """Search in-process (over `workers` episode processes)."""
+    with in_process_episodes(control_period, workers) as episodes:
+        return TargetSearch(target=target, episodes=episodes, budget=budget, spec=spec,
+                            log_path=log_path, resume=resume).run(should_stop=should_stop)
+
 
 CENTRE = [lo + 0.3 * (hi - lo) for lo, hi in zip(LOWER_BOUNDS, UPPER_BOUNDS)]
 
 
 def bowl(params):
-    """A smooth objective whose L* is 0 (a hit) within 0.15 of CENTRE (scaled units)."""
+    """Return a smooth objective whose L* is 0 (a hit) within 0.15 of CENTRE (scaled units)."""
     distance = math.sqrt(sum(((p - c) / (hi - lo)) ** 2 for p, c, lo, hi in
                              zip(params, CENTRE, LOWER_BOUNDS, UPPER_BOUNDS)))
     return (0.0, True) if distance < 0.15 else (distance, False)
@@ -86,10 +95,9 @@ def test_unknown_optimisers_primitives_and_seeds_are_refused():
 def test_cma_es_over_two_episode_workers_equals_the_serial_search(tmp_path):
     """Real episodes: one CMA-ES generation and a bit, serial and over a worker pool."""
     spec = SearchSpec('cma-es', 2, 'double')
-    serial = local_search(6, 14, tmp_path / 'serial.jsonl', control_period=1e-3,
-                               spec=spec)
-    pooled = local_search(6, 14, tmp_path / 'pooled.jsonl', control_period=1e-3,
-                               spec=spec, workers=2)
+    serial = local_search(6, 14, tmp_path / 'serial.jsonl', control_period=1e-3, spec=spec)
+    pooled = local_search(6, 14, tmp_path / 'pooled.jsonl', control_period=1e-3, spec=spec,
+                          workers=2)
     logs = [[json.loads(line) for line in (tmp_path / name).read_text().splitlines()]
             for name in ('serial.jsonl', 'pooled.jsonl')]
     assert logs[0][0] == logs[1][0] and logs[0][0]['settings']['primitive'] == 'double'
@@ -104,9 +112,9 @@ def test_an_interrupted_cma_es_search_resumes_to_the_uninterrupted_result(tmp_pa
     whole = local_search(2, 12, tmp_path / 'whole.jsonl', control_period=1e-3, spec=spec)
     calls = []
     cut = local_search(2, 12, tmp_path / 'cut.jsonl', control_period=1e-3, spec=spec,
-                            should_stop=lambda: calls.append(1) or len(calls) > 5)
+                       should_stop=lambda: calls.append(1) or len(calls) > 5)
     assert cut.stopped and cut.evaluations == 5
     resumed = local_search(2, 12, tmp_path / 'cut.jsonl', control_period=1e-3, spec=spec,
-                                resume=True)
+                           resume=True)
     assert resumed.replayed == 5 and resumed.evaluations == whole.evaluations
     assert (resumed.params, resumed.l_star) == (whole.params, whole.l_star)

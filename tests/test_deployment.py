@@ -17,7 +17,11 @@ PACKAGES = sorted(p.parent.name for p in SRC.glob('*/package.xml'))
 KEYS = yaml.safe_load((ROOT / 'docker' / 'rosdep-keys.yaml').read_text())
 # What the optimiser node serves (checked against its code below).
 SERVICES = {'/optimise': 'whip_msgs/srv/Optimise'}
-ACTIONS = {'/optimise': 'whip_msgs/action/Optimise'}
+ACTIONS = {'/optimise': 'whip_msgs/action/Optimise', '/campaign': 'whip_msgs/action/Campaign'}
+# Topics the system's nodes publish (whip_sim's transport, the controller, the optimiser).
+TOPICS = {'/joint_states', '/torque_command', '/effort_controller/commands', '/clock',
+          '/whip_state', '/whip_markers', '/robot_description', '/diagnostics',
+          '/optimise/progress'}
 IMAGE_ROOT = '/opt/whip/'          # where docker/Dockerfile puts the repository's files
 
 
@@ -143,6 +147,8 @@ def check_ros2(words):
         assert rest[2] in names, rest[2]
     elif verb == 'bag':
         assert rest[0] in ('info', 'play', 'record')
+    elif verb == 'topic':
+        assert rest[0] in ('echo', 'hz', 'info') and rest[1] in TOPICS, rest
     else:
         raise AssertionError(f'unchecked ros2 verb {verb}')
 

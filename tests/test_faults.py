@@ -27,9 +27,9 @@ from whip_tools.ros_client import OptimiseGoal, ros_node
 PERIOD = 1e-3
 COMMAND_TIMEOUT = 1.0
 REPORTED_WITHIN = 3.0     # s from a death to the user's report (the bound)
-# The slowest path to a report: the liveliness lease, a look at the pending call, and the
-# plant's command timeout (a dead controller in mid-episode) are all well inside it.
-assert LEASE_S + LOOK_EVERY < COMMAND_TIMEOUT < REPORTED_WITHIN
+# The paths to a report: the liveliness lease and a look at the pending call, or the plant's
+# command timeout (a dead controller in mid-episode), whichever comes first; both inside it.
+assert LEASE_S + LOOK_EVERY < REPORTED_WITHIN and COMMAND_TIMEOUT < REPORTED_WITHIN
 STARTED_NODES = NODES
 
 

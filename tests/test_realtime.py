@@ -128,12 +128,15 @@ def test_the_real_time_setup_is_applied_to_every_thread_of_plant_and_controller(
         finally:
             client.destroy_client(service)
         priority, cpu, locked, frozen = (parameter_value_to_python(v) for v in answer.values)
-        assert priority > 0 and cpu >= 0 and locked and frozen
+        assert cpu >= 0 and locked and frozen
+        # The plant at SCHED_FIFO; the controller, which polls all the time, not (the
+        # kernel's real-time throttling would stop it 50 ms a second).
+        assert (priority > 0) == (name == 'whip_plant')
         pid = nodes.processes[name].pid
         threads = [int(t) for t in os.listdir(f'/proc/{pid}/task')]
         assert len(threads) > 3                       # the middleware's threads among them
         assert all(os.sched_getaffinity(t) == {cpu} for t in threads)
-        if fifo_permitted():
+        if priority and fifo_permitted():
             assert all(os.sched_getscheduler(t) == os.SCHED_FIFO for t in threads)
         cpus.add(cpu)
     assert len(cpus) == min(2, len(os.sched_getaffinity(0)))   # each on a CPU of its own

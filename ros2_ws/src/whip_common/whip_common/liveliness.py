@@ -17,7 +17,9 @@ from std_msgs.msg import Empty
 
 from .services import resolve
 
-LEASE_S = 0.5              # s: a killed node is seen dead after at most this
+# s: a killed node is seen dead after at most this (with headroom for a loaded machine,
+# where a shorter lease made live nodes lapse: a lapse must not be a false alarm)
+LEASE_S = 1.5
 ALIVE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        liveliness=LivelinessPolicy.AUTOMATIC,
                        liveliness_lease_duration=Duration(seconds=LEASE_S))

@@ -5,6 +5,7 @@ Lockstep loops (a plant waiting for the torque that answers its state, a control
 for the next state) cannot afford an executor's per-message overhead; DirectSubscription is
 the pattern of rclpy's own wait_for_message, kept alive for many messages.
 """
+import os
 import time
 
 from builtin_interfaces.msg import Time
@@ -122,6 +123,9 @@ class DirectSubscriptions:
                 found = self._first_queued()
                 if found is not None:
                     return found
+                # Let the middleware's threads deliver it: with SCHED_FIFO on one CPU a
+                # thread that never yields starves its equals.
+                os.sched_yield()
         for index in self.wait(timeout_s):
             message = self.take_now(index)
             if message is not None:

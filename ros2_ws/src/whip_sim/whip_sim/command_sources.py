@@ -19,6 +19,7 @@ overlap the exchange with the next cycle do: the controller has a whole period.
 from array import array
 from dataclasses import dataclass
 import math
+import os
 import time
 
 from whip_common.episodes import EpisodeFailed
@@ -184,13 +185,16 @@ class RealtimeCommands:
     `max_consecutive_misses` in a row stop the episode; so does silence for
     `command_timeout`. Between ticks the plant takes answers as they come and does its
     viewing work in the time left (`transport.idle(until)`), then sleeps, and spins the last
-    `spin_s` before the tick is due (a sleep overshoots by tens of microseconds).
+    `spin_s` before the tick is due (a sleep overshoots by tens of microseconds). An answer
+    is polled for `poll_s` before the plant sleeps on it (waking a sleeping process costs
+    hundreds of microseconds on a VM).
     """
 
     def __init__(self, transport, schedule, movement_id: int, period_wall: float,
                  start_timeout: float, command_timeout: float, delay_ticks: int = 0,
                  max_consecutive_misses: int = 20, controller: str = 'the controller',
-                 spin_s: float = 0.0, clock=time.perf_counter, sleep=time.sleep):
+                 spin_s: float = 0.0, poll_s: float = 0.0, clock=time.perf_counter,
+                 sleep=time.sleep, yield_cpu=os.sched_yield):
         """
         Real-time commands for `schedule`, a control period of `period_wall` s of wall time.
 
@@ -201,7 +205,8 @@ class RealtimeCommands:
         self._period, self._delay = period_wall, delay_ticks
         self._start_timeout, self._command_timeout = start_timeout, command_timeout
         self._max_run, self._controller = max_consecutive_misses, controller
-        self._spin, self._clock, self._sleep = spin_s, clock, sleep
+        self._spin, self._poll, self._clock, self._sleep = spin_s, poll_s, clock, sleep
+        self._yield = yield_cpu              # while spinning: the middleware's threads run
         self._effort = [0.0] * N_JOINTS
         self.start = 0.0          # wall time of tick 0's answer: the episode's clock
         self._published = {}      # stamp -> wall time, states whose answer may still come
@@ -258,7 +263,7 @@ class RealtimeCommands:
         """Take answers as they come until `deadline`, or until the answer to `wanted`."""
         while wanted not in self._arrived:
             remaining = deadline - self._clock()
-            command = self._transport.take(max(remaining, 0.0), 0.0)
+            command = self._transport.take(max(remaining, 0.0), self._poll)
             if command is None:
                 return
             now = self._answers.heard = self._clock()
@@ -289,6 +294,7 @@ class RealtimeCommands:
         while self._clock() < due:
             if self._published:
                 self._take_until(0.0, max(self._published))
+            self._yield()
 
     def _missed(self):
         run = self.stats.miss()

@@ -79,7 +79,9 @@ class PlantNode(ServingNode):
                 value_range=(0.0, 10000.0))
         declare(self, 'frame_id', 'world', 'frame of the shoulder (origin)')
         declare(self, 'poll_window', 0.0, 'wall time (s) to poll for a torque command before '
-                'sleeping on it: trades CPU for lockstep latency', value_range=(0.0, 0.01))
+                'sleeping on it: trades CPU for latency (lockstep and real time; waking a '
+                'sleeping process costs hundreds of microseconds on a VM)',
+                value_range=(0.0, 0.01))
         declare(self, 'realtime_factor', 0.0, 'run episodes on the wall clock at this factor '
                 'of real time, applying the newest torque (a late one is a deadline miss and '
                 'the previous torque is held, as a drive does); 0: lockstep',
@@ -215,7 +217,7 @@ class PlantNode(ServingNode):
                 transport, schedule, movement.movement_id, schedule.period / factor,
                 settings['start_timeout'], settings['command_timeout'], delay,
                 settings['max_consecutive_misses'], transport.controller_name(),
-                settings['realtime_spin'])
+                settings['realtime_spin'], settings['poll_window'])
         else:
             source = LockstepCommands(transport, schedule, movement.movement_id,
                                       settings['start_timeout'], settings['command_timeout'],

@@ -186,12 +186,13 @@ def realtime(repeats: int = 1, report=print) -> dict:
     """
     Return the real-time loop beside its floor, at 1 kHz and factor 1, in one sitting.
 
-    For each setup (plain scheduling; a driver's: SCHED_FIFO, plant and controller on CPUs
-    of their own, locked memory, frozen collector) and command delay (0, 1): the system's
-    real-time episodes over the six Table 1 movements, then the floor (whip_tools.floor: a
-    bare rclpy ping-pong with the same messages, deadline and miss accounting, the plant
-    burning the physics time the system measured) for as many ticks. Prints one row per
-    setup, delay and path, then L* per movement against lockstep; returns the rows.
+    For each setup (plain; a driver's: plant and controller on CPUs of their own, each
+    polling for the other's message, the plant at SCHED_FIFO, locked memory, a frozen
+    collector: whip up --realtime's) and command delay (0, 1): the system's real-time
+    episodes over the six Table 1 movements, then the floor (whip_tools.floor: a bare rclpy
+    ping-pong with the same messages, scheduling, polling, deadline and miss accounting, the
+    plant burning the physics time the system measured) for as many ticks. Prints one row
+    per setup, delay and path, then L* per movement against lockstep; returns the rows.
     """
     rows = {}
     for _ in range(repeats):

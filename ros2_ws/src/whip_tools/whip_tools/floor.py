@@ -67,7 +67,7 @@ def run_plant(node, args) -> dict:
     schedule = TickSchedule.for_episode(args.duration, args.period, 1e-4)
     source = RealtimeCommands(transport, schedule, MOVEMENT_ID, args.period, 10.0, 1.0,
                               args.delay, max_consecutive_misses=10**9,
-                              spin_s=args.spin)
+                              spin_s=args.spin, poll_s=args.poll)
     q, dq = [0.0] * N_JOINTS, [0.0] * N_JOINTS
     physics = args.burn_us * 1e-6
     for tick in range(schedule.count):
@@ -84,14 +84,14 @@ def run_plant(node, args) -> dict:
             'real_time_factor': (schedule.count - 1) * args.period / wall}
 
 
-def run_controller(node, stop) -> None:
+def run_controller(node, stop, poll_s: float = 0.0) -> None:
     """Answer every joint state at once with a torque command of its stamp."""
     states = DirectSubscription(node, JointState, 'joint_states')
     publisher = node.create_publisher(TorqueCommand, 'torque_command', LOCKSTEP_QOS)
     command = TorqueCommand(name=list(JOINT_NAMES), movement_id=MOVEMENT_ID,
                             effort=[0.0] * N_JOINTS)
     while not stop():
-        state = states.take(0.1)
+        state = states.take(0.1, poll_s)
         if state is not None:
             command.header.stamp = state.header.stamp
             publisher.publish(command)
@@ -106,12 +106,14 @@ def main(argv=None) -> int:
     parser.add_argument('--burn-us', type=float, default=300.0)
     parser.add_argument('--delay', type=int, default=0)
     parser.add_argument('--spin', type=float, default=2e-4)
+    parser.add_argument('--poll', type=float, default=0.0,
+                        help='s to poll for a message before sleeping on it (both sides)')
     parser.add_argument('--priority', type=int, default=0)
     parser.add_argument('--cpu', type=int, default=-1)
     args = parser.parse_args(argv)
     # Before the middleware's threads exist, so that they inherit it.
     set_scheduling(args.priority, args.cpu, all_threads=False)
-    if args.priority:
+    if args.priority or args.cpu >= 0:
         lock_memory()
     rclpy.init()
     node = rclpy.create_node(f'whip_floor_{args.role}')
@@ -122,7 +124,7 @@ def main(argv=None) -> int:
         if args.role == 'plant':
             print(json.dumps(run_plant(node, args)), flush=True)
         else:
-            run_controller(node, lambda: not rclpy.ok())
+            run_controller(node, lambda: not rclpy.ok(), args.poll)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -128,15 +128,24 @@ def node_parameters(control_period: float = None, realtime: float = None,
     if realtime:
         plant['realtime_factor'] = realtime
         cpus = sorted(os.sched_getaffinity(0))
-        for parameters, cpu in ((plant, cpus[-1]), (controller, cpus[0])):
-            parameters.update(realtime_priority=REALTIME_PRIORITY, cpu=cpu, lock_memory=True,
-                              freeze_gc=True)
+        # Each on a CPU of its own, polling for the other's message instead of sleeping on
+        # it. The plant runs SCHED_FIFO (it sleeps between ticks); the controller, which
+        # polls all the time, runs SCHED_OTHER: at SCHED_FIFO the kernel's real-time
+        # throttling (sched_rt_runtime_us, 95%) would stop it for 50 ms every second.
+        plant.update(realtime_priority=REALTIME_PRIORITY, cpu=cpus[-1], lock_memory=True,
+                     freeze_gc=True, poll_window=REALTIME_PERIOD_POLL,
+                     realtime_spin=REALTIME_SPIN)
+        controller.update(realtime_priority=0, cpu=cpus[0], lock_memory=True, freeze_gc=True,
+                          poll_window=CONTROLLER_POLL)
     return {name: values for name, values in
             (('whip_plant', plant), ('impedance_controller', controller),
              ('whip_optimizer', optimiser)) if values}
 
 
 REALTIME_PRIORITY = 50        # SCHED_FIFO priority, ros2_control's default
+REALTIME_PERIOD_POLL = 0.0003  # s the plant polls for an answer, then sleeps on it
+CONTROLLER_POLL = 0.01        # s the controller polls for the next state (all the time)
+REALTIME_SPIN = 0.0001        # s the plant spins (not sleeps) before a tick is due
 SUPERVISE_EVERY = 0.05        # s between looks at the node processes
 
 

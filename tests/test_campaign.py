@@ -1,6 +1,8 @@
 """Campaigns (several targets in one run) and adaptation, against their own logs."""
 import json
+import math
 import subprocess
+import sys
 
 import pytest
 from whip_optimizer.campaign import Campaign, campaign_order, read_campaign
@@ -9,6 +11,12 @@ from whip_optimizer.evaluation_log import read_log
 
 PERIOD = 1e-3
 BUDGET = 60
+
+
+def same_strike(thrown, strike) -> bool:
+    """Whether BOBYQA's first throw is the strike: to an ulp or two (it works in x / dx)."""
+    return all(math.isclose(a, b, rel_tol=4 * sys.float_info.epsilon)
+               for a, b in zip(thrown, strike, strict=True))
 
 
 def campaign(log, **options):
@@ -41,8 +49,8 @@ def test_a_campaign_on_two_near_targets_is_what_its_log_says(whole):
     assert records[0]['phase'] == 'global'                       # the first from nothing
     if result.per_target[1].hit:                                 # then from its strike
         later = [r for r in records if r['target'] == 4]
-        assert later[0]['phase'] == 'local from T1 step 0.04'
-        assert later[0]['params'] == result.per_target[1].params
+        assert later[0]['phase'] == 'local from T1 step 0.06'
+        assert same_strike(later[0]['params'], result.per_target[1].params)
     assert read_campaign(log).as_dict()['per_target'] == result.as_dict()['per_target']
     assert all(r['provenance'] == records[0]['provenance'] for r in records)
 
@@ -91,4 +99,4 @@ def test_whip_campaign_and_whip_adapt_print_their_json(tmp_path):
     assert adapted['target'] == 3 and 1 <= adapted['evaluations'] <= 2
     first = json.loads((tmp_path / 'a.jsonl').read_text().splitlines()[1])
     assert first['phase'] == 'local from T3 step 0.02'
-    assert first['params'] == summary['per_target']['3']['params']
+    assert same_strike(first['params'], summary['per_target']['3']['params'])

@@ -2,9 +2,11 @@
 Faults with real processes and SIGKILL: a node killed mid-episode, `whip up` killed.
 
 A death is reported within REPORTED_WITHIN by the node's own name (its liveliness lapses
-after LEASE_S, whatever the DDS participant lease); nothing hangs; no log line is lost or
-torn; the system serves again once the node is restarted; with `whip up --respawn` a
-search whose plant or controller dies ends as if it had not been interrupted.
+after LEASE_S and is confirmed after CONFIRM_S, whatever the DDS participant lease; a dead
+controller mid-episode also meets the plant's command timeout); nothing hangs; no log line
+is lost or torn; the system serves again once the node is restarted; with `whip up
+--respawn` a search whose plant or controller dies ends as if it had not been
+interrupted.
 """
 import json
 import os
@@ -17,7 +19,7 @@ import time
 from helpers import local_search
 import pytest
 from sensor_msgs.msg import JointState
-from whip_common.liveliness import LEASE_S
+from whip_common.liveliness import CONFIRM_S, LEASE_S
 from whip_common.lockstep import wait_until
 from whip_common.services import LOOK_EVERY, ServiceFailed
 from whip_msgs.action import Optimise
@@ -29,7 +31,7 @@ COMMAND_TIMEOUT = 1.0
 REPORTED_WITHIN = 3.0     # s from a death to the user's report (the issue's bound)
 # The paths to a report: the liveliness lease and a look at the pending call, or the plant's
 # command timeout (a dead controller in mid-episode), whichever comes first; both inside it.
-assert LEASE_S + LOOK_EVERY < REPORTED_WITHIN and COMMAND_TIMEOUT < REPORTED_WITHIN
+assert LEASE_S + CONFIRM_S + LOOK_EVERY < REPORTED_WITHIN and COMMAND_TIMEOUT < REPORTED_WITHIN
 STARTED_NODES = NODES
 
 
@@ -98,19 +100,18 @@ def test_a_node_killed_mid_episode_is_reported_by_name_and_the_system_serves_aga
         nodes.processes[victim].send_signal(signal.SIGKILL)
         killed_at = time.monotonic()
         search.finish(REPORTED_WITHIN + 30.0)
-        reported = search.report_about(victim)
-        assert reported is not None and reported - killed_at < REPORTED_WITHIN, \
-            (search.reports, search.outcome)
         result = search.outcome.get('result')
         assert result is not None and search.goal.status == 'aborted', search.outcome
-        assert victim in result.message, result.message
+        assert victim in result.message, result.message         # the user's report
         assert search.outcome['ended'] - killed_at < REPORTED_WITHIN, result.message
+        assert all(victim in line for _, line in search.reports), search.reports
         evaluations(log)                                   # complete, numbered, none torn
     finally:
         nodes.start_node(victim)
         nodes.activate([victim])
     again = Search(client, f'after-{victim}.jsonl', budget=2, target=3)
     again.finish(120.0)
+    assert 'result' in again.outcome, again.outcome
     assert again.outcome['result'].evaluations == 2 and again.goal.status == 'succeeded'
 
 
@@ -132,6 +133,7 @@ def test_a_killed_optimiser_is_reported_by_name_and_its_search_resumes(
         nodes.start_node('whip_optimizer')
     resumed = Search(client, log.name, budget, resume=True)
     resumed.finish(300.0)
+    assert 'result' in resumed.outcome, (resumed.outcome, resumed.reports)
     result = resumed.outcome['result']
     assert resumed.goal.status == 'succeeded', result.message
     assert [e['evaluation'] for e in evaluations(log)] == list(range(1, budget + 1))

@@ -27,6 +27,9 @@ PERIOD = 1e-3
 KEYS = ('deadline_misses', 'longest_miss_run', 'latency_p50_us', 'latency_p99_us',
         'latency_p999_us', 'real_time_factor', 'l_star')
 GUARD = 5           # max_consecutive_misses of the guard test
+# The plant's guard for the other tests, which need whole episodes whatever the misses (on
+# this 2-vCPU VM a run of 21 happens now and then: the guard's default would end them).
+NO_GUARD = 100000
 
 
 STARTED_NODES = LOCKSTEP_PAIR
@@ -36,6 +39,7 @@ def node_parameters(output_dir):
     """Plant and controller with a driver's real-time setup (whip up --realtime's)."""
     parameters = realtime_setup(realtime=1.0)
     parameters['whip_plant']['realtime_factor'] = 0.0          # lockstep unless asked
+    parameters['whip_plant']['max_consecutive_misses'] = NO_GUARD
     return parameters
 
 
@@ -81,13 +85,12 @@ def test_a_slow_controller_misses_deadlines_and_the_held_torques_change_the_stri
     movement, xyz = Movement.from_params(TABLE1[3]), target_position(3)
     lockstep = EpisodeRunner(control_period=PERIOD).run(movement, xyz)
     set_controller(client, 'answer_delay', 2 * PERIOD)       # every answer two ticks late
-    set_parameter(client, 'whip_plant', 'max_consecutive_misses', 100000)
     try:
         late = NodeEpisodes(client, control_period=PERIOD, realtime_factor=1.0).run(movement,
                                                                                     xyz)
     finally:
         set_controller(client, 'answer_delay', 0.0)
-        set_parameter(client, 'whip_plant', 'max_consecutive_misses', 20)
+        set_parameter(client, 'whip_plant', 'max_consecutive_misses', NO_GUARD)
     ticks = -(-late.steps // round(PERIOD / 1e-4))
     assert late.deadline_misses >= 0.9 * ticks, (late.deadline_misses, ticks)
     assert lockstep.hit and (late.l_star, late.closest_time) != (lockstep.l_star,
@@ -107,7 +110,7 @@ def test_a_slow_controller_is_stopped_by_the_guard_within_its_run_length(client)
             episodes.run(movement, xyz)
     finally:
         set_controller(client, 'answer_delay', 0.0)
-        set_parameter(client, 'whip_plant', 'max_consecutive_misses', 20)
+        set_parameter(client, 'whip_plant', 'max_consecutive_misses', NO_GUARD)
     message = str(failure.value)
     assert f'{GUARD + 1} consecutive torque commands from impedance_controller' in message
     assert f'max_consecutive_misses = {GUARD}' in message
@@ -144,13 +147,19 @@ def test_the_real_time_setup_is_applied_to_every_thread_of_plant_and_controller(
 
 def test_the_controller_drives_the_plant_with_forward_effort_commands(isolated_ros_domain,
                                                                       tmp_path):
-    """ros2_control's forward effort controller interface: Float64MultiArray, no stamp."""
+    """
+    ros2_control's forward effort controller interface: Float64MultiArray, no stamp.
+
+    At a quarter of real time, where answers are on time: a forward command answers the
+    newest state, so one late answer at 1 kHz is taken for the next tick's and the loop
+    runs a tick behind from then on, unseen (12 misses moved L* by 1.5 m in a trial).
+    """
     namespace = '/forward'
     with NodeProcesses({'impedance_controller': {'command_output': 'forward'},
                         'whip_plant': {'start_timeout': 2.0}},
                        nodes=LOCKSTEP_PAIR, namespace=namespace, log_dir=tmp_path), \
             ros_node('whip_forward_test') as node:
-        episodes = NodeEpisodes(node, control_period=PERIOD, realtime_factor=1.0,
+        episodes = NodeEpisodes(node, control_period=PERIOD, realtime_factor=0.25,
                                 namespace=namespace)
         held = Movement.from_params([*TABLE1[6][:4], *TABLE1[6][:4], 1.0])
         result = episodes.run(held, target_position(6))

@@ -1,93 +1,172 @@
 """
-Peers seen alive or dead within a second, whatever the DDS participant lease.
+Peers seen alive or dead within two seconds, whatever the DDS participant lease.
 
-Each node announces itself with a publisher on `<node>/alive` whose liveliness is
-AUTOMATIC with a lease of LEASE_S: DDS asserts it for as long as the process runs, so a
-killed node's writer lapses after at most LEASE_S (the participant's own lease, which
-decides when the graph forgets it, is 20 s by default). A PeerWatch subscribes to the
-peers' announcements and hears each lapse as a liveliness event: no message is ever sent.
+Each node announces itself on `<node>/alive` with one message naming its incarnation
+(process id and start time), kept for late subscribers (transient local), from a publisher
+whose liveliness is AUTOMATIC with a lease of LEASE_S: DDS asserts it for as long as the
+process runs, so a killed node's writer lapses after at most LEASE_S (the participant's own
+lease, which decides when the graph forgets it, is 20 s by default). A PeerWatch hears the
+lapses as liveliness events and the incarnations as messages. A death is either:
+
+- a lapse that has lasted CONFIRM_S: a node that is alive can lapse for a moment while a
+  peer dies (its middleware's threads then wait on the dead peer's shared memory), and
+  comes back; a killed one does not;
+- a new incarnation: a node respawned faster than the lease never lapses (the new writer
+  keeps the count of live writers above zero), but it announces another process.
 """
+import os
 import threading
 import time
 
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
-from rclpy.qos import LivelinessPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import Empty
+from rclpy.qos import DurabilityPolicy, LivelinessPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
 
 from .services import resolve
 
-# s: a killed node is seen dead after at most this (with headroom for a loaded machine,
-# where a shorter lease made live nodes lapse: a lapse must not be a false alarm)
+# s: a killed node's announcement lapses after at most this (with headroom for a loaded
+# machine, where a shorter lease made live nodes lapse: a lapse must not be a false alarm)
 LEASE_S = 1.5
+CONFIRM_S = 0.4            # s a lapse must last to count as a death
 ALIVE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL,
                        liveliness=LivelinessPolicy.AUTOMATIC,
                        liveliness_lease_duration=Duration(seconds=LEASE_S))
 
 
 def announce(node):
     """Return the publisher that tells peers `node` is alive (`~/alive`); keep it."""
-    return node.create_publisher(Empty, '~/alive', ALIVE_QOS)
+    publisher = node.create_publisher(String, '~/alive', ALIVE_QOS)
+    publisher.publish(String(data=f'pid {os.getpid()} started {time.time_ns()}'))
+    return publisher
+
+
+class _Peer:
+    """What is known of one peer."""
+
+    def __init__(self):
+        self.alive = None          # True / False as last heard; None: never heard of
+        self.lapsed_at = None      # when its writer lapsed (while it stays lapsed)
+        self.incarnation = None    # the process it last announced
+        self.announced_at = 0.0
+        self.counted = False       # this incarnation's death is counted
+        self.deaths = 0            # confirmed deaths so far
+        self.reported = (0, None)  # (deaths, alive) as changes() last said
 
 
 class PeerWatch:
     """
-    Which of the named peers are alive, from their announcements' liveliness.
+    Which of the named peers are alive, from their announcements (see the module's docstring).
 
     `peers` are node names as the caller resolves them (relative to its namespace, or
-    `namespace`); `on_change(name, alive)` is called from the executor on every change.
+    `namespace`). `changes()` gives the deaths (confirmed) and returns since its last call.
     """
 
-    def __init__(self, node, peers, namespace: str = '', on_change=None):
+    def __init__(self, node, peers, namespace: str = ''):
         """Watch `peers` (node names) through `node`, which an executor spins."""
-        self._node, self._on_change = node, on_change
-        self._alive = {}
-        self._deaths = {}          # name -> how many times it was seen to die
-        self._changed = threading.Condition()
+        self._node = node
+        self._lock = threading.Condition()
+        self._peers = {name: _Peer() for name in peers}
         self._subscriptions = []
         for name in peers:
             topic = f'{resolve(name, namespace) if namespace else name}/alive'
             events = SubscriptionEventCallbacks(
-                liveliness=lambda info, name=name: self._liveliness(name, info))
+                liveliness=lambda info, name=name, topic=topic: self._liveliness(
+                    name, topic, info))
             self._subscriptions.append(node.create_subscription(
-                Empty, topic, lambda _: None, ALIVE_QOS, event_callbacks=events))
+                String, topic, lambda message, name=name: self._announced(name, message),
+                ALIVE_QOS, event_callbacks=events))
 
-    def _liveliness(self, name, info) -> None:
+    def _liveliness(self, name, topic, info) -> None:
         alive = info.alive_count > 0
-        with self._changed:
-            before = self._alive.get(name)
-            self._alive[name] = alive
-            if before and not alive:
-                self._deaths[name] = self._deaths.get(name, 0) + 1
-            self._changed.notify_all()
-        if before is not None and before != alive and self._on_change is not None:
-            self._on_change(name, alive)
+        if not alive and info.not_alive_count_change <= 0 and \
+                self._node.count_publishers(topic) > 0:
+            # Not a lapse but a writer leaving the graph (a dead participant's lease ended)
+            # while another remains: Fast DDS then counts the restarted node's live writer
+            # out too (seen 20 s after a restart); the node lives.
+            alive = True
+        with self._lock:
+            peer = self._peers[name]
+            recent = time.monotonic() - peer.announced_at < LEASE_S
+            if peer.alive and not alive and not recent:   # recent: the old process's lapse
+                peer.lapsed_at = time.monotonic()
+            elif alive:
+                peer.lapsed_at = None
+            peer.alive = alive or (recent and peer.alive)
+            self._lock.notify_all()
+
+    def _announced(self, name, message) -> None:
+        with self._lock:
+            peer = self._peers[name]
+            if peer.incarnation not in (None, message.data) and not peer.counted:
+                peer.deaths += 1                      # respawned before it lapsed
+            peer.incarnation, peer.announced_at = message.data, time.monotonic()
+            peer.counted, peer.alive, peer.lapsed_at = False, True, None
+            self._lock.notify_all()
+
+    def _confirm(self) -> None:
+        """Count the lapses that have lasted CONFIRM_S as deaths (once each)."""
+        now = time.monotonic()
+        for peer in self._peers.values():
+            if peer.lapsed_at is not None and now - peer.lapsed_at >= CONFIRM_S:
+                peer.deaths += 1
+                peer.counted, peer.lapsed_at = True, None
 
     def alive(self, name):
-        """Tell True or False as last heard, None if never heard of."""
-        return self._alive.get(name)
-
-    def dead(self) -> list:
-        """Return the peers that were alive and are not any more."""
-        return [name for name, alive in self._alive.items() if alive is False]
+        """Tell True, False (a confirmed death) or None (never heard of)."""
+        with self._lock:
+            self._confirm()
+            peer = self._peers[name]
+            return True if peer.lapsed_at is not None else peer.alive   # True: unconfirmed
 
     def deaths(self) -> dict:
-        """{name: how many times it was seen to die}, to compare before and after a call."""
-        return dict(self._deaths)
+        """Return {name: confirmed deaths}, to compare before and after a call."""
+        with self._lock:
+            self._confirm()
+            return {name: peer.deaths for name, peer in self._peers.items()}
 
     def died_since(self, deaths: dict) -> list:
-        """Return the peers seen to die since `deaths` (an earlier `deaths()`)."""
-        return [name for name, count in self._deaths.items() if count > deaths.get(name, 0)]
+        """Return the peers whose death was confirmed since `deaths` (an earlier deaths())."""
+        with self._lock:
+            self._confirm()
+            return [name for name, peer in self._peers.items()
+                    if peer.deaths > deaths.get(name, 0)]
+
+    def changes(self) -> list:
+        """Return [(name, alive)]: each confirmed death, each return, since the last call."""
+        with self._lock:
+            self._confirm()
+            found = []
+            for name, peer in self._peers.items():
+                if peer.alive is None:
+                    continue
+                alive = peer.alive or peer.lapsed_at is not None
+                deaths, was_alive = peer.reported
+                found += [(name, False)] * (peer.deaths - deaths)
+                if alive and (peer.deaths > deaths or was_alive is False):
+                    found.append((name, True))
+                peer.reported = (peer.deaths, alive)
+            return found
+
+    def wait_for_death(self, deaths: dict, timeout_s: float) -> list:
+        """Return the peers whose death is confirmed since `deaths`, waiting up to timeout_s."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            dead = self.died_since(deaths)
+            if dead or time.monotonic() >= deadline:
+                return dead
+            time.sleep(0.05)
 
     def wait_alive(self, name, timeout_s: float) -> bool:
         """Wait until `name` is alive; whether it is."""
         deadline = time.monotonic() + timeout_s
-        with self._changed:
-            while not self._alive.get(name):
+        with self._lock:
+            while not self._peers[name].alive:
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
                     return False
-                self._changed.wait(remaining)
+                self._lock.wait(remaining)
             return True
 
     def destroy(self) -> None:

@@ -28,8 +28,9 @@ def call(client, request, timeout_s: float, resend_every: float = None, gone=Non
 
     An idempotent request may be sent again every `resend_every` s: a server that has just
     (re)started can lose a request sent before it matched the client, while the graph still
-    shows its dead predecessor as ready. `gone()`, if given, is looked at every LOOK_EVERY
-    s while waiting: a reason (the server's node died) ends the call with it at once.
+    shows its dead predecessor as ready; such a call also outlives a server that goes away
+    (a restart: the next one is asked). `gone()`, if given, is looked at every LOOK_EVERY s
+    while waiting: a reason (the server's node died) ends the call with it at once.
     """
     if not client.wait_for_service(timeout_sec=min(timeout_s, 10.0)):
         raise ServiceFailed(f'service {client.srv_name} is not available: is its node running?')
@@ -49,7 +50,7 @@ def call(client, request, timeout_s: float, resend_every: float = None, gone=Non
                 problem = f'got no answer: {reason}'
             elif now >= deadline:
                 problem = f'did not answer within {timeout_s} s'
-            elif not client.service_is_ready():
+            elif resend_every is None and not client.service_is_ready():
                 problem = 'went away before answering (its node stopped?)'
             elif now >= resend_at:
                 break

@@ -7,9 +7,10 @@ of arm and whip, are not (DIRECT-L: 170, 249 and a miss after 600). But a far ta
 lies a few hundredths of each parameter's range from its near partner's strike, and BOBYQA
 (NLopt's trust-region method on a quadratic model of L*), started at that strike, finds it
 in about a hundred throws. So a campaign searches each near target from nothing and each
-far target from its near partner's strike: BOBYQA's first throw is the strike as it is,
-and a search that ends without a hit is followed by one with the next step, then from the
-next nearest strike, and last by DIRECT-L from nothing. The outcome is sensitive to the
+far target from its near partner's strike: BOBYQA's first throw is the strike (to an ulp:
+NLopt's BOBYQA works in x / dx and back), and a search that ends without a hit is followed
+by one with the next step, then from the next nearest strike, and last by DIRECT-L from
+nothing. The outcome is sensitive to the
 initial step (a share of each parameter's range): from DIRECT-L's strikes of targets 1-3,
 step 0.04 hits targets 4 and 5 in 93 and 89 throws and misses 6 (L* 0.052 after 150);
 0.06 hits all three in 78, 104 and 143 (0.05, 0.07 and 0.08 miss target 6). The steps

@@ -13,7 +13,7 @@ from rcl_interfaces.srv import GetParameters
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.parameter import parameter_value_to_python
 from whip_common.episodes import EpisodeFailed, PLANT_KEYS
-from whip_common.liveliness import PeerWatch
+from whip_common.liveliness import CONFIRM_S, LEASE_S, PeerWatch
 from whip_common.movement import Movement
 from whip_common.movement_message import to_message
 from whip_common.services import call, lifecycle_state, resolve, ServiceFailed
@@ -107,8 +107,12 @@ class NodeEpisodes:
             try:
                 return self._run_once(movement, xyz)
             except EpisodeFailed as failure:
-                dead = self._watch.died_since(self._deaths)
-                if not dead or not self.restart_timeout:
+                if not self.restart_timeout:
+                    raise
+                # The plant's command timeout can end the episode before the dead
+                # controller's liveliness lapse is confirmed: wait for it that long.
+                dead = self._watch.wait_for_death(self._deaths, LEASE_S + CONFIRM_S + 0.5)
+                if not dead:
                     raise
                 self._report(f'{", ".join(dead)} stopped during an episode ({failure}); '
                              f'waiting up to {self.restart_timeout:g} s for a restart')
@@ -150,12 +154,17 @@ class NodeEpisodes:
         while True:
             try:
                 self.check_active(timeout_s=max(deadline - time.monotonic(), 0.5))
-                self._report(f'{", ".join(names)} back and active: running the episode again')
-                return
+                break
             except EpisodeFailed:
                 if time.monotonic() > deadline:
                     raise
                 time.sleep(0.1)
+        # A request sent before the new node's service matched this client is lost (the dead
+        # one still counts as matched until its participant lease ends): a dry run, re-sent
+        # until answered, makes sure the next episode's request arrives.
+        probe = RunEpisode.Request(target=[0.0, 0.0, 0.0], dry_run=True)
+        _call(self._plant, probe, max(deadline - time.monotonic(), 1.0), resend_every=0.5)
+        self._report(f'{", ".join(names)} back and active: running the episode again')
 
 
 def result_of(message, controller_sha256: str) -> EpisodeResult:

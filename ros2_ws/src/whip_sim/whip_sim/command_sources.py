@@ -94,12 +94,17 @@ class LockstepCommands:
     """
 
     def __init__(self, transport, schedule, movement_id: int, start_timeout: float,
-                 command_timeout: float, poll_s: float = 0.0, delay_ticks: int = 0):
-        """Commands for the ticks of `schedule` (whip_common.timing.TickSchedule)."""
+                 command_timeout: float, poll_s: float = 0.0, delay_ticks: int = 0,
+                 controller: str = 'the impedance controller'):
+        """
+        Give commands for the ticks of `schedule` (whip_common.timing.TickSchedule).
+
+        `controller` names the command's sender in the reason an episode fails.
+        """
         self._transport, self._schedule = transport, schedule
         self._answers = _Answers(transport, movement_id)
         self._start_timeout, self._command_timeout = start_timeout, command_timeout
-        self._poll_s, self._delay = poll_s, delay_ticks
+        self._poll_s, self._delay, self._controller = poll_s, delay_ticks, controller
         self._effort = [0.0] * N_JOINTS
         self._sent = {}           # stamp -> (q, dq, effort) of the states still awaited
         self.stats = None         # lockstep keeps no deadline statistics
@@ -131,8 +136,8 @@ class LockstepCommands:
             if time.monotonic() >= deadline:
                 raise EpisodeFailed(
                     f'no torque command answered the joint state at t = {stamp_ns / 1e9:.4f} s '
-                    f'within {timeout_s} s: is the impedance controller running and following '
-                    'a movement?')
+                    f'within {timeout_s} s: is {self._controller} running and following a '
+                    'movement?')
             q, dq, effort = self._sent[stamp_ns]
             self._transport.publish_state(stamp_ns, q, dq, effort)      # sent again
 

@@ -152,6 +152,9 @@ class PlantNode(ServingNode):
         settings = values(self, LIVE_PARAMETERS)
         try:
             movement, target, schedule, factor, delay = self._episode_request(request, settings)
+            if request.dry_run:
+                response.success, response.message = True, 'a valid episode request'
+                return response
             self._collector.pause()
             try:
                 approach, stats = self._run(movement, target, schedule, settings, factor, delay)
@@ -221,7 +224,8 @@ class PlantNode(ServingNode):
         else:
             source = LockstepCommands(transport, schedule, movement.movement_id,
                                       settings['start_timeout'], settings['command_timeout'],
-                                      settings['poll_window'], delay)
+                                      settings['poll_window'], delay,
+                                      transport.controller_name())
         approach, ticks = run_ticks(plant, schedule, source, transport.after_step)
         transport.end_episode(ticks)
         stats = source.stats

@@ -92,7 +92,7 @@ class PlantTransport:
         names = sorted({info.node_name for topic in (TORQUE_TOPIC, FORWARD_TOPIC)
                         for info in self._node.get_publishers_info_by_topic(
                             self._node.resolve_topic_name(topic))})
-        return ', '.join(names) or 'the controller'
+        return ', '.join(names) or 'the impedance controller'
 
     # -- what the plant node uses ------------------------------------------------------------
     def start_episode(self, schedule, settings: dict, realtime: bool) -> None:

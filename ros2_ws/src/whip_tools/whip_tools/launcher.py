@@ -91,7 +91,7 @@ def refuse_duplicates(namespace: str = ''):
         lock.seek(0)
         holder = lock.read().strip() or 'another process'
         lock.close()
-        raise RuntimeError(f'whip_plant, impedance_controller and whip_optimizer already run '
+        raise RuntimeError(f'whip_plant, impedance_controller and whip_optimizer already running '
                            f'on ROS_DOMAIN_ID {domain} (`whip up`, {holder}): stop it (Ctrl-C), '
                            'or use another ROS_DOMAIN_ID') from None
     lock.truncate(0)

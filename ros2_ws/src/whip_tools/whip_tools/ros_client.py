@@ -5,13 +5,14 @@ import threading
 import time
 
 from action_msgs.msg import GoalStatus
+from rcl_interfaces.srv import GetParameters
 import rclpy
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 from whip_common.liveliness import PeerWatch
 from whip_common.lockstep import wait_until
-from whip_common.services import call, ServiceFailed
+from whip_common.services import call, RESEND_EVERY, ServiceFailed
 from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
@@ -77,61 +78,89 @@ class ActionGoal:
                  server_timeout_s: float = 30.0, report=None):
         """Return a goal for the action server `name` of `node`'s namespace."""
         self._client = ActionClient(node, action_type, name)
-        self._name = name
+        self._node, self._name = node, name
         self._goal, self._on_feedback = goal, on_feedback
         self._server_timeout_s = server_timeout_s
         self._handle = None
         self.status = None
         self._deaths = []
         self._report = report or (lambda line: None)
-        self._watch = PeerWatch(node, SYSTEM_NODES, on_change=self._changed)
+        self._watch = PeerWatch(node, SYSTEM_NODES)
 
-    def _changed(self, name, alive):
-        if not alive:
-            self._deaths.append(name)
-        self._report(f'{name} {"is back" if alive else "stopped (its liveliness lapsed)"}')
+    def _look_at_peers(self) -> None:
+        """Report the deaths and returns of the system's nodes since the last look."""
+        for name, alive in self._watch.changes():
+            if not alive:
+                self._deaths.append(name)
+            self._report(f'{name} {"is back" if alive else "stopped (its liveliness lapsed)"}')
 
     def run(self, timeout_s: float = 24 * 3600.0):
         """Send the goal, wait for the result; ServiceFailed if refused or unreachable."""
         if not self._client.wait_for_server(timeout_sec=self._server_timeout_s):
             raise ServiceFailed(f'action {self._name} is not available: is {OPTIMISER} '
                                 'running?')
-        accepted = threading.Event()
-        sent = self._client.send_goal_async(self._goal, feedback_callback=self._feedback)
-        sent.add_done_callback(lambda _: accepted.set())
-        if not accepted.wait(self._server_timeout_s):
-            raise ServiceFailed('the optimiser did not answer the goal')
-        self._handle = sent.result()
+        self._handle = self._send_goal()
         if not self._handle.accepted:
             raise ServiceFailed('the optimiser refused the goal: a search is already running '
                                 '(one search at a time; see its log)')
         return self._wait_for_result(timeout_s)
 
+    def _send_goal(self):
+        """
+        Send the goal once the optimiser is known to answer this node; its handle.
+
+        A request sent before a restarted optimiser matched this client is lost, while the
+        dead one still counts as matched until its participant lease ends; so its parameter
+        service is asked first, again every RESEND_EVERY until it answers.
+        """
+        probe = self._node.create_client(GetParameters, f'{OPTIMISER}/get_parameters')
+        try:
+            call(probe, GetParameters.Request(names=[]), self._server_timeout_s, RESEND_EVERY)
+        finally:
+            self._node.destroy_client(probe)
+        answer = self._send(lambda: self._client.send_goal_async(
+            self._goal, feedback_callback=self._feedback))
+        if not answer.wait(self._server_timeout_s):
+            raise ServiceFailed('the optimiser did not answer the goal')
+        return answer.result()
+
+    def _send(self, send) -> '_Answer':
+        """
+        Call `send()` (which sends a request, giving its future) in the executor's thread.
+
+        rclpy's ActionClient files a request's future only after sending it, with no lock:
+        an answer the executor takes in between is dropped ("Ignoring unexpected goal
+        response"), which lost one goal in six in a trial. Sent from the thread that takes
+        the answers, none is lost.
+        """
+        answer = _Answer()
+        self._node.executor.create_task(lambda: answer.follow(send()))
+        return answer
+
     def cancel(self, timeout_s: float = 60.0):
         """Cancel the goal on the server and return its result (the best so far)."""
         if self._handle is None:
             raise ServiceFailed('no goal to cancel')
-        done = threading.Event()
-        self._handle.cancel_goal_async().add_done_callback(lambda _: done.set())
-        done.wait(self._server_timeout_s)
+        self._send(self._handle.cancel_goal_async).wait(self._server_timeout_s)
         return self._wait_for_result(timeout_s)
 
     def _wait_for_result(self, timeout_s):
-        done = threading.Event()
-        future = self._handle.get_result_async()
-        future.add_done_callback(lambda _: done.set())
+        answer = self._send(self._handle.get_result_async)
         deadline = time.monotonic() + timeout_s
-        while not done.wait(0.1):
-            if self._watch.alive(OPTIMISER) is False:
-                first = f' after {self._deaths[0]}' if self._deaths[0] != OPTIMISER else ''
+        while not answer.wait(0.1):
+            self._look_at_peers()
+            if OPTIMISER in self._deaths:             # a respawned one knows no goal
+                earlier = [name for name in self._deaths if name != OPTIMISER]
+                first = f' after {earlier[0]}' if earlier else ''
                 raise ServiceFailed(f'{OPTIMISER} stopped{first} before the search ended; its '
                                     'log keeps every evaluation so far: resume it with '
                                     '--log-name --resume')
             if time.monotonic() > deadline:
                 raise ServiceFailed(f'no result within {timeout_s} s')
-        answer = future.result()
-        self.status = GOAL_STATUS.get(answer.status, str(answer.status))
-        return answer.result
+        self._look_at_peers()
+        outcome = answer.result()
+        self.status = GOAL_STATUS.get(outcome.status, str(outcome.status))
+        return outcome.result
 
     def _feedback(self, message):
         if self._on_feedback is not None:
@@ -141,6 +170,26 @@ class ActionGoal:
         """Destroy the action client."""
         self._watch.destroy()
         self._client.destroy()
+
+
+class _Answer:
+    """The answer to a request sent from the executor's thread, waited for in another."""
+
+    def __init__(self):
+        self._done = threading.Event()
+        self._future = None
+
+    def follow(self, future) -> None:
+        self._future = future
+        future.add_done_callback(lambda _: self._done.set())
+
+    def wait(self, timeout_s: float) -> bool:
+        """Whether the answer came within `timeout_s`."""
+        return self._done.wait(timeout_s)
+
+    def result(self):
+        """Return the answer (after `wait` said it came)."""
+        return self._future.result()
 
 
 class OptimiseGoal(ActionGoal):

@@ -156,7 +156,8 @@ def test_the_controller_drives_the_plant_with_forward_effort_commands(isolated_r
     """
     namespace = '/forward'
     with NodeProcesses({'impedance_controller': {'command_output': 'forward'},
-                        'whip_plant': {'start_timeout': 2.0}},
+                        'whip_plant': {'start_timeout': 2.0,
+                                       'max_consecutive_misses': NO_GUARD}},
                        nodes=LOCKSTEP_PAIR, namespace=namespace, log_dir=tmp_path), \
             ros_node('whip_forward_test') as node:
         episodes = NodeEpisodes(node, control_period=PERIOD, realtime_factor=0.25,

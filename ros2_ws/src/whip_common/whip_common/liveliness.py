@@ -28,7 +28,7 @@ from .services import resolve
 # s: a killed node's announcement lapses after at most this (with headroom for a loaded
 # machine, where a shorter lease made live nodes lapse: a lapse must not be a false alarm)
 LEASE_S = 1.5
-CONFIRM_S = 0.4            # s a lapse must last to count as a death
+CONFIRM_S = 1.0            # s a lapse must last to count as a death (0.4 was too short)
 ALIVE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL,
                        liveliness=LivelinessPolicy.AUTOMATIC,

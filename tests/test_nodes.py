@@ -135,11 +135,20 @@ def test_optimise_service_matches_the_in_process_search(client, tmp_path):
     assert [e.number for e in seen] == [1, 2, 3]
 
 
-def test_optimise_records_the_best_episode_as_a_readable_bag(client, output_dir):
-    request = Optimise.Request(target=3, max_evaluations=2, control_period=1e-3,
-                               record='best', bag_name='best-of-two')
-    answer = optimise(client, request, timeout_s=120.0)
+BEST_OF_TWO = dict(target=3, max_evaluations=2, control_period=1e-3, record='best',
+                   bag_name='best-of-two')
+
+
+@pytest.fixture(scope='module')
+def best_of_two(client):
+    """Return the answer of a search that records its best episode (made once, for its tests)."""
+    answer = optimise(client, Optimise.Request(**BEST_OF_TWO), timeout_s=120.0)
     assert answer.success, answer.message
+    return answer
+
+
+def test_optimise_records_the_best_episode_as_a_readable_bag(client, output_dir, best_of_two):
+    request, answer = Optimise.Request(**BEST_OF_TWO), best_of_two
     assert answer.bag_path == str(output_dir / 'best-of-two')
     messages = list(decode_messages(answer.bag_path))                    # all decode
     counts = Counter(topic for topic, _, _ in messages)
@@ -155,10 +164,13 @@ def test_optimise_records_the_best_episode_as_a_readable_bag(client, output_dir)
     states = [m for topic, _, m in messages if topic == '/joint_states']
     assert list(states[0].position) == list(movement.initial)
     assert counts['/whip_state'] == counts['/whip_markers'] > 0 and counts['/clock'] > 0
-    # Log time is simulation time: the bag spans the strike, not the lockstep's wall time.
+    # Log time is simulation time: the bag spans the strike (2.1 s), not the lockstep's wall
+    # time (about a quarter of it). A message's log time is the latest /clock the recorder
+    # took before it (rosbag2's rule), so under load a batch can carry a clock a few ticks on.
     log_times = [t for topic, t, _ in messages if topic == '/joint_states']
     stamps = [to_nanoseconds(m.header.stamp) for m in states]
-    assert abs((log_times[-1] - log_times[0]) - (stamps[-1] - stamps[0])) <= 2_000_000
+    span = stamps[-1] - stamps[0]
+    assert abs((log_times[-1] - log_times[0]) - span) <= 0.02 * span
     again = optimise(client, request, timeout_s=30.0)        # never overwrites a bag
     assert not again.success and 'exists already' in again.message
     escape = Optimise.Request(target=3, max_evaluations=1, record='best', bag_name='../out')
@@ -166,9 +178,8 @@ def test_optimise_records_the_best_episode_as_a_readable_bag(client, output_dir)
     assert not refused.success and 'not a path' in refused.message
 
 
-def test_whip_report_renders_the_recorded_throw_to_video(output_dir, tmp_path):
-    bag = output_dir / 'best-of-two'                 # recorded by the test above
-    assert bag.exists(), 'the best-episode bag test must run first'
+def test_whip_report_renders_the_recorded_throw_to_video(best_of_two, tmp_path):
+    bag = Path(best_of_two.bag_path)
     run = subprocess.run(['whip', 'report', str(bag), '--video', '--out', str(tmp_path)],
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr

@@ -25,9 +25,9 @@ from std_msgs.msg import String
 
 from .services import resolve
 
-# s: a killed node's announcement lapses after at most this (with headroom for a loaded
-# machine, where a shorter lease made live nodes lapse: a lapse must not be a false alarm)
-LEASE_S = 1.5
+# s: a killed node's announcement lapses after at most this; a live node's can lapse for a
+# moment on a loaded machine (0.5 s did), so a lapse counts only once it has lasted CONFIRM_S
+LEASE_S = 1.0
 CONFIRM_S = 1.0            # s a lapse must last to count as a death (0.4 was too short)
 ALIVE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL,
@@ -91,6 +91,11 @@ class PeerWatch:
             recent = time.monotonic() - peer.announced_at < LEASE_S
             if peer.alive and not alive and not recent:   # recent: the old process's lapse
                 peer.lapsed_at = time.monotonic()
+            elif alive and peer.lapsed_at is not None and info.not_alive_count_change == 0:
+                # A new writer while the lapsed one stays lapsed: respawned (its announcement
+                # may come later).
+                peer.deaths += 1
+                peer.counted, peer.lapsed_at = True, None
             elif alive:
                 peer.lapsed_at = None
             peer.alive = alive or (recent and peer.alive)

@@ -291,6 +291,7 @@ def _floor_realtime(setup, delay, system) -> dict:
     """Return the floor for as many ticks as the system ran, with its measured physics time."""
     import json
     import os
+    import signal
     import subprocess
     import sys
 
@@ -311,5 +312,5 @@ def _floor_realtime(setup, delay, system) -> dict:
         _check(run.returncode == 0, f'the floor plant failed: {run.stderr.strip()[-300:]}')
         return json.loads(run.stdout.strip().splitlines()[-1])
     finally:
-        controller.terminate()
+        controller.send_signal(signal.SIGINT)   # SIGTERM ends rclpy's threads uncleanly
         controller.wait(timeout=10)

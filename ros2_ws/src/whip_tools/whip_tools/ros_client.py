@@ -128,6 +128,9 @@ class ActionGoal:
         """
         Call `send()` (which sends a request, giving its future) in the executor's thread.
 
+        Used for the goal and the result request; a cancel is sent from the calling thread
+        (sent from the executor's, Ctrl-C's cancel lost its answer once in five suites).
+
         rclpy's ActionClient files a request's future only after sending it, with no lock:
         an answer the executor takes in between is dropped ("Ignoring unexpected goal
         response"), which lost one goal in six in a trial. Sent from the thread that takes
@@ -141,7 +144,9 @@ class ActionGoal:
         """Cancel the goal on the server and return its result (the best so far)."""
         if self._handle is None:
             raise ServiceFailed('no goal to cancel')
-        self._send(self._handle.cancel_goal_async).wait(self._server_timeout_s)
+        done = threading.Event()
+        self._handle.cancel_goal_async().add_done_callback(lambda _: done.set())
+        done.wait(self._server_timeout_s)
         return self._wait_for_result(timeout_s)
 
     def _wait_for_result(self, timeout_s):

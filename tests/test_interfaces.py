@@ -80,8 +80,11 @@ def test_cancel_stops_within_an_episode_keeps_the_log_and_a_new_goal_runs(client
 
 def test_ctrl_c_on_whip_optimise_cancels_the_search_on_the_server(nodes, client, output_dir):
     before = set(output_dir.glob('*.jsonl'))
+    # Ctrl-C's SIGINT at its default even if this suite was started with it ignored (a
+    # background job of a non-interactive shell is).
     command = subprocess.Popen(['whip', 'optimise', '--target', '6', '--control-period',
-                                str(PERIOD)], stderr=subprocess.PIPE, text=True)
+                                str(PERIOD)], stderr=subprocess.PIPE, text=True,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert wait_until(lambda: set(output_dir.glob('*.jsonl')) - before, 30.0)
         (log,) = set(output_dir.glob('*.jsonl')) - before

@@ -128,8 +128,8 @@ class ActionGoal:
         """
         Call `send()` (which sends a request, giving its future) in the executor's thread.
 
-        Used for the goal and the result request; a cancel is sent from the calling thread
-        (sent from the executor's, Ctrl-C's cancel lost its answer once in five suites).
+        Used for the goal and the result request (a cancel, sent once a goal runs, is
+        answered long after it is filed).
 
         rclpy's ActionClient files a request's future only after sending it, with no lock:
         an answer the executor takes in between is dropped ("Ignoring unexpected goal

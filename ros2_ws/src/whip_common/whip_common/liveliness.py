@@ -118,13 +118,6 @@ class PeerWatch:
                 peer.deaths += 1
                 peer.counted, peer.lapsed_at = True, None
 
-    def alive(self, name):
-        """Tell True, False (a confirmed death) or None (never heard of)."""
-        with self._lock:
-            self._confirm()
-            peer = self._peers[name]
-            return True if peer.lapsed_at is not None else peer.alive   # True: unconfirmed
-
     def deaths(self) -> dict:
         """Return {name: confirmed deaths}, to compare before and after a call."""
         with self._lock:

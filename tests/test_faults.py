@@ -21,9 +21,14 @@ import pytest
 from sensor_msgs.msg import JointState
 from whip_common.liveliness import CONFIRM_S, LEASE_S
 from whip_common.lockstep import wait_until
+from whip_common.movement import Movement
 from whip_common.services import LOOK_EVERY, ServiceFailed
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
 from whip_msgs.action import Optimise
-from whip_tools.launcher import NODES
+from whip_optimizer.node_episodes import NodeEpisodes
+from whip_tools.launcher import LOCKSTEP_PAIR, NodeProcesses, NODES
+from whip_tools.launcher import node_parameters as node_parameters_for
 from whip_tools.ros_client import OptimiseGoal, ros_node
 
 PERIOD = 1e-3
@@ -192,6 +197,23 @@ def test_whip_up_refuses_duplicates_and_its_nodes_die_with_it(isolated_ros_domai
     finally:
         up.kill()
         up.wait()
+
+
+@pytest.mark.parametrize('realtime', [None, 1.0])
+def test_nodes_stopped_by_sigint_after_an_episode_exit_cleanly(isolated_ros_domain, tmp_path,
+                                                                 realtime):
+    """Ctrl-C, a node's normal stop: exit status 0, no abort from a thread left waiting."""
+    namespace = '/sigint'                        # beside the module's nodes
+    with NodeProcesses(node_parameters_for(realtime=realtime), nodes=LOCKSTEP_PAIR,
+                       namespace=namespace, log_dir=tmp_path) as processes, \
+            ros_node('whip_sigint_test') as node:
+        NodeEpisodes(node, control_period=PERIOD, realtime_factor=realtime or 0.0,
+                     namespace=namespace).run(Movement.from_params(TABLE1[3]),
+                                              target_position(3))
+    assert {name: processes.exit_reason(name) for name in processes.processes} == {
+        'whip_plant': 'exit status 0', 'impedance_controller': 'exit status 0'}
+    logs = ''.join(log.read_text() for log in tmp_path.glob('*.log'))
+    assert 'terminate called' not in logs
 
 
 @pytest.mark.parametrize('victim, executable', [('whip_plant', b'plant_node'),

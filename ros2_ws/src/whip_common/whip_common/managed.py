@@ -36,5 +36,11 @@ class ServingNode(LifecycleNode):
         self._release()
         return TransitionCallbackReturn.SUCCESS
 
+    def destroy_node(self) -> None:
+        """Release first: a loop thread still waiting on a wait set aborts the process."""
+        self._active = False
+        self._release()
+        super().destroy_node()
+
     def _release(self) -> None:
         """Undo on_configure (overridden by each node)."""

@@ -5,9 +5,11 @@ import subprocess
 import sys
 
 import pytest
+from whip_common.study import TABLE1
 from whip_optimizer.campaign import Campaign, campaign_order, read_campaign
 from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.evaluation_log import read_log
+from whip_optimizer.repertoire import Repertoire
 
 PERIOD = 1e-3
 BUDGET = 60
@@ -100,3 +102,40 @@ def test_whip_campaign_and_whip_adapt_print_their_json(tmp_path):
     first = json.loads((tmp_path / 'a.jsonl').read_text().splitlines()[1])
     assert first['phase'] == 'local from T3 step 0.02'
     assert same_strike(first['params'], summary['per_target']['3']['params'])
+
+
+def test_whip_adapt_throws_the_repertoire_s_candidates_in_its_order(tmp_path):
+    """The strike, then the candidate that hits the simulated whips most like the real one."""
+    strike, far, near = TABLE1[1], TABLE1[2], TABLE1[3]   # T1's strike misses target 3
+    movement = tmp_path / 'strike.json'
+    movement.write_text(json.dumps({'initial': strike[:4], 'final': strike[4:8],
+                                    'duration': strike[8]}))
+    repertoire = Repertoire(3, 'single', list(strike),
+                            [{'label': 'w1', 'factors': {}, 'strike_l_star': 0.5}],
+                            [{'whip': 'far', 'params': list(far)},
+                             {'whip': 'near', 'params': list(near)}], [[0.3, 0.0]])
+    repertoire.write(tmp_path / 'r.json')
+    log = tmp_path / 'a.jsonl'
+    run = subprocess.run(['whip', 'adapt', '--target', '3', '--movement', str(movement),
+                          '--repertoire', str(tmp_path / 'r.json'), '--max-evaluations', '4',
+                          '--control-period', str(PERIOD), '--log', str(log), '--json'],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    settings, records = read_log(log)
+    assert settings['repertoires'] == {'3': repertoire.sha256}
+    assert [(r['phase'], r['params']) for r in records[:2]] == [
+        ('strike', list(strike)), ('repertoire: near', list(near))]
+    assert not records[0]['hit']
+    if not records[1]['hit']:                       # then the other, then about the best
+        assert (records[2]['phase'], records[2]['params']) == ('repertoire: far', list(far))
+        best = min(records[:3], key=lambda r: r['l_star'])
+        assert records[3]['phase'] == 'local from the best throw step 0.02'
+        assert same_strike(records[3]['params'], best['params'])
+    repertoire.strike = list(far)                         # built from another strike
+    repertoire.write(tmp_path / 'other.json')
+    refused = subprocess.run(['whip', 'adapt', '--target', '3', '--movement', str(movement),
+                              '--repertoire', str(tmp_path / 'other.json')],
+                             capture_output=True, text=True, timeout=60)
+    assert refused.returncode != 0 and refused.stderr.count('\n') == 1
+    assert refused.stderr.startswith('whip adapt: the repertoire for target 3 was built from '
+                                     'another strike'), refused.stderr

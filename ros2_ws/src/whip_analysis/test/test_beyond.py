@@ -4,7 +4,9 @@ import json
 import pytest
 from whip_analysis import beyond, beyond_report
 from whip_analysis.beyond import read_run
+from whip_analysis.beyond_adaptation import adaptation_cases, adaptation_verdict
 from whip_optimizer.campaign import read_campaign
+from whip_optimizer.repertoire import Repertoire
 
 
 @pytest.fixture
@@ -26,7 +28,8 @@ def test_beyond_searches_reports_and_then_reuses_its_logs(small_study, tmp_path)
     text = readme.read_text()
     for heading in ('## 1. Evaluations to the first hit', '## 2. Target 6', '## 3. Campaigns',
                     '## 4. The new strikes', '## 5. Robustness', '## 6. Adaptation',
-                    '## Movement files', '## Whip files'):
+                    '### With a repertoire from simulation', '## Movement files',
+                    '## Whip files', '## Repertoire files'):
         assert heading in text
     # The table row of target 3 holds what the logs hold.
     cma, _ = read_run(out / 'logs' / 'cma-es-single-t3-s1.jsonl')
@@ -45,6 +48,12 @@ def test_beyond_searches_reports_and_then_reuses_its_logs(small_study, tmp_path)
                           .splitlines()[0])['settings']
     assert settings['primitive'] == 'double' and settings['max_evaluations'] == 3
     assert any('searches on 2 workers' in line for line in said)
+    # The repertoire of target 3, and an adaptation with it per whip that can reach it.
+    repertoire = Repertoire.read(out / 'repertoire-t3.json')
+    assert repertoire.target == 3 and len(repertoire.l_star) == len(repertoire.whips)
+    reachable = [label for t, label, _ in adaptation_cases() if t == 3]
+    assert sorted(p.name for p in (out / 'logs').glob('adapt-rep-t3-*.jsonl')) == sorted(
+        f'adapt-rep-t3-{label.replace(" ", "-")}.jsonl' for label in reachable)
     # A second run finds every log complete and searches nothing.
     said.clear()
     beyond_report.write_report(out, tmp_path / 'paper-logs', workers=2, report=said.append)
@@ -62,9 +71,9 @@ def test_the_verdicts_follow_the_rows_they_judge():
         [(700, True), (800, True), (350, True)])
     assert '2/3 seeds (not met)' in beyond_report.campaign_verdict(
         [(350, True), (420, False), (380, True)])
-    assert 'median 8 (met), 100% within 30 (met)' in beyond_report.adaptation_verdict(
+    assert 'median 8 (met), 100% within 30 (met)' in adaptation_verdict(
         [8, 5, 12], 50)
-    assert '(not met)' in beyond_report.adaptation_verdict([8, 0, 40], 50)
+    assert '(not met)' in adaptation_verdict([8, 0, 40], 50)
     good = [(1, 0.012, (-0.002, -0.976, 0.220), 1.0)]
     assert table2_verdict(good).startswith('1 of 1 rows match')
     bad = [(1, 0.030, (-0.002, -0.976, 0.220), 40.0)]

@@ -102,12 +102,18 @@ def campaign_job(runner, job):
 
 
 def adaptation_job(_runner, job):
-    """Worker job: adapt a model strike to a perturbed whip (resumed); returns the log."""
+    """
+    Worker job: adapt a model strike to a perturbed whip (resumed); returns the log.
+
+    With a repertoire (its file's JSON object, or None) its candidates come first.
+    """
     from whip_optimizer.campaign import Campaign
-    target, movement, factors, budget, log_path = job
+    from whip_optimizer.repertoire import Repertoire
+    target, movement, factors, budget, log_path, repertoire = job
+    repertoires = {target: Repertoire.from_dict(repertoire)} if repertoire else {}
     Campaign(targets=[target], episodes=_perturbed.runner(factors), budget=budget,
-             log_path=log_path, resume=True,
-             known={target: Movement.from_json(movement)}).run()
+             log_path=log_path, resume=True, known={target: Movement.from_json(movement)},
+             repertoires=repertoires).run()
     return log_path
 
 

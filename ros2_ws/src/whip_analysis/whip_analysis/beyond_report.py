@@ -16,6 +16,8 @@ from whip_optimizer.workers import EpisodePool
 
 from . import beyond
 from .analysis import fit_plane, miss_deviation
+from .beyond_adaptation import adaptation_section, build_repertoires, run_adaptations
+from .cells import first_hit_median, hits_of, slug
 from .paper import hand_path, SENSITIVITY_RESOLUTION, SENSITIVITY_STEP, trace_episode
 from .plotting import plt
 
@@ -35,24 +37,6 @@ def _spread(values, digits=0):
     median = form.format(statistics.median(values))
     return median if len(values) == 1 else \
         f'{median} [{form.format(min(values))}-{form.format(max(values))}]'
-
-
-def first_hit_median(first_hits, budget: int) -> str:
-    """
-    Return the median over every run of evaluations to the first hit, misses counted.
-
-    `first_hits` has one entry per run (0: no hit within `budget`); a miss counts as more
-    than the budget, so a median that falls on a miss reads "> budget".
-    """
-    if not first_hits:
-        return '-'
-    median = statistics.median(h if h else math.inf for h in first_hits)
-    return f'> {budget}' if math.isinf(median) else f'{median:.0f}'
-
-
-def hits_of(first_hits) -> str:
-    """'k/n': runs that hit."""
-    return f'{sum(1 for h in first_hits if h)}/{len(first_hits)}'
 
 
 class Study:
@@ -89,23 +73,12 @@ class Study:
         """Return the log of the six-target campaign of a seed."""
         return self.log_dir / f'campaign-s{seed}.jsonl'
 
-    def adaptation_log(self, target: int, whip: str) -> Path:
-        """Return the log of adapting target's model strike to a joint whip ('joint 7')."""
-        return self.log_dir / f'adapt-t{target}-{_slug(whip)}.jsonl'
-
     def run_campaigns(self) -> None:
         """Run (or resume, or replay: cheap when complete) the campaigns of every seed."""
         self.report(f'{len(beyond.SEEDS)} campaigns on {self.pool.workers} workers ...')
         self.pool.starmap_runner(beyond.campaign_job, [
             (seed, beyond.TARGETS, beyond.CAMPAIGN_BUDGET, self.campaign_log(seed))
             for seed in beyond.SEEDS])
-
-    def run_adaptations(self, strikes: dict) -> None:
-        """Adapt each target's model strike ({target: (name, Movement)}) to its whips."""
-        jobs = [(t, strikes[t][1].to_json(), f, beyond.ADAPTATION_BUDGET,
-                 self.adaptation_log(t, label)) for t, label, f in adaptation_cases()]
-        self.report(f'{len(jobs)} adaptations on {self.pool.workers} workers ...')
-        self.pool.starmap_runner(beyond.adaptation_job, jobs)
 
     def records(self, run: beyond.Run) -> list:
         """Return the evaluations a run's log holds, read once (after the searches)."""
@@ -386,7 +359,7 @@ def robust_search_section(study: Study, movements: dict, table: dict, joint_rate
         movement, target = movements[key]
         family = primitive_of(movement)
         jobs.append((target, family.vector(movement), family.name,
-                     str(study.log_dir / f'robust-{_slug(key)}.jsonl'),
+                     str(study.log_dir / f'robust-{slug(key)}.jsonl'),
                      *beyond.robust_search_settings()))
     study.report(f'robust search for {", ".join(k for _, k in fragile)} ...')
     logs = study.pool.starmap_runner(beyond.robust_search_job, jobs)
@@ -409,10 +382,6 @@ def robust_search_section(study: Study, movements: dict, table: dict, joint_rate
                          f'{statistics.median(l_values):.3f} / {max(l_values):.3f} |')
     lines += ['', 'The robust movements: ' + '; '.join(robust_params) + '.', '']
     return lines
-
-
-def _slug(text: str) -> str:
-    return ''.join(c if c.isalnum() else '-' for c in text).strip('-').lower()
 
 
 def campaign_section(study: Study) -> list:
@@ -511,60 +480,6 @@ def model_strikes(target6) -> dict:
     return strikes
 
 
-def adaptation_cases():
-    """(target, whip label, factors) of every whip that can reach the target."""
-    models = beyond.joint_models(beyond.JOINT_MODELS)
-    return [(t, label, f) for t in beyond.TARGETS for label, f in models
-            if beyond.reachable(t, f)]
-
-
-def adaptation_section(study: Study, strikes: dict) -> list:
-    """Adapting the model's strikes to each reachable perturbed whip, in throws."""
-    from whip_optimizer.campaign import read_campaign
-    budget = beyond.ADAPTATION_BUDGET
-    throws = {}
-    for target, label, factors in adaptation_cases():
-        outcome = read_campaign(study.adaptation_log(target, label)).per_target[target]
-        throws.setdefault(target, []).append(outcome.evaluations if outcome.hit else 0)
-    everything = [n for values in throws.values() for n in values]
-    lines = ["## 6. Adaptation: from the model's strike to a whip that is not the model", '',
-             "`whip adapt` throws the model's strike at the plant as it is and, if it misses, "
-             'searches about it with BOBYQA (small steps first), the controller and optimiser '
-             "keeping the model's whip. Strikes: " + ', '.join(
-                 f'T{t} {name}' for t, (name, _) in strikes.items()) + f'. Whips: the '
-             f'{beyond.JOINT_MODELS} joint whips of section 5 that can reach the target. A '
-             f'case is recovered when a throw hits within {budget}; throws to recover count '
-             'the first throw (the strike as it is).', '',
-             '| target | reachable whips | recovered | median throws | within 10 | within 20 '
-             '| within 50 |', '|---|---|---|---|---|---|---|']
-    for target in beyond.TARGETS:
-        values = throws.get(target, [])
-        lines.append(f'| {target} | {len(values)} | {hits_of(values)} | '
-                     f'{first_hit_median(values, budget)} | ' + ' | '.join(
-                         _share(values, n) for n in (10, 20, 50)) + ' |')
-    lines.append(f'| all | {len(everything)} | {hits_of(everything)} | '
-                 f'{first_hit_median(everything, budget)} | ' + ' | '.join(
-                     _share(everything, n) for n in (10, 20, 50)) + ' |')
-    lines += ['', adaptation_verdict(everything, budget), '']
-    return lines
-
-
-def adaptation_verdict(throws, budget: int) -> str:
-    """Judge the adaptation against its aims from its rows: throws per case (0: missed)."""
-    median = statistics.median(n if n else math.inf for n in throws)
-    within_30 = sum(1 for n in throws if n and n <= 30) / len(throws)
-    return (f'Against the aims (a median of at most 10 throws, at least 90% within 30): '
-            f'median {first_hit_median(throws, budget)} '
-            f'({"met" if median <= 10 else "not met"}), {within_30:.0%} within 30 '
-            f'({"met" if within_30 >= 0.9 else "not met"}).')
-
-
-def _share(values, limit: int) -> str:
-    """Return the share of cases recovered within `limit` throws, with its count."""
-    count = sum(1 for n in values if n and n <= limit)
-    return f'{count}/{len(values)} ({count / len(values):.0%})' if values else '-'
-
-
 FORMAT_SECTION = [
     '## Movement files', '',
     "A movement file (`whip episode --movement FILE`) is one JSON object: the study's "
@@ -592,7 +507,15 @@ FORMAT_SECTION = [
     "configure). Only the plant sees it: the controller's gravity compensation and the "
     "optimiser keep the study's model, as on a robot. An optional `note` is ignored.", '',
     '```json', '{"link_length": 0.0756, "node_mass": 0.0108, "note": "5% longer, 10% lighter"}',
-    '```', '']
+    '```', '',
+    '## Repertoire files', '',
+    'A repertoire file (`whip adapt --repertoire FILE`; `whip beyond` writes '
+    '`repertoire-tN.json` per target) is one JSON object: `repertoire` (format 1), `target`, '
+    "`primitive`, `strike` (the model's strike's parameter vector it was built from: "
+    "`whip adapt` refuses another), `whips` (the simulated whips the strike misses: `label`, "
+    "`factors` of the study's node_mass, link_length, stiffness, damping), `candidates` "
+    '(the strikes adapted to them: `whip`, `params`) and `hits` (per whip, per candidate: '
+    'whether the candidate hits that whip).', '']
 
 
 def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
@@ -621,8 +544,10 @@ def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
         section, table, joint_rates = robustness_section(study, movements, out_dir)
         lines += section
         strikes = model_strikes(target6)
-        study.run_adaptations(strikes)
-        lines += adaptation_section(study, strikes)
+        run_adaptations(study, strikes)
+        repertoires = build_repertoires(study, strikes)
+        run_adaptations(study, strikes, repertoires)
+        lines += adaptation_section(study, strikes, repertoires)
         lines += robust_search_section(study, movements, table, joint_rates)
         lines[head:head] = machine_time(study)
     lines += FORMAT_SECTION

@@ -40,6 +40,7 @@ from .target_search import default_log_path, LoggedEvaluations
 CAMPAIGN_FORMAT = 1
 MAX_TARGET_BUDGET = 600        # evaluations per target at most (the study's budget)
 LOCAL_BUDGET = 150             # evaluations per local search
+REPERTOIRE_TRIES = 5           # a repertoire's candidates thrown at most, before searching
 # Initial steps of the local searches from a strike, in turn, by where the strike's target
 # lies: the same target (adaptation), the same direction (a near and a far target), another.
 LOCAL_STEPS = {'same target': (0.02, 0.05, 0.1), 'same direction': (0.06, 0.04, 0.02),
@@ -130,11 +131,15 @@ class Campaign:
 
     `known` strikes ({target: Movement}, found before, e.g. on the model) start the
     campaign: with them, no target is searched from nothing first. An adaptation to a whip
-    that is not the model is a one-target campaign from the model's strike.
+    that is not the model is a one-target campaign from the model's strike; with a
+    `repertoires` entry ({target: Repertoire} built from that strike) the strike is thrown
+    first, then up to REPERTOIRE_TRIES of the repertoire's candidates, then BOBYQA about
+    the best throw, before the searches from the strike.
     """
 
     def __init__(self, *, targets, episodes, seed: int = 1, budget: int = None,
-                 log_path=None, resume: bool = False, known: dict = None):
+                 log_path=None, resume: bool = False, known: dict = None,
+                 repertoires: dict = None):
         """
         Check everything before anything is written; ValueError or LogError if wrong.
 
@@ -159,6 +164,9 @@ class Campaign:
             raise ValueError(f'known strikes of different primitives: {sorted(families)}')
         self.primitive = primitive(families.pop())
         self.known = {int(t): self.primitive.vector(m) for t, m in known.items()}
+        self.repertoires = {int(t): r for t, r in (repertoires or {}).items()}
+        for target, repertoire in self.repertoires.items():
+            _check_repertoire(target, repertoire, self.known.get(target), self.primitive.name)
         settings = {'campaign': CAMPAIGN_FORMAT, 'targets': self.order, 'seed': seed,
                     'max_evaluations': self.budget, 'backend': episodes.backend,
                     'control_period': float(episodes.control_period),
@@ -167,6 +175,10 @@ class Campaign:
         if self.known:
             settings['known'] = {str(t): v for t, v in sorted(self.known.items())}
             settings['primitive'] = self.primitive.name
+        if self.repertoires:
+            settings['repertoires'] = {str(t): r.sha256 for t, r in
+                                       sorted(self.repertoires.items())}
+            settings['repertoire_tries'] = REPERTOIRE_TRIES
         path = log_path or default_log_path('campaign')
         self.evaluations = LoggedEvaluations(path, settings, resume)
         self.log_path = self.evaluations.log_path
@@ -199,21 +211,39 @@ class Campaign:
 
         def left():
             return cap - outcome.evaluations
-        from_strikes = self._strikes and (TARGETS[target][0] != NEAR_RADIUS or self.known)
-        if from_strikes:
-            sources = sorted(self._strikes, key=lambda t: (target_distance(t, target), t))
-            attempts = [(source, step) for source in sources
-                        for step in LOCAL_STEPS[relation(source, target)]]
-            for source, step in attempts:
-                if outcome.hit or left() <= 0:
-                    break
-                self._search(target, outcome, f'local from T{source} step {step:g}',
-                             min(left(), LOCAL_BUDGET), 'bobyqa', start=self._strikes[source],
-                             step=step)
+        if target in self.repertoires:
+            self._throw_repertoire(target, outcome, self.repertoires[target], left)
+            self._local(target, outcome, 'the best throw', None, LOCAL_STEPS['same target'],
+                        left)
+        if self._strikes and (TARGETS[target][0] != NEAR_RADIUS or self.known):
+            for source in sorted(self._strikes, key=lambda t: (target_distance(t, target), t)):
+                self._local(target, outcome, f'T{source}', self._strikes[source],
+                            LOCAL_STEPS[relation(source, target)], left)
         if not outcome.hit and left() > 0:
             self._search(target, outcome, 'global', left(), 'direct-l')
         if outcome.hit:
             self._strikes[target] = outcome.params
+
+    def _local(self, target, outcome, name, start, steps, left) -> None:
+        """BOBYQA from `start` (None: the best throw so far), a search per step, until a hit."""
+        for step in steps:
+            if outcome.hit or left() <= 0:
+                return
+            self._search(target, outcome, f'local from {name} step {step:g}',
+                         min(left(), LOCAL_BUDGET), 'bobyqa',
+                         start=outcome.params if start is None else start, step=step)
+
+    def _throw_repertoire(self, target, outcome, repertoire, left) -> None:
+        """Throw the known strike, then the repertoire's candidates in turn, until a hit."""
+        strike_l_star, _ = self._evaluate(target, outcome, 'strike', self.known[target])
+        thrown = {}                                 # candidate index -> its L* here
+        while not outcome.hit and left() > 0 and len(thrown) < REPERTOIRE_TRIES:
+            index = repertoire.next_candidate(strike_l_star, thrown)
+            if index is None:
+                return
+            candidate = repertoire.candidates[index]
+            thrown[index], _ = self._evaluate(target, outcome, f'repertoire: {candidate["whip"]}',
+                                              candidate['params'])
 
     def _search(self, target, outcome, phase, budget, optimiser, start=None, step=None):
         """One search of the target (DIRECT-L from nothing, or BOBYQA from `start`)."""
@@ -246,6 +276,19 @@ class Campaign:
         if self._on_evaluation:
             self._on_evaluation(target, Evaluation(self._count, params, l_star, hit, wall_s))
         return answer
+
+
+def _check_repertoire(target, repertoire, strike, family) -> None:
+    """ValueError unless the repertoire was built for this target, strike and primitive."""
+    if strike is None:
+        raise ValueError(f'a repertoire for target {target} needs its known strike')
+    if repertoire.target != target or repertoire.primitive != family:
+        raise ValueError(f'the repertoire is for target {repertoire.target} '
+                         f'({repertoire.primitive}), not target {target} ({family})')
+    if max(abs(a - b) for a, b in zip(repertoire.strike, strike)) > 1e-9 or \
+            len(repertoire.strike) != len(strike):
+        raise ValueError(f'the repertoire for target {target} was built from another strike '
+                         'than the movement given')
 
 
 def read_campaign(log_path) -> CampaignResult:

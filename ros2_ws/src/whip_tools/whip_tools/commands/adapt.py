@@ -10,7 +10,10 @@ HELP = "adapt a model's strike to the plant as it is (a whip that is not the mod
 DESCRIPTION = ('Throw the movement of --movement at --target on the plant (in-process with '
                "--whip FILE, or the running nodes, whose whip is the plant's whip_* "
                'parameters); if it misses, search about it with BOBYQA (a local trust-region '
-               'method), small steps first, until a hit or the budget. The controller and '
+               'method), small steps first, until a hit or the budget; with --repertoire, '
+               "the repertoire's candidates (strikes adapted in simulation to other whips) "
+               'come first, each after a miss the one that hits most of the simulated whips '
+               'still consistent with the misses. The controller and '
                "the optimiser keep the study's model of the whip, as on a robot. The JSON "
                '(last line) has target, evaluations, hit, l_star, params, movement, wall_s, '
                'log.')
@@ -25,6 +28,9 @@ def add_arguments(parser) -> None:
                         help="the model's strike, a movement JSON file (format: "
                         'docs/beyond/README.md)')
     arguments.add_whip_option(parser)
+    parser.add_argument('--repertoire', metavar='FILE', help='a repertoire file for the '
+                        'target, built from this movement (format: docs/beyond/README.md; '
+                        'whip beyond writes one per target)')
     arguments.add_budget(parser, DEFAULT_BUDGET, 'throws at most')
     parser.add_argument('--backend', choices=['inprocess', 'nodes'], default='inprocess',
                         help='inprocess: a plant in this process (with --whip); nodes: the '
@@ -48,12 +54,17 @@ def main(args) -> int:
         raise UsageError(f'--log {args.log} is a directory; name a log file')
     movement = arguments.movement_of(args)
     whip = arguments.whip_of(args)
+    repertoires = {}
+    if args.repertoire:
+        from whip_optimizer.repertoire import Repertoire
+        repertoires[args.target] = Repertoire.read(args.repertoire)
     progress = SearchProgress(args.max_evaluations)
     try:
         with _episodes(args, whip) as episodes:
             adaptation = Campaign(targets=[args.target], episodes=episodes,
                                   budget=args.max_evaluations, log_path=args.log,
-                                  resume=args.resume, known={args.target: movement})
+                                  resume=args.resume, known={args.target: movement},
+                                  repertoires=repertoires)
             result = adaptation.run(on_evaluation=lambda target, e: progress(e))
     finally:
         progress.close()

@@ -19,7 +19,7 @@ import time
 from helpers import local_search
 import pytest
 from sensor_msgs.msg import JointState
-from whip_common.liveliness import CONFIRM_S, LEASE_S
+from whip_common.liveliness import CONFIRMED_WITHIN
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
 from whip_common.services import LOOK_EVERY, ServiceFailed
@@ -36,7 +36,7 @@ COMMAND_TIMEOUT = 1.0
 REPORTED_WITHIN = 3.0     # s from a death to the user's report (the bound)
 # The paths to a report: the liveliness lease and a look at the pending call, or the plant's
 # command timeout (a dead controller in mid-episode), whichever comes first; both inside it.
-assert LEASE_S + CONFIRM_S + LOOK_EVERY < REPORTED_WITHIN and COMMAND_TIMEOUT < REPORTED_WITHIN
+assert CONFIRMED_WITHIN + LOOK_EVERY < REPORTED_WITHIN and COMMAND_TIMEOUT < REPORTED_WITHIN
 STARTED_NODES = NODES
 
 

@@ -29,6 +29,7 @@ from .services import resolve
 # moment on a loaded machine (0.5 s did), so a lapse counts only once it has lasted CONFIRM_S
 LEASE_S = 1.0
 CONFIRM_S = 1.0            # s a lapse must last to count as a death (0.4 was too short)
+CONFIRMED_WITHIN = LEASE_S + CONFIRM_S     # s from a death to its confirmation, at most
 ALIVE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL,
                        liveliness=LivelinessPolicy.AUTOMATIC,

@@ -1,12 +1,15 @@
 """`whip beyond` end to end on a small plan: searches, report, reuse of its logs."""
 import json
+import math
 
 import pytest
 from whip_analysis import beyond, beyond_report
 from whip_analysis.beyond import read_run
 from whip_analysis.beyond_adaptation import adaptation_cases, adaptation_verdict
+from whip_common.targets import target_position
 from whip_optimizer.campaign import read_campaign
 from whip_optimizer.repertoire import Repertoire
+from whip_sim.model import ModelParams
 
 
 @pytest.fixture
@@ -48,6 +51,14 @@ def test_beyond_searches_reports_and_then_reuses_its_logs(small_study, tmp_path)
                           .splitlines()[0])['settings']
     assert settings['primitive'] == 'double' and settings['max_evaluations'] == 3
     assert any('searches on 2 workers' in line for line in said)
+    # The reach limit, from the model's lengths: the whip must span the far targets'
+    # distance less a hit's distance and the arm.
+    model = ModelParams()
+    arm = model.arm.upper_arm_length + model.arm.forearm_length
+    whip = model.whip.nodes * model.whip.link_length
+    far = math.dist((0, 0, 0), target_position(4))
+    limit = (far - model.target_radius - model.whip.node_radius - arm) / whip
+    assert f"links shorter than {limit:.4f} of the model's cannot reach them" in text
     # The repertoire of target 3, and an adaptation with it per whip that can reach it.
     repertoire = Repertoire.read(out / 'repertoire-t3.json')
     assert repertoire.target == 3 and len(repertoire.l_star) == len(repertoire.whips)

@@ -451,7 +451,7 @@ def reach_lines(models) -> list:
     nominal = beyond.full_reach()
     shortest = min(beyond.full_reach(f) for _, f in models)
     far = math.dist((0, 0, 0), target_position(4))
-    arm = nominal - beyond.full_reach({'link_length': 0.0})
+    arm = beyond.full_reach({'link_length': 0.0})            # a whip of no length
     shortest_link = (far - beyond.HIT_DISTANCE - arm) / (nominal - arm)
     lines = [f'Reach: arm plus whip fully extended is {nominal:.3f} m for the model; a hit '
              f"needs a node centre within {beyond.HIT_DISTANCE} m of the target's, so a target "
@@ -511,11 +511,12 @@ FORMAT_SECTION = [
     '## Repertoire files', '',
     'A repertoire file (`whip adapt --repertoire FILE`; `whip beyond` writes '
     '`repertoire-tN.json` per target) is one JSON object: `repertoire` (format 1), `target`, '
-    "`primitive`, `strike` (the model's strike's parameter vector it was built from: "
-    "`whip adapt` refuses another), `whips` (the simulated whips the strike misses: `label`, "
-    "`factors` of the study's node_mass, link_length, stiffness, damping), `candidates` "
-    '(the strikes adapted to them: `whip`, `params`) and `hits` (per whip, per candidate: '
-    'whether the candidate hits that whip).', '']
+    '`primitive`, `strike` (the parameter vector of the model strike it was built from: '
+    '`whip adapt` refuses another), `whips` (the simulated whips the strike misses: `label`, '
+    '`factors` of the study whip fields node_mass, link_length, stiffness, damping, and '
+    '`strike_l_star`, the strike L* on that whip), `candidates` (the strikes adapted to '
+    'them: `whip`, `params`) and `l_star` (per whip, per candidate: the L* the candidate '
+    'scores on that whip, 0 for a hit).', '']
 
 
 def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,

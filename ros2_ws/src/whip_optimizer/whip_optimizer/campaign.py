@@ -279,7 +279,7 @@ class Campaign:
 
 
 def _check_repertoire(target, repertoire, strike, family) -> None:
-    """ValueError unless the repertoire was built for this target, strike and primitive."""
+    """Raise ValueError unless the repertoire was built for this target, strike and primitive."""
     if strike is None:
         raise ValueError(f'a repertoire for target {target} needs its known strike')
     if repertoire.target != target or repertoire.primitive != family:

@@ -67,7 +67,7 @@ class Repertoire:
 
     @property
     def sha256(self) -> str:
-        """A digest of the repertoire's content (a campaign log's settings name it)."""
+        """Return a digest of the repertoire's content (a campaign log's settings name it)."""
         return digest(self.as_dict())
 
     def without(self, label: str) -> 'Repertoire':

@@ -285,8 +285,8 @@ def _check_repertoire(target, repertoire, strike, family) -> None:
     if repertoire.target != target or repertoire.primitive != family:
         raise ValueError(f'the repertoire is for target {repertoire.target} '
                          f'({repertoire.primitive}), not target {target} ({family})')
-    if max(abs(a - b) for a, b in zip(repertoire.strike, strike)) > 1e-9 or \
-            len(repertoire.strike) != len(strike):
+    if len(repertoire.strike) != len(strike) or \
+            any(abs(a - b) > 1e-9 for a, b in zip(repertoire.strike, strike)):
         raise ValueError(f'the repertoire for target {target} was built from another strike '
                          'than the movement given')
 

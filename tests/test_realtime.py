@@ -155,9 +155,10 @@ def test_the_controller_drives_the_plant_with_forward_effort_commands(isolated_r
     """
     ros2_control's forward effort controller interface: Float64MultiArray, no stamp.
 
-    At a quarter of real time, where answers are on time: a forward command answers the
-    newest state, so one late answer at 1 kHz is taken for the next tick's and the loop
-    runs a tick behind from then on, unseen (12 misses moved L* by 1.5 m in a trial).
+    A forward command answers the newest state; one that comes late must not pass for the
+    next state's answer (the loop would run a tick behind from then on: 12 misses moved L*
+    by 1.5 m in a trial before the plant took the queued answers first). At a quarter of
+    real time, where misses are rare; at 1 kHz it passed 3 of 3 on an idle VM.
     """
     namespace = '/forward'
     with NodeProcesses({'impedance_controller': {'command_output': 'forward'},

@@ -62,9 +62,17 @@ def run(source, ticks=SCHEDULE.count):
             for tick in range(ticks)]
 
 
-def realtime(latency, delay=0, max_misses=20):
+class FakeForwardController(FakeController):
+    """Answers as ros2_control's forward effort controller takes them: no stamp."""
+
+    def take(self, timeout_s, poll_s=0.0):
+        command = super().take(timeout_s, poll_s)
+        return command and Command(None, None, command.effort)
+
+
+def realtime(latency, delay=0, max_misses=20, transport_type=FakeController):
     clock = VirtualClock()
-    transport = FakeController(clock, latency)
+    transport = transport_type(clock, latency)
     source = RealtimeCommands(transport, SCHEDULE, MOVEMENT_ID, PERIOD, start_timeout=1.0,
                               command_timeout=1.0, delay_ticks=delay,
                               max_consecutive_misses=max_misses, controller='/fake_controller',
@@ -118,6 +126,15 @@ def test_a_late_answer_is_a_miss_and_the_previous_torque_acts_again():
         expected.append(expected[-1] if tick in late else tick)
     assert applied == expected
     assert (source.stats.misses, source.stats.longest_run) == (4, 3)
+
+
+def test_a_late_forward_command_is_not_taken_for_the_next_state_s_answer():
+    # Without a stamp, the late answer to tick 5 would act at tick 6, and every answer after
+    # it a tick late (the loop a tick behind from then on).
+    source, _ = realtime(lambda tick: 1.5 * PERIOD if tick == 5 else 0.2 * PERIOD,
+                         transport_type=FakeForwardController)
+    assert run(source) == [*range(5), 4, *range(6, SCHEDULE.count)]
+    assert (source.stats.misses, source.stats.longest_run) == (1, 1)
 
 
 def test_delay_one_gives_the_controller_a_whole_period():

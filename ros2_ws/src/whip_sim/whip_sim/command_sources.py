@@ -186,7 +186,8 @@ class RealtimeCommands:
     Delay 0: tick k publishes its state and waits for the answer until tick k + 1 is due.
     Delay 1: tick k applies the answer to tick k - 1's state if it came before tick k was
     due, and publishes its state without waiting. A tick whose answer is late holds the
-    previous torque (a miss), and the late answer is dropped; more than
+    previous torque (a miss), and the late answer is dropped (answers queued when a tick
+    starts are taken before its state goes out, so none passes for a later state's); more than
     `max_consecutive_misses` in a row stop the episode; so does silence for
     `command_timeout`. Between ticks the plant takes answers as they come and does its
     viewing work in the time left (`transport.idle(until)`), then sleeps, and spins the last
@@ -228,6 +229,7 @@ class RealtimeCommands:
         due = self.start + tick * self._period
         self._until(due)
         self.stats.ticks += 1
+        self._take_queued()
         self._publish(stamp_ns, q, dq)
         if self._delay:
             wanted = self._schedule.stamp_ns(tick - 1)
@@ -271,16 +273,34 @@ class RealtimeCommands:
             command = self._transport.take(max(remaining, 0.0), self._poll)
             if command is None:
                 return
-            now = self._answers.heard = self._clock()
-            effort = self._answers._check(command)
-            # A forward command has no stamp: it answers the latest state.
-            stamp = command.stamp_ns if command.stamp_ns is not None else \
-                max(self._published, default=None)
-            sent = self._published.get(stamp)
-            if sent is not None:
-                self._arrived[stamp] = (effort, now - sent)
+            self._file(command)
             if remaining <= 0:
                 return
+
+    def _take_queued(self) -> None:
+        """
+        Take every answer already queued, before the next state goes out.
+
+        They answer states gone by: a late forward command (it has no stamp) taken after
+        the next state would pass for that state's answer, and the loop would run a tick
+        behind from then on.
+        """
+        while True:
+            command = self._transport.take(0.0)
+            if command is None:
+                return
+            self._file(command)
+
+    def _file(self, command) -> None:
+        """File an answer under the state it answers, with its latency (or drop it)."""
+        now = self._answers.heard = self._clock()
+        effort = self._answers._check(command)
+        # A forward command has no stamp: it answers the latest state.
+        stamp = command.stamp_ns if command.stamp_ns is not None else \
+            max(self._published, default=None)
+        sent = self._published.get(stamp)
+        if sent is not None:
+            self._arrived[stamp] = (effort, now - sent)
 
     def _until(self, due) -> None:
         """

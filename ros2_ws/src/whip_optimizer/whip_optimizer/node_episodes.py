@@ -70,7 +70,12 @@ class NodeEpisodes:
         self.control_period, self.duration, self.timeout_s = control_period, duration, timeout_s
 
     def check_active(self, timeout_s: float = 10.0) -> None:
-        """Raise EpisodeFailed naming the plant or controller that is not active."""
+        """
+        Raise EpisodeFailed naming the plant or controller that is not active.
+
+        Each must also be heard alive by the watch: a death before its announcement is
+        heard would go unnoticed (the watch is new at a first search).
+        """
         for name in self._names.values():
             try:
                 state = lifecycle_state(self._node, name, timeout_s)
@@ -79,6 +84,9 @@ class NodeEpisodes:
             if state != 'active':
                 raise EpisodeFailed(f'{name} is {state}, not active: activate it (`whip up` '
                                     f'does; or ros2 lifecycle set {name} activate)')
+            if not self._watch.wait_alive(name, timeout_s):
+                raise EpisodeFailed(f'{name} is active but its announcement ({name}/alive) '
+                                    f'was not heard within {timeout_s:g} s')
 
     def plant_parameter(self, name: str, timeout_s: float = 10.0):
         """Return the current value of one of the plant's parameters."""

@@ -20,6 +20,9 @@ from whip_optimizer.search import Evaluation
 
 OPTIMISER = 'whip_optimizer'
 SYSTEM_NODES = ('whip_plant', 'impedance_controller', OPTIMISER)
+# s a goal waits to hear the system's nodes first (a death before that goes unreported);
+# bounded, as a plant and controller may live in another namespace (worker_namespaces)
+PEERS_HEARD_WITHIN = 5.0
 GOAL_STATUS = {GoalStatus.STATUS_SUCCEEDED: 'succeeded', GoalStatus.STATUS_CANCELED: 'canceled',
                GoalStatus.STATUS_ABORTED: 'aborted'}
 
@@ -99,6 +102,9 @@ class ActionGoal:
         if not self._client.wait_for_server(timeout_sec=self._server_timeout_s):
             raise ServiceFailed(f'action {self._name} is not available: is {OPTIMISER} '
                                 'running?')
+        deadline = time.monotonic() + PEERS_HEARD_WITHIN
+        for name in SYSTEM_NODES:
+            self._watch.wait_alive(name, max(deadline - time.monotonic(), 0.0))
         self._handle = self._send_goal()
         if not self._handle.accepted:
             raise ServiceFailed('the optimiser refused the goal: a search is already running '

@@ -19,6 +19,7 @@ import time
 from helpers import local_search
 import pytest
 from sensor_msgs.msg import JointState
+from whip_common.episodes import EpisodeFailed
 from whip_common.liveliness import CONFIRMED_WITHIN
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
@@ -146,6 +147,25 @@ def test_a_killed_optimiser_is_reported_by_name_and_its_search_resumes(
     assert result.evaluations == uninterrupted.evaluations == budget
     assert list(result.params) == uninterrupted.params
     assert result.l_star == uninterrupted.l_star
+
+
+def test_a_death_right_after_the_first_check_is_counted(nodes, client):
+    """
+    A node killed just after a new watch first heard it is seen dead.
+
+    check_active waits until the watch has heard the pair; the lapse that follows within
+    LEASE_S is the node's own (it was once taken for a respawned node's old process).
+    """
+    episodes = NodeEpisodes(client, control_period=PERIOD, restart_timeout=0.5)
+    episodes.check_active()
+    try:
+        nodes.processes['impedance_controller'].send_signal(signal.SIGKILL)
+        with pytest.raises(EpisodeFailed, match='impedance_controller stopped and did not come '
+                                                'back within 0.5 s'):
+            episodes.run(Movement.from_params(TABLE1[3]), target_position(3))
+    finally:
+        nodes.start_node('impedance_controller')
+        nodes.activate(['impedance_controller'])
 
 
 def children(pid: int) -> dict:

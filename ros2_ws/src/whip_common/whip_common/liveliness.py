@@ -50,7 +50,7 @@ class _Peer:
         self.alive = None          # True / False as last heard; None: never heard of
         self.lapsed_at = None      # when its writer lapsed (while it stays lapsed)
         self.incarnation = None    # the process it last announced
-        self.announced_at = 0.0
+        self.replaced_at = 0.0     # when an announcement named a new process (a respawn)
         self.counted = False       # this incarnation's death is counted
         self.deaths = 0            # confirmed deaths so far
         self.reported = (0, None)  # (deaths, alive) as changes() last said
@@ -89,8 +89,11 @@ class PeerWatch:
             alive = True
         with self._lock:
             peer = self._peers[name]
-            recent = time.monotonic() - peer.announced_at < LEASE_S
-            if peer.alive and not alive and not recent:   # recent: the old process's lapse
+            # Just after a respawn's announcement a lapse is the old process's; after a
+            # first sighting it is the node's own (a watch may first hear a node just
+            # before it dies).
+            recent = time.monotonic() - peer.replaced_at < LEASE_S
+            if peer.alive and not alive and not recent:
                 peer.lapsed_at = time.monotonic()
             elif alive and peer.lapsed_at is not None and info.not_alive_count_change == 0:
                 # A new writer while the lapsed one stays lapsed: respawned (its announcement
@@ -105,9 +108,11 @@ class PeerWatch:
     def _announced(self, name, message) -> None:
         with self._lock:
             peer = self._peers[name]
-            if peer.incarnation not in (None, message.data) and not peer.counted:
-                peer.deaths += 1                      # respawned before it lapsed
-            peer.incarnation, peer.announced_at = message.data, time.monotonic()
+            if peer.incarnation not in (None, message.data):
+                peer.replaced_at = time.monotonic()
+                if not peer.counted:
+                    peer.deaths += 1                  # respawned before it lapsed
+            peer.incarnation = message.data
             peer.counted, peer.alive, peer.lapsed_at = False, True, None
             self._lock.notify_all()
 

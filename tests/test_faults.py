@@ -30,14 +30,16 @@ from whip_msgs.action import Optimise
 from whip_optimizer.node_episodes import NodeEpisodes
 from whip_tools.launcher import LOCKSTEP_PAIR, NodeProcesses, NODES
 from whip_tools.launcher import node_parameters as node_parameters_for
-from whip_tools.ros_client import OptimiseGoal, ros_node
+from whip_tools.ros_client import OptimiseGoal, RESULT_GRACE_S, ros_node
 
 PERIOD = 1e-3
 COMMAND_TIMEOUT = 1.0
 REPORTED_WITHIN = 3.0     # s from a death to the user's report (the bound)
-# The paths to a report: the liveliness lease and a look at the pending call, or the plant's
-# command timeout (a dead controller in mid-episode), whichever comes first; both inside it.
-assert CONFIRMED_WITHIN + LOOK_EVERY < REPORTED_WITHIN and COMMAND_TIMEOUT < REPORTED_WITHIN
+# The paths to a report: the liveliness lease and a look at the pending call (for the
+# optimiser, also the grace its result has), or the plant's command timeout (a dead
+# controller in mid-episode), whichever comes first; both inside it.
+assert CONFIRMED_WITHIN + LOOK_EVERY + RESULT_GRACE_S < REPORTED_WITHIN
+assert COMMAND_TIMEOUT < REPORTED_WITHIN
 STARTED_NODES = NODES
 
 

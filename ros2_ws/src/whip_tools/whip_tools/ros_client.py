@@ -23,6 +23,10 @@ SYSTEM_NODES = ('whip_plant', 'impedance_controller', OPTIMISER)
 # s a goal waits to hear the system's nodes first (a death before that goes unreported);
 # bounded, as a plant and controller may live in another namespace (worker_namespaces)
 PEERS_HEARD_WITHIN = 5.0
+# s a result may still come after the optimiser's lapse is confirmed: a live node's
+# announcement can lapse for over a second while a peer dies (seen once in four suites, a
+# plant killed mid-search), and its result then wins; a dead one sends none
+RESULT_GRACE_S = 0.3
 GOAL_STATUS = {GoalStatus.STATUS_SUCCEEDED: 'succeeded', GoalStatus.STATUS_CANCELED: 'canceled',
                GoalStatus.STATUS_ABORTED: 'aborted'}
 
@@ -160,7 +164,8 @@ class ActionGoal:
         deadline = time.monotonic() + timeout_s
         while not answer.wait(0.1):
             self._look_at_peers()
-            if OPTIMISER in self._deaths:             # a respawned one knows no goal
+            if OPTIMISER in self._deaths and not answer.wait(RESULT_GRACE_S):
+                # a respawned one knows no goal
                 earlier = [name for name in self._deaths if name != OPTIMISER]
                 first = f' after {earlier[0]}' if earlier else ''
                 raise ServiceFailed(f'{OPTIMISER} stopped{first} before the search ended; its '

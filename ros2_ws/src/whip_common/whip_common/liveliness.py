@@ -162,16 +162,16 @@ class PeerWatch:
                 return dead
             time.sleep(0.05)
 
-    def wait_alive(self, name, timeout_s: float) -> bool:
-        """Wait until `name` is alive; whether it is."""
+    def wait_alive(self, names, timeout_s: float) -> list:
+        """Wait until every one of `names` is alive, timeout_s in all; return those not."""
         deadline = time.monotonic() + timeout_s
         with self._lock:
-            while not self._peers[name].alive:
+            while True:
+                missing = [name for name in names if not self._peers[name].alive]
                 remaining = deadline - time.monotonic()
-                if remaining <= 0:
-                    return False
+                if not missing or remaining <= 0:
+                    return missing
                 self._lock.wait(remaining)
-            return True
 
     def destroy(self) -> None:
         """Stop watching."""

@@ -84,7 +84,7 @@ class NodeEpisodes:
             if state != 'active':
                 raise EpisodeFailed(f'{name} is {state}, not active: activate it (`whip up` '
                                     f'does; or ros2 lifecycle set {name} activate)')
-            if not self._watch.wait_alive(name, timeout_s):
+            if self._watch.wait_alive([name], timeout_s):
                 raise EpisodeFailed(f'{name} is active but its announcement ({name}/alive) '
                                     f'was not heard within {timeout_s:g} s')
 
@@ -155,10 +155,10 @@ class NodeEpisodes:
     def _wait_for_restart(self, names) -> None:
         """Until the dead nodes are alive and active again; EpisodeFailed after the timeout."""
         deadline = time.monotonic() + self.restart_timeout
-        for name in names:
-            if not self._watch.wait_alive(name, max(deadline - time.monotonic(), 0.0)):
-                raise EpisodeFailed(f'{name} stopped and did not come back within '
-                                    f'{self.restart_timeout:g} s')
+        missing = self._watch.wait_alive(names, self.restart_timeout)
+        if missing:
+            raise EpisodeFailed(f'{missing[0]} stopped and did not come back within '
+                                f'{self.restart_timeout:g} s')
         while True:
             try:
                 self.check_active(timeout_s=max(deadline - time.monotonic(), 0.5))

@@ -23,9 +23,9 @@ SYSTEM_NODES = ('whip_plant', 'impedance_controller', OPTIMISER)
 # s a goal waits to hear the system's nodes first (a death before that goes unreported);
 # bounded, as a plant and controller may live in another namespace (worker_namespaces)
 PEERS_HEARD_WITHIN = 5.0
-# s a result may still come after the optimiser's lapse is confirmed: a live node's
-# announcement can lapse for over a second while a peer dies (seen once in four suites, a
-# plant killed mid-search), and its result then wins; a dead one sends none
+# s a result may still come after the optimiser's lapse is confirmed (a live node's
+# announcement can lapse for over a second while a peer dies); a dead one sends none. A
+# stall longer than the grace is not covered: once, the result came > 1.6 s late
 RESULT_GRACE_S = 0.3
 GOAL_STATUS = {GoalStatus.STATUS_SUCCEEDED: 'succeeded', GoalStatus.STATUS_CANCELED: 'canceled',
                GoalStatus.STATUS_ABORTED: 'aborted'}
@@ -106,9 +106,7 @@ class ActionGoal:
         if not self._client.wait_for_server(timeout_sec=self._server_timeout_s):
             raise ServiceFailed(f'action {self._name} is not available: is {OPTIMISER} '
                                 'running?')
-        deadline = time.monotonic() + PEERS_HEARD_WITHIN
-        for name in SYSTEM_NODES:
-            self._watch.wait_alive(name, max(deadline - time.monotonic(), 0.0))
+        self._watch.wait_alive(SYSTEM_NODES, PEERS_HEARD_WITHIN)
         self._handle = self._send_goal()
         if not self._handle.accepted:
             raise ServiceFailed('the optimiser refused the goal: a search is already running '

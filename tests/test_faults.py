@@ -16,9 +16,8 @@ import subprocess
 import threading
 import time
 
-from helpers import local_search
+from helpers import local_search, wait_for_joint_states
 import pytest
-from sensor_msgs.msg import JointState
 from whip_common.episodes import EpisodeFailed
 from whip_common.liveliness import CONFIRMED_WITHIN
 from whip_common.lockstep import wait_until
@@ -90,12 +89,7 @@ def mid_episode(client, evaluations_done, log, timeout_s=120.0):
     """Wait until `evaluations_done` are logged and joint states of the next one flow."""
     assert wait_until(lambda: log.exists() and len(log.read_text().splitlines())
                       > evaluations_done, timeout_s)
-    states = []
-    watch = client.create_subscription(JointState, '/joint_states', states.append, 100)
-    try:
-        assert wait_until(lambda: len(states) >= 100, 30.0), 'no episode running'
-    finally:
-        client.destroy_subscription(watch)
+    wait_for_joint_states(client, 100, 30.0)
 
 
 @pytest.mark.parametrize('victim', ['impedance_controller', 'whip_plant'])
@@ -109,7 +103,8 @@ def test_a_node_killed_mid_episode_is_reported_by_name_and_the_system_serves_aga
         killed_at = time.monotonic()
         search.finish(REPORTED_WITHIN + 30.0)
         result = search.outcome.get('result')
-        assert result is not None and search.goal.status == 'aborted', search.outcome
+        assert result is not None and search.goal.status == 'aborted', (search.outcome,
+                                                                        search.reports)
         assert victim in result.message, result.message         # the user's report
         assert search.outcome['ended'] - killed_at < REPORTED_WITHIN, result.message
         assert all(victim in line for _, line in search.reports), search.reports
@@ -290,9 +285,4 @@ def test_with_respawn_a_search_survives_a_killed_node_with_the_uninterrupted_res
 
 def mid_episode_by_states(client):
     """Wait until an episode's joint states flow (the kill lands mid-episode)."""
-    states = []
-    watch = client.create_subscription(JointState, '/joint_states', states.append, 100)
-    try:
-        assert wait_until(lambda: len(states) >= 300, 60.0), 'no episode running'
-    finally:
-        client.destroy_subscription(watch)
+    wait_for_joint_states(client, 300, 60.0)

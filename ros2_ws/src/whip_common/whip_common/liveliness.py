@@ -8,11 +8,11 @@ process runs, so a killed node's writer lapses after at most LEASE_S (the partic
 lease, which decides when the graph forgets it, is 20 s by default). A PeerWatch hears the
 lapses as liveliness events and the incarnations as messages. A death is either:
 
-- a lapse that has lasted CONFIRM_S: a node that is alive can lapse for a moment while a
-  peer dies (its middleware's threads then wait on the dead peer's shared memory), and
-  comes back; a killed one does not;
-- a new incarnation: a node respawned faster than the lease never lapses (the new writer
-  keeps the count of live writers above zero), but it announces another process.
+- a lapse that has lasted CONFIRM_S: a node that is alive can lapse for a moment and
+  come back (on a loaded machine; or while a peer dies holding the lock of a shared-memory
+  port the watch's participant listens on: see README, Faults); a killed one does not;
+- a new incarnation: a node respawned faster than the lease never lapses (its new writer
+  comes before the old one lapses), but it announces another process.
 """
 import os
 import threading
@@ -50,10 +50,90 @@ class _Peer:
         self.alive = None          # True / False as last heard; None: never heard of
         self.lapsed_at = None      # when its writer lapsed (while it stays lapsed)
         self.incarnation = None    # the process it last announced
-        self.replaced_at = 0.0     # when an announcement named a new process (a respawn)
+        self.replaced_at = float('-inf')  # when an announcement named a new process
         self.counted = False       # this incarnation's death is counted
         self.deaths = 0            # confirmed deaths so far
         self.reported = (0, None)  # (deaths, alive) as changes() last said
+
+
+class Lifelines:
+    """
+    Deaths and returns of named peers from their writers' liveliness and announcements.
+
+    No ROS: PeerWatch feeds it; `now` is time.monotonic().
+    Only the changes of an event are read, and only their signs: Fast DDS's counts drift
+    while a dead process's writer lingers in the graph (its participant's lease, 20 s). A
+    watch made then starts at zero with a live writer matched, later ones go below zero,
+    and that writer's removal comes as an alive writer lost or as a lapsed one, either way.
+    """
+
+    def __init__(self, names):
+        self._peers = {name: _Peer() for name in names}
+
+    def writer_changed(self, name, alive_change, not_alive_change, writers, now) -> None:
+        """
+        Take one liveliness event; `writers`: the peer's publishers in the graph.
+
+        Only a writer that left (no change up) reads `writers`: PeerWatch asks the graph
+        for it then only, as a query on every event would put the graph's lock before each
+        lapse.
+        """
+        peer = self._peers[name]
+        # Just after a respawn's announcement a lapse is the old process's; after a first
+        # sighting it is the node's own (a watch may first hear a node just before it dies).
+        respawned = now - peer.replaced_at < LEASE_S
+        if not_alive_change > 0:                   # a writer lapsed
+            if peer.alive and not respawned:
+                peer.alive, peer.lapsed_at = False, now
+        elif alive_change > 0:                     # a writer is alive: a new one, or back
+            if peer.lapsed_at is not None and not_alive_change == 0:
+                peer.deaths += 1                   # new while the lapsed one stays: respawned
+                peer.counted = True                # (its announcement may come later)
+            peer.alive, peer.lapsed_at = True, None
+        elif peer.alive and writers == 0:          # the last writer left: the node stopped
+            peer.alive, peer.lapsed_at = False, now
+        # Otherwise a lapsed writer left the graph (its participant's lease ended).
+
+    def announced(self, name, incarnation, now) -> None:
+        """Take an announcement naming the peer's process."""
+        peer = self._peers[name]
+        if peer.incarnation not in (None, incarnation):
+            peer.replaced_at = now
+            if not peer.counted:
+                peer.deaths += 1                   # respawned before it lapsed
+        peer.incarnation = incarnation
+        peer.counted, peer.alive, peer.lapsed_at = False, True, None
+
+    def _confirm(self, now) -> None:
+        """Count the lapses that have lasted CONFIRM_S as deaths (once each)."""
+        for peer in self._peers.values():
+            if peer.lapsed_at is not None and now - peer.lapsed_at >= CONFIRM_S:
+                peer.deaths += 1
+                peer.counted, peer.lapsed_at = True, None
+
+    def deaths(self, now) -> dict:
+        """Return {name: confirmed deaths}, to compare before and after a call."""
+        self._confirm(now)
+        return {name: peer.deaths for name, peer in self._peers.items()}
+
+    def alive(self, name) -> bool:
+        """Whether `name` was heard and has not lapsed since."""
+        return bool(self._peers[name].alive)
+
+    def changes(self, now) -> list:
+        """Return [(name, alive)]: each confirmed death, each return, since the last call."""
+        self._confirm(now)
+        found = []
+        for name, peer in self._peers.items():
+            if peer.alive is None:
+                continue
+            alive = peer.alive or peer.lapsed_at is not None
+            deaths, was_alive = peer.reported
+            found += [(name, False)] * (peer.deaths - deaths)
+            if alive and (peer.deaths > deaths or was_alive is False):
+                found.append((name, True))
+            peer.reported = (peer.deaths, alive)
+        return found
 
 
 class PeerWatch:
@@ -68,7 +148,7 @@ class PeerWatch:
         """Watch `peers` (node names) through `node`, which an executor spins."""
         self._node = node
         self._lock = threading.Condition()
-        self._peers = {name: _Peer() for name in peers}
+        self._lifelines = Lifelines(peers)
         self._subscriptions = []
         for name in peers:
             topic = f'{resolve(name, namespace) if namespace else name}/alive'
@@ -80,78 +160,33 @@ class PeerWatch:
                 ALIVE_QOS, event_callbacks=events))
 
     def _liveliness(self, name, topic, info) -> None:
-        alive = info.alive_count > 0
-        if not alive and info.not_alive_count_change <= 0 and \
-                self._node.count_publishers(topic) > 0:
-            # Not a lapse but a writer leaving the graph (a dead participant's lease ended)
-            # while another remains: Fast DDS then counts the restarted node's live writer
-            # out too (seen 20 s after a restart); the node lives.
-            alive = True
+        left = info.alive_count_change <= 0 and info.not_alive_count_change <= 0
+        writers = self._node.count_publishers(topic) if left else None
         with self._lock:
-            peer = self._peers[name]
-            # Just after a respawn's announcement a lapse is the old process's; after a
-            # first sighting it is the node's own (a watch may first hear a node just
-            # before it dies).
-            recent = time.monotonic() - peer.replaced_at < LEASE_S
-            if peer.alive and not alive and not recent:
-                peer.lapsed_at = time.monotonic()
-            elif alive and peer.lapsed_at is not None and info.not_alive_count_change == 0:
-                # A new writer while the lapsed one stays lapsed: respawned (its announcement
-                # may come later).
-                peer.deaths += 1
-                peer.counted, peer.lapsed_at = True, None
-            elif alive:
-                peer.lapsed_at = None
-            peer.alive = alive or (recent and peer.alive)
+            self._lifelines.writer_changed(name, info.alive_count_change,
+                                           info.not_alive_count_change, writers,
+                                           time.monotonic())
             self._lock.notify_all()
 
     def _announced(self, name, message) -> None:
         with self._lock:
-            peer = self._peers[name]
-            if peer.incarnation not in (None, message.data):
-                peer.replaced_at = time.monotonic()
-                if not peer.counted:
-                    peer.deaths += 1                  # respawned before it lapsed
-            peer.incarnation = message.data
-            peer.counted, peer.alive, peer.lapsed_at = False, True, None
+            self._lifelines.announced(name, message.data, time.monotonic())
             self._lock.notify_all()
-
-    def _confirm(self) -> None:
-        """Count the lapses that have lasted CONFIRM_S as deaths (once each)."""
-        now = time.monotonic()
-        for peer in self._peers.values():
-            if peer.lapsed_at is not None and now - peer.lapsed_at >= CONFIRM_S:
-                peer.deaths += 1
-                peer.counted, peer.lapsed_at = True, None
 
     def deaths(self) -> dict:
         """Return {name: confirmed deaths}, to compare before and after a call."""
         with self._lock:
-            self._confirm()
-            return {name: peer.deaths for name, peer in self._peers.items()}
+            return self._lifelines.deaths(time.monotonic())
 
     def died_since(self, deaths: dict) -> list:
         """Return the peers whose death was confirmed since `deaths` (an earlier deaths())."""
-        with self._lock:
-            self._confirm()
-            return [name for name, peer in self._peers.items()
-                    if peer.deaths > deaths.get(name, 0)]
+        now = self.deaths()
+        return [name for name, count in now.items() if count > deaths.get(name, 0)]
 
     def changes(self) -> list:
         """Return [(name, alive)]: each confirmed death, each return, since the last call."""
         with self._lock:
-            self._confirm()
-            found = []
-            for name, peer in self._peers.items():
-                if peer.alive is None:
-                    continue
-                alive = peer.alive or peer.lapsed_at is not None
-                deaths, was_alive = peer.reported
-                found += [(name, False)] * (peer.deaths - deaths)
-                if alive and (peer.deaths > deaths or was_alive is False):
-                    found.append((name, True))
-                peer.reported = (peer.deaths, alive)
-            return found
+            return self._lifelines.changes(time.monotonic())
 
     def wait_for_death(self, deaths: dict, timeout_s: float) -> list:
         """Return the peers whose death is confirmed since `deaths`, waiting up to timeout_s."""
@@ -167,7 +202,7 @@ class PeerWatch:
         deadline = time.monotonic() + timeout_s
         with self._lock:
             while True:
-                missing = [name for name in names if not self._peers[name].alive]
+                missing = [name for name in names if not self._lifelines.alive(name)]
                 remaining = deadline - time.monotonic()
                 if not missing or remaining <= 0:
                     return missing

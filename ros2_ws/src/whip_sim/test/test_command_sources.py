@@ -154,6 +154,16 @@ def test_the_guard_stops_the_episode_after_too_many_misses_in_a_row():
     assert source.stats.longest_run == 6
 
 
+def test_an_earlier_episodes_late_answers_still_queued_do_not_fail_the_next():
+    source, transport = realtime(lambda tick: 0.4 * PERIOD)
+    stale = Command(SCHEDULE.stamp_ns(15), MOVEMENT_ID + 1, [0.0] * 4)
+    transport.take = lambda timeout_s, poll_s=0.0, take=transport.take: \
+        stale_first.pop() if stale_first else take(timeout_s, poll_s)
+    stale_first = [stale, stale]
+    assert run(source) == list(range(SCHEDULE.count))
+    assert source.stats.misses == 0
+
+
 def test_latency_percentiles_are_order_statistics():
     stats = DeadlineStats()
     for value in range(1, 1001):

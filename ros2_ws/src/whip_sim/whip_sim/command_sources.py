@@ -247,6 +247,10 @@ class RealtimeCommands:
         return self._effort
 
     def _handshake(self, stamp_ns, q, dq):
+        # Answers still queued are an earlier episode's, late (real time lets them be): were
+        # they checked against this episode's movement, they would fail it.
+        while self._transport.take(0.0) is not None:
+            pass
         self._transport.publish_state(stamp_ns, q, dq, self._effort)
         effort = self._answers.wait_for(stamp_ns, self._start_timeout, clock=self._clock)
         if effort is None:

@@ -253,7 +253,7 @@ def test_with_respawn_a_search_survives_a_killed_node_with_the_uninterrupted_res
         try:
             with ros_node('whip_respawn_test') as client:
                 search = Search(client, f'respawn-{victim}-{os.getpid()}.jsonl', budget)
-                mid_episode_by_states(client)
+                wait_for_joint_states(client, 300, 60.0)      # mid-episode
                 pid = next(p for p, cmd in children(up.pid).items() if executable in cmd)
                 os.kill(pid, signal.SIGKILL)
                 killed_at = time.monotonic()
@@ -281,8 +281,3 @@ def test_with_respawn_a_search_survives_a_killed_node_with_the_uninterrupted_res
         except subprocess.TimeoutExpired:
             up.kill()
             up.wait()
-
-
-def mid_episode_by_states(client):
-    """Wait until an episode's joint states flow (the kill lands mid-episode)."""
-    wait_for_joint_states(client, 300, 60.0)

@@ -11,14 +11,19 @@ from whip_common.liveliness import CONFIRM_S, LEASE_S, Lifelines
 PEER = 'whip_plant'
 
 
+def feed(lifelines, now, what, *values):
+    """Give `lifelines` one step of a sequence."""
+    if what == 'event':
+        lifelines.writer_changed(PEER, *values, now)
+    else:
+        lifelines.announced(PEER, values[0], now)
+
+
 def replay(sequence, until):
-    """Feed `sequence` to new Lifelines; return its deaths at each step's time and at until."""
+    """Feed `sequence` to new Lifelines; return them and their deaths at `until`."""
     lifelines = Lifelines([PEER])
-    for now, what, *values in sequence:
-        if what == 'event':
-            lifelines.writer_changed(PEER, *values, now)
-        else:
-            lifelines.announced(PEER, values[0], now)
+    for step in sequence:
+        feed(lifelines, *step)
     return lifelines, lifelines.deaths(until)[PEER]
 
 
@@ -96,12 +101,9 @@ RECORDED = {
 def test_recorded_kills_and_restarts_count_each_death_once(watch, deaths):
     lifelines = Lifelines([PEER])
     counted = []
-    for now, what, *values in RECORDED[watch]:
-        counted.append(lifelines.deaths(now)[PEER])
-        if what == 'event':
-            lifelines.writer_changed(PEER, *values, now)
-        else:
-            lifelines.announced(PEER, values[0], now)
+    for step in RECORDED[watch]:
+        counted.append(lifelines.deaths(step[0])[PEER])
+        feed(lifelines, *step)
     assert lifelines.deaths(60.0)[PEER] == deaths and lifelines.alive(PEER)
     assert counted == sorted(counted)
 

@@ -61,6 +61,7 @@ class Lifelines:
     Deaths and returns of named peers from their writers' liveliness and announcements.
 
     No ROS: PeerWatch feeds it; `now` is time.monotonic().
+
     Only the changes of an event are read, and only their signs: Fast DDS's counts drift
     while a dead process's writer lingers in the graph (its participant's lease, 20 s). A
     watch made then starts at zero with a live writer matched, later ones go below zero,

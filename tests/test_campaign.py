@@ -12,7 +12,7 @@ from whip_optimizer.evaluation_log import read_log
 from whip_optimizer.repertoire import Repertoire
 
 PERIOD = 1e-3
-BUDGET = 60
+BUDGET = 45               # seed 1: T1 hits at 40, then 5 throws of T4 from its strike
 
 
 def same_strike(thrown, strike) -> bool:

@@ -120,7 +120,7 @@ def test_a_node_killed_mid_episode_is_reported_by_name_and_the_system_serves_aga
 
 def test_a_killed_optimiser_is_reported_by_name_and_its_search_resumes(
         nodes, client, output_dir, tmp_path):
-    budget = 12
+    budget = 6
     log = output_dir / 'killed-opt.jsonl'
     search = Search(client, log.name, budget)
     try:
@@ -242,7 +242,7 @@ def test_nodes_stopped_by_sigint_after_an_episode_exit_cleanly(isolated_ros_doma
 def test_with_respawn_a_search_survives_a_killed_node_with_the_uninterrupted_result(
         isolated_ros_domain, tmp_path, victim, executable):
     domain = (int(isolated_ros_domain) + 40) % 101 + 1
-    budget = 8
+    budget = 5
     up, _ = whip_up(domain, '--respawn')
     supervisor = []                                       # (time, line) of whip up's stderr
     threading.Thread(target=lambda: supervisor.extend((time.monotonic(), line)

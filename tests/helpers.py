@@ -11,7 +11,6 @@ def local_search(target, budget, log_path, control_period=None, spec=SearchSpec(
                             log_path=log_path, resume=resume).run(should_stop=should_stop)
 
 
-
 def wait_for_joint_states(client, count: int, timeout_s: float) -> None:
     """
     Return once `count` joint states of an episode have come: the plant is mid-episode.

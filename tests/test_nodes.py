@@ -7,12 +7,11 @@ import subprocess
 import threading
 import time
 
-from helpers import local_search
+from helpers import local_search, wait_for_joint_states
 import imageio_ffmpeg
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 import pytest
-from sensor_msgs.msg import JointState
 from whip_bag.bag import decode_messages
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
@@ -255,12 +254,9 @@ def test_killed_controller_fails_the_episode_within_the_timeout(nodes, client):
             outcome['error'] = str(error)
         outcome['seconds'] = time.monotonic() - start
 
-    states = []
-    watch = client.create_subscription(JointState, '/joint_states', states.append, 100)
     worker = threading.Thread(target=run)
     worker.start()
-    assert wait_until(lambda: len(states) >= 200, 30.0)     # mid-episode
-    client.destroy_subscription(watch)
+    wait_for_joint_states(client, 200, 30.0)                 # mid-episode
     nodes.processes['impedance_controller'].send_signal(signal.SIGKILL)
     killed_at = time.monotonic()
     worker.join(timeout=30.0)

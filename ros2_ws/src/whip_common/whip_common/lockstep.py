@@ -151,10 +151,6 @@ class DirectSubscriptions:
                 taken += 1
         return taken
 
-    def drain(self) -> int:
-        """Discard everything queued (stale messages of an earlier episode)."""
-        return self.take_all(lambda index, message: None)
-
     def destroy(self) -> None:
         """Destroy the subscriptions and the guard condition."""
         for sub in self.subscriptions:

@@ -65,6 +65,16 @@ class _Answers:
             if remaining <= 0:
                 return None
 
+    def drop_queued(self) -> None:
+        """
+        Drop the answers queued before this episode's first state goes out.
+
+        They are an earlier episode's, late (real time, or a failed episode, lets them be):
+        checked against this episode's movement, they would fail it.
+        """
+        while self._transport.take(0.0) is not None:
+            pass
+
     def _check(self, command: Command) -> list:
         """
         Return the effort of a command; EpisodeFailed for another movement's or a malformed one.
@@ -112,6 +122,8 @@ class LockstepCommands:
     def __call__(self, tick: int, q, dq):
         """Return the torque of tick `tick`, whose state is q, dq."""
         stamp_ns = self._schedule.stamp_ns(tick)
+        if tick == 0:
+            self._answers.drop_queued()
         self._publish(stamp_ns, q, dq)
         wanted = stamp_ns if self._delay == 0 or tick == 0 else self._schedule.stamp_ns(tick - 1)
         if tick == 1 and self._delay:
@@ -247,10 +259,7 @@ class RealtimeCommands:
         return self._effort
 
     def _handshake(self, stamp_ns, q, dq):
-        # Answers still queued are an earlier episode's, late (real time lets them be): were
-        # they checked against this episode's movement, they would fail it.
-        while self._transport.take(0.0) is not None:
-            pass
+        self._answers.drop_queued()
         self._transport.publish_state(stamp_ns, q, dq, self._effort)
         effort = self._answers.wait_for(stamp_ns, self._start_timeout, clock=self._clock)
         if effort is None:

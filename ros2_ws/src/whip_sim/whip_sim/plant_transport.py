@@ -96,8 +96,7 @@ class PlantTransport:
 
     # -- what the plant node uses ------------------------------------------------------------
     def start_episode(self, schedule, settings: dict, realtime: bool) -> None:
-        """Drop stale commands; the viewing rates and frame of this episode; /clock at 0."""
-        self._commands.drain()
+        """Set the viewing rates and frame of this episode; /clock at 0."""
         self._schedule, self._realtime = schedule, realtime
         self._pending.clear()
         self._state.header.frame_id = settings['frame_id']

@@ -25,7 +25,7 @@ RUN apt-get update \
 # system's ROS Python packages: the versions are requirements.txt's pins, read from it.
 COPY requirements.txt /opt/whip/requirements.txt
 RUN python3 -m venv --system-site-packages /opt/whip/venv \
-    && grep -E '^(mujoco|nlopt|cma|rosbags|mcap)==' /opt/whip/requirements.txt > /tmp/pip-only.txt \
+    && grep -E '^(mujoco|nlopt|cma|rosbags|mcap|scipy|ray)==' /opt/whip/requirements.txt > /tmp/pip-only.txt \
     && /opt/whip/venv/bin/pip install -r /tmp/pip-only.txt \
     && rm /tmp/pip-only.txt
 

@@ -36,5 +36,6 @@ ros:
 # No rosdep key gives these at the versions the results depend on (python3-nlopt exists,
 # but noble ships NLopt 2.7, and Table 1 is reproduced bit for bit with 2.11): pip installs
 # them from requirements.txt's pins, in a venv (see docker/Dockerfile). Each package names
-# its own as <pip_requirement> in package.xml.
-pip: [mujoco, nlopt, cma, rosbags, mcap]
+# its own as <pip_requirement> in package.xml. scipy too (the atlas's Sobol points and the
+# whip's identification are reproduced with its pinned release), and ray (no key).
+pip: [mujoco, nlopt, cma, rosbags, mcap, scipy, ray]

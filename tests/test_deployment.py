@@ -170,9 +170,9 @@ def test_readme_commands_name_what_the_workspace_has():
 
 
 def test_the_optimiser_serves_the_names_the_readme_uses():
-    code = (SRC / 'whip_optimizer' / 'whip_optimizer' / 'optimiser_node.py').read_text()
+    code = (SRC / 'whip_optimizer' / 'whip_optimizer' / 'optimise_server.py').read_text()
     assert "create_service(Optimise, 'optimise'" in code
-    assert "ActionServer(self, OptimiseAction, 'optimise'" in code
+    assert "GoalServer(node, OptimiseAction, 'optimise'" in code
     compose = yaml.safe_load((ROOT / 'docker' / 'compose.yaml').read_text())
     for service in ('plant', 'controller', 'optimiser'):
         check_ros2(compose['services'][service]['command'])

@@ -25,5 +25,6 @@
          offscreen rendering also needs PyOpenGL and Debian's libosmesa6. -->
     <pip_requirement>mujoco</pip_requirement>
     <pip_requirement>imageio-ffmpeg</pip_requirement>
+    <pip_requirement>scipy</pip_requirement>
   </export>
 </package>

@@ -20,6 +20,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/Optimise.srv"
   "action/Optimise.action"
   "action/Campaign.action"
+  "action/Strike.action"
   DEPENDENCIES std_msgs geometry_msgs action_msgs
 )
 

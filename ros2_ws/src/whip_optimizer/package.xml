@@ -3,7 +3,7 @@
 <package format="3">
   <name>whip_optimizer</name>
   <version>0.1.0</version>
-  <description>The search of whip-strike movements (DIRECT-L on L*): targets, objective, episode runners in-process and over the nodes, worker pools, and the optimiser node.</description>
+  <description>The search of whip-strike movements (DIRECT-L on L*) and strikes at any target (an atlas, a planner, the whip's identification): episode runners in-process and over the nodes, worker pools and Ray tasks, and the optimiser node.</description>
   <maintainer email="maintainers@whip-project.org">Whip project maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -15,6 +15,7 @@
   <exec_depend>whip_controller</exec_depend>
   <exec_depend>whip_bag</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
@@ -26,5 +27,7 @@
     <pip_requirement>nlopt</pip_requirement>
     <pip_requirement>mujoco</pip_requirement>
     <pip_requirement>cma</pip_requirement>
+    <pip_requirement>scipy</pip_requirement>
+    <pip_requirement>ray</pip_requirement>
   </export>
 </package>

@@ -79,6 +79,27 @@ class TickSchedule:
         """Physics steps tick `tick` holds its torque for."""
         return min(self.hold, self.steps - tick * self.hold)
 
+    def end_stamp_ns(self, tick: int) -> int:
+        """Return the simulation time at the end of tick `tick`'s physics steps (ns)."""
+        return self.stamp_ns(tick) + self.hold_steps(tick) * self.timestep_ns
+
+    def ticks_per(self, rate_hz: float) -> int:
+        """Ticks between messages at `rate_hz` of simulation time; 0 for a rate of 0 (off)."""
+        if rate_hz <= 0:
+            return 0
+        return max(1, round(1.0 / (rate_hz * self.period)))
+
+    def view_due(self, tick: int, every: int, ticks_run: int = None) -> bool:
+        """
+        Whether a viewer shows the state at the end of tick `tick` (`every` from ticks_per).
+
+        Every `every`-th tick from tick 0, and the episode's last (`ticks_run` ticks run):
+        the rule of the plant's whip_state and of an in-process motion capture.
+        """
+        if not every:
+            return False
+        return tick % every == 0 or (ticks_run is not None and tick == ticks_run - 1)
+
     def check_due(self, tick: int) -> bool:
         """Whether to look for a hit after this tick (every ~EVALUATE_EVERY steps)."""
         return tick % self.check_every == self.check_every - 1

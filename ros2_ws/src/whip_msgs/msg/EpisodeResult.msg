@@ -6,6 +6,8 @@ uint32 closest_node       # 1-based whip node that came closest (or hit)
 float64 closest_time      # simulation time of that sample (s)
 bool unstable             # stopped by the instability guard (|qacc| > 1e6)
 uint32 steps              # physics steps scored
+float64 end_time          # s: simulated time the physics ran to (past a hit, to the end of
+                          # its check block): the stamp of the episode's last whip_state
 float64 wall_s            # wall-clock time of the episode (s)
 # Real-time mode only (0 in lockstep): torque commands that missed their tick's deadline
 # (the previous torque was held), the longest run of consecutive misses, command latency

@@ -4,7 +4,7 @@ import time
 from whip_common.movement import Movement
 from whip_common.study import EPISODE_DURATION
 from whip_common.tick_loop import delayed, run_ticks
-from whip_common.timing import TickSchedule
+from whip_common.timing import seconds, TickSchedule
 from whip_controller.impedance import ImpedanceController
 from whip_controller.trajectory import stiffness_scale
 from whip_sim.model import ModelParams, WhipParams
@@ -42,8 +42,12 @@ class EpisodeRunner:
                                                    command_delay_ticks),
                            'controller_sha256': self.controller.gains_sha256}
 
-    def run(self, movement: Movement, target, observer=None) -> EpisodeResult:
-        """One episode; `observer(t, q, dq)` if given sees the state at every control tick."""
+    def run(self, movement: Movement, target, observer=None, after_step=None) -> EpisodeResult:
+        """
+        One episode; `observer(t, q, dq)` if given sees the state at every control tick.
+
+        `after_step(tick)`, if given, runs after each tick's physics (a motion capture).
+        """
         start = time.perf_counter()
         controller, schedule = self.controller, self.schedule
         controller.set_movement(movement)
@@ -75,12 +79,13 @@ class EpisodeRunner:
 
         if self.command_delay_ticks:
             command = delayed(command)
-        approach, _ = run_ticks(self.plant, schedule, command)
-        return self.result(approach, time.perf_counter() - start)
+        approach, ticks = run_ticks(self.plant, schedule, command, after_step)
+        return self.result(approach, time.perf_counter() - start,
+                           seconds(schedule.end_stamp_ns(ticks - 1)))
 
-    def result(self, approach: Approach, wall_s: float) -> EpisodeResult:
+    def result(self, approach: Approach, wall_s: float, end_time: float = 0.0) -> EpisodeResult:
         """Score a sensor's Approach."""
         return EpisodeResult(l_star=l_star(approach.hit, approach.distance), hit=approach.hit,
                              closest_node=approach.node, closest_time=approach.time,
                              unstable=approach.unstable, steps=approach.steps, wall_s=wall_s,
-                             provenance=self.provenance)
+                             end_time=end_time, provenance=self.provenance)

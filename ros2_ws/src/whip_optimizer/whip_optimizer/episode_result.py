@@ -18,6 +18,7 @@ class EpisodeResult:
     unstable: bool
     steps: int
     wall_s: float
+    end_time: float = 0.0            # s: simulated time the physics ran to (see EpisodeResult.msg)
     # Real-time mode only (the nodes' wall clock); 0 in lockstep and in-process.
     deadline_misses: int = 0
     longest_miss_run: int = 0

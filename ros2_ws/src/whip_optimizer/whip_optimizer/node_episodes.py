@@ -9,26 +9,36 @@ the caller's namespace or the one given, and can be remapped.
 import threading
 import time
 
+import numpy as np
 from rcl_interfaces.srv import GetParameters
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.parameter import parameter_value_to_python
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from whip_common.episodes import EpisodeFailed, PLANT_KEYS
 from whip_common.liveliness import CONFIRMED_WITHIN, PeerWatch
 from whip_common.movement import Movement
 from whip_common.movement_message import to_message
 from whip_common.services import call, lifecycle_state, resolve, ServiceFailed
+from whip_common.timing import to_nanoseconds
+from whip_msgs.msg import WhipState
 from whip_msgs.srv import RunEpisode, SetMovement
 
 from .episode_result import EpisodeResult, l_star
+from .sweeps import Frames
 
 PLANT = 'whip_plant'
 CONTROLLER = 'impedance_controller'
 SET_MOVEMENT_TIMEOUT = 10.0   # s: a trivial call, re-sent every 0.5 s until answered
+FRAMES_TIMEOUT = 10.0         # s after an episode's result for its last whip_state frame
+FIRST_FRAME_TIMEOUT = 1.0     # s after it with no frame at all: the plant's whip_state is off
+# whip_state kept while a throw runs: every frame of a 10 s episode at 1 kHz, none dropped.
+FRAMES_QOS = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST,
+                        reliability=ReliabilityPolicy.RELIABLE)
 # EpisodeResult fields copied from the message as they are.
 RESULT_FIELDS = ('hit', 'closest_node', 'closest_time', 'unstable', 'steps', 'wall_s',
-                 'deadline_misses', 'longest_miss_run', 'latency_p50_us', 'latency_p99_us',
-                 'latency_p999_us', 'latency_max_us', 'real_time_factor', 'physics_us',
-                 'publish_us')
+                 'end_time', 'deadline_misses', 'longest_miss_run', 'latency_p50_us',
+                 'latency_p99_us', 'latency_p999_us', 'latency_max_us', 'real_time_factor',
+                 'physics_us', 'publish_us')
 
 
 class NodeEpisodes:
@@ -58,7 +68,7 @@ class NodeEpisodes:
         self.restart_timeout, self._report = restart_timeout, report or (lambda line: None)
         self._interrupted = interrupted or (lambda: None)
         group = ReentrantCallbackGroup()
-        self._node = node
+        self._node, self.namespace = node, namespace
         self._names = {name: name if not namespace else resolve(name, namespace)
                        for name in (PLANT, CONTROLLER)}
         self._watch = PeerWatch(node, list(self._names.values()))
@@ -144,6 +154,11 @@ class NodeEpisodes:
             raise EpisodeFailed(f'plant episode failed: {answer.message}')
         return result_of(answer.result, controller_sha256)
 
+    @property
+    def node(self):
+        """Return the node the clients belong to."""
+        return self._node
+
     def _gone(self):
         """Why a pending call will get no answer: the plant or controller died; or None."""
         reason = self._interrupted()
@@ -173,6 +188,70 @@ class NodeEpisodes:
         probe = RunEpisode.Request(target=[0.0, 0.0, 0.0], dry_run=True)
         _call(self._plant, probe, max(deadline - time.monotonic(), 1.0), resend_every=0.5)
         self._report(f'{", ".join(names)} back and active: running the episode again')
+
+
+class NodeThrows:
+    """
+    Throws on the plant node, seen by its whip_state as a motion capture sees a whip.
+
+    `throw(movement, xyz)` returns (EpisodeResult, Frames) like SimulatedPlant's: the
+    plant's episode, and every whip_state frame of it up to its last one (stamped with
+    the episode's end_time). A plant whose whip_state is off gives no frames.
+    """
+
+    backend = 'nodes'
+
+    def __init__(self, episodes: NodeEpisodes):
+        """Throw through `episodes`, watching the whip_state of its plant."""
+        self._episodes = episodes
+        self._frames, self._lock = {}, threading.Lock()
+        self._arrived = threading.Condition(self._lock)
+        namespace = episodes.namespace
+        topic = resolve('whip_state', namespace) if namespace else 'whip_state'
+        self._subscription = episodes.node.create_subscription(
+            WhipState, topic, self._on_frame, FRAMES_QOS,
+            callback_group=ReentrantCallbackGroup())
+
+    @property
+    def control_period(self) -> float:
+        """Return the control period the throws run at."""
+        return self._episodes.control_period
+
+    def throw(self, movement, xyz):
+        """One throw: the plant's result and the frames of its whip_state."""
+        with self._lock:
+            self._frames.clear()
+        result = self._episodes.run(movement, xyz)
+        end_ns = round(result.end_time * 1e9)
+        now = time.monotonic()
+        first, last = now + FIRST_FRAME_TIMEOUT, now + FRAMES_TIMEOUT
+        with self._lock:
+            while end_ns not in self._frames and time.monotonic() < last:
+                if not self._frames and time.monotonic() > first:
+                    break           # whip_state is off (viewing_rate 0): no frames
+                self._arrived.wait(0.05)
+            stamps = sorted(s for s in self._frames if s <= end_ns)
+            nodes = [self._frames[s] for s in stamps]
+        if stamps and stamps[-1] != end_ns:
+            raise EpisodeFailed(f'whip_state frames of the throw ended at {stamps[-1]} ns, '
+                                f"not at the episode's end ({end_ns} ns)")
+        _check_spacing(stamps)
+        shape = (len(stamps), len(nodes[0]) if nodes else 0, 3)
+        return result, Frames(tuple(stamps), np.asarray(nodes, float).reshape(shape))
+
+    def _on_frame(self, message) -> None:
+        nodes = [(p.x, p.y, p.z) for p in message.nodes]
+        with self._lock:
+            self._frames[to_nanoseconds(message.header.stamp)] = nodes
+            self._arrived.notify_all()
+
+
+def _check_spacing(stamps) -> None:
+    """Raise EpisodeFailed if frames are missing: all but the last are evenly spaced."""
+    gaps = {b - a for a, b in zip(stamps[:-1], stamps[1:-1])}
+    if len(gaps) > 1:
+        raise EpisodeFailed(f'whip_state frames were lost during the throw (gaps of '
+                            f'{sorted(gaps)} ns)')
 
 
 def result_of(message, controller_sha256: str) -> EpisodeResult:

@@ -38,8 +38,16 @@ MAX_SEED = 2**31 - 1
 
 
 def default_log_path(target, directory=None) -> Path:
-    """Return a new log's path: target, date, time, pid and a counter, in `directory` or runs/."""
-    name = f'target{target}' if isinstance(target, int) else 'target-xyz'
+    """
+    Return a new log's path: what it is, date, time, pid and a counter, in `directory`.
+
+    `target` is a study target (`target3-...`), a point (`target-xyz-...`) or a name
+    ('campaign', 'strike'); `directory` defaults to runs/.
+    """
+    if isinstance(target, str):
+        name = target
+    else:
+        name = f'target{target}' if isinstance(target, int) else 'target-xyz'
     stamp = f'{time.strftime("%Y%m%d-%H%M%S")}-{os.getpid()}-{time.time_ns() % 10**6:06d}'
     return Path(directory or runs_directory()) / f'{name}-{stamp}.jsonl'
 

@@ -102,6 +102,11 @@ class WhipPlant:
         """Return the elbow's position (m)."""
         return self.data.xpos[self._forearm].copy()
 
+    @property
+    def sensor(self) -> 'TargetSensor':
+        """Return the target sensor of the last episode started."""
+        return self._sensor
+
     def start_sensing(self, max_steps: int) -> 'TargetSensor':
         """Return a new target sensor for an episode of at most `max_steps` steps."""
         self._sensor = TargetSensor(self, max_steps)
@@ -142,6 +147,10 @@ class TargetSensor:
         self._positions[k] = self._scored
         self._qacc[k] = self._acc_view
         self.count = k + 1
+
+    def samples(self) -> np.ndarray:
+        """Return the scored nodes' centres after every step scored so far (steps x nodes x 3)."""
+        return self._positions[:self.count]
 
     def evaluate(self) -> bool:
         """Score the samples taken since the last call; True once the episode must end."""

@@ -32,7 +32,7 @@ from whip_common.movement_message import from_message
 from whip_common.parameters import accept, declare, refuse, values
 from whip_common.realtime import apply_setup, declare_setup, FrozenCollector, SETUP_PARAMETERS
 from whip_common.tick_loop import run_ticks
-from whip_common.timing import period_steps, TickSchedule
+from whip_common.timing import period_steps, seconds, TickSchedule
 from whip_description.urdf import build_urdf
 from whip_msgs.srv import RunEpisode
 
@@ -73,8 +73,8 @@ class PlantNode(ServingNode):
                 'answering a joint state before the episode fails', value_range=(0.01, 60.0))
         declare(self, 'start_timeout', 10.0, 'wall time (s) to wait for the first command '
                 'of an episode', value_range=(0.1, 600.0))
-        declare(self, 'viewing_rate', 60.0, 'whip_state and whip_markers rate in simulation '
-                'time (Hz); 0: off', value_range=(0.0, 10000.0))
+        declare(self, 'viewing_rate', study.VIEWING_RATE, 'whip_state and whip_markers rate '
+                'in simulation time (Hz); 0: off', value_range=(0.0, 10000.0))
         declare(self, 'clock_rate', 1000.0, '/clock rate in simulation time (Hz); 0: off',
                 value_range=(0.0, 10000.0))
         declare(self, 'frame_id', 'world', 'frame of the shoulder (origin)')
@@ -157,7 +157,8 @@ class PlantNode(ServingNode):
                 return response
             self._collector.pause()
             try:
-                approach, stats = self._run(movement, target, schedule, settings, factor, delay)
+                approach, stats, ticks = self._run(movement, target, schedule, settings,
+                                                   factor, delay)
             finally:
                 self._collector.resume()
         except (ValueError, EpisodeFailed) as error:
@@ -172,6 +173,7 @@ class PlantNode(ServingNode):
         result.closest_distance, result.hit = approach.distance, approach.hit
         result.closest_node, result.closest_time = approach.node, approach.time
         result.unstable, result.steps = approach.unstable, approach.steps
+        result.end_time = seconds(schedule.end_stamp_ns(ticks - 1))
         result.wall_s = time.perf_counter() - start
         provenance = self.plant.provenance(schedule.duration, schedule.period, delay)
         for key, value in provenance.items():
@@ -232,7 +234,7 @@ class PlantNode(ServingNode):
         if stats is not None and ticks > 1:
             simulated = (ticks - 1) * schedule.period
             stats.real_time_factor = simulated / max(time.perf_counter() - source.start, 1e-9)
-        return approach, stats
+        return approach, stats, ticks
 
 
 def main(args=None):

@@ -101,8 +101,8 @@ class PlantTransport:
         self._pending.clear()
         self._state.header.frame_id = settings['frame_id']
         self._view.frame_id = settings['frame_id']
-        self._view_every = _ticks_per(settings['viewing_rate'], schedule)
-        self._clock_every = _ticks_per(settings['clock_rate'], schedule)
+        self._view_every = schedule.ticks_per(settings['viewing_rate'])
+        self._clock_every = schedule.ticks_per(settings['clock_rate'])
         if self._clock_every:
             self._publish_clock(0)
 
@@ -113,20 +113,24 @@ class PlantTransport:
         if self._clock_every and following % self._clock_every == 0 and \
                 following < schedule.count:
             self._later('clock', self._publish_clock, schedule.stamp_ns(following))
-        if self._view_every and tick % self._view_every == 0:
-            self._later('view', self._publish_view, schedule.stamp_ns(tick),
+        if schedule.view_due(tick, self._view_every):
+            self._later('view', self._publish_view, schedule.end_stamp_ns(tick),
                         self._view.capture())
 
     def end_episode(self, ticks: int) -> None:
-        """Return the pending viewing work, and the view at the episode's last instant."""
+        """
+        Do the pending viewing work, then show the episode's last instant.
+
+        A view is stamped with the time of the state it shows (the end of its tick), the
+        last one with the episode's end, so that a subscriber knows it has every frame.
+        """
         for _, work in self._pending:
             work()
         self._pending.clear()
-        if self._view_every:
-            last = ticks - 1
-            stamp_ns = self._schedule.stamp_ns(last) + \
-                self._schedule.hold_steps(last) * self._schedule.timestep_ns
-            self._publish_view(stamp_ns, self._view.capture())
+        last = ticks - 1
+        if self._schedule.view_due(last, self._view_every, ticks) and \
+                not self._schedule.view_due(last, self._view_every):
+            self._publish_view(self._schedule.end_stamp_ns(last), self._view.capture())
 
     def destroy(self) -> None:
         """Destroy the publishers and subscriptions."""
@@ -203,10 +207,3 @@ def _marker(ident, kind, scale, rgba, points=()):
     marker.pose.orientation.w = 1.0
     marker.points = list(points)
     return marker
-
-
-def _ticks_per(rate_hz: float, schedule) -> int:
-    """Ticks between messages at `rate_hz` of simulation time; 0 for a rate of 0 (off)."""
-    if rate_hz <= 0:
-        return 0
-    return max(1, round(1.0 / (rate_hz * schedule.period)))

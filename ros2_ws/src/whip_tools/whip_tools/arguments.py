@@ -145,6 +145,32 @@ def add_whip_option(command) -> None:
                          'the controller keeps its model of the whip, as on a robot')
 
 
+def add_run_options(command, what: str) -> None:
+    """--control-period, --log and --resume of a run over the plant that logs its throws."""
+    command.add_argument('--control-period', type=control_period, default=None,
+                         metavar='SECONDS', help='control period (default: the physics step '
+                         "in-process, the plant's parameter with nodes)")
+    command.add_argument('--log', help='log path (JSON lines; default runs/)')
+    command.add_argument('--resume', action='store_true', help=f'continue the {what} of --log')
+
+
+def check_log(args, what: str) -> None:
+    """Raise UsageError for a --resume without --log, or a --log that is a directory."""
+    if args.resume and not args.log:
+        raise UsageError(f'--resume needs the --log of the {what} to continue')
+    if args.log and Path(args.log).is_dir():
+        raise UsageError(f'--log {args.log} is a directory; name a log file')
+
+
+def add_cluster_options(command) -> None:
+    """--workers and --address: where a study's Ray tasks run."""
+    command.add_argument('--workers', type=budget, default=2,
+                         help='CPUs of the local Ray started for the run (default 2; 1: run '
+                         'in this process, no Ray)')
+    command.add_argument('--address', metavar='HOST:PORT', help='a running Ray cluster to run '
+                         'on instead (ray start --head ...); --workers is then ignored')
+
+
 def read_json(path, option: str):
     """Return the JSON value of a file an option names; UsageError if unreadable or not JSON."""
     try:

@@ -15,8 +15,8 @@ import sys
 from .arguments import UsageError
 
 # The commands, in the order `whip --help` lists them.
-COMMANDS = ('episode', 'reproduce', 'optimise', 'campaign', 'adapt', 'up', 'demo', 'replay',
-            'report', 'view', 'bag', 'paper', 'beyond', 'bench')
+COMMANDS = ('episode', 'reproduce', 'optimise', 'campaign', 'adapt', 'strike', 'atlas', 'up',
+            'demo', 'replay', 'report', 'view', 'bag', 'paper', 'beyond', 'bench')
 
 
 class WhipParser(argparse.ArgumentParser):
@@ -52,7 +52,7 @@ def main(argv=None) -> int:
     """Run one command; expected failures end in one line on stderr, never a traceback."""
     from whip_common.services import ServiceFailed
     args = build_parser().parse_args(argv)
-    words = ['whip', args.command] + ([args.bag_command] if args.command == 'bag' else [])
+    words = ['whip', args.command] + ([args.verb] if getattr(args, 'verb', None) else [])
     command = ' '.join(words)
     try:
         return args.func(args)

@@ -1,6 +1,5 @@
 """whip adapt: from a strike found on the model, search on the plant as it is, in few throws."""
 import json
-from pathlib import Path
 
 from .. import arguments
 from ..arguments import UsageError
@@ -35,11 +34,7 @@ def add_arguments(parser) -> None:
     parser.add_argument('--backend', choices=['inprocess', 'nodes'], default='inprocess',
                         help='inprocess: a plant in this process (with --whip); nodes: the '
                         'running plant and controller nodes')
-    parser.add_argument('--control-period', type=arguments.control_period, default=None,
-                        metavar='SECONDS', help='control period (default: the physics step '
-                        "in-process, the plant's parameter with nodes)")
-    parser.add_argument('--log', help='log path (JSON lines; default runs/)')
-    parser.add_argument('--resume', action='store_true', help='continue the adaptation of --log')
+    arguments.add_run_options(parser, 'adaptation')
     parser.add_argument('--save', metavar='FILE', help='write the adapted strike (or the best '
                         'movement) to this movement file')
     parser.add_argument('--json', action='store_true', help='end with one JSON line')
@@ -48,10 +43,7 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     """Adapt and print the outcome."""
     from whip_optimizer.campaign import Campaign
-    if args.resume and not args.log:
-        raise UsageError('--resume needs the --log of the adaptation to continue')
-    if args.log and Path(args.log).is_dir():
-        raise UsageError(f'--log {args.log} is a directory; name a log file')
+    arguments.check_log(args, 'adaptation')
     movement = arguments.movement_of(args)
     whip = arguments.whip_of(args)
     repertoires = {}

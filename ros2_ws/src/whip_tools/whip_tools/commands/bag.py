@@ -7,7 +7,7 @@ DESCRIPTION = 'Tools for rosbag2 bags.'
 
 def add_arguments(parser) -> None:
     """`whip bag repair`."""
-    verbs = parser.add_subparsers(dest='bag_command', required=True)
+    verbs = parser.add_subparsers(dest='verb', required=True)
     repair = verbs.add_parser(
         'repair', help="rewrite a killed recording's readable messages into a complete bag",
         description='A recorder killed with SIGKILL leaves an .mcap without its summary and '

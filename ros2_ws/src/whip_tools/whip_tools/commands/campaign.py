@@ -1,6 +1,5 @@
 """whip campaign: learn several targets in one run, each from what the earlier ones found."""
 import json
-from pathlib import Path
 import sys
 
 from .. import arguments
@@ -67,10 +66,7 @@ def main(args) -> int:
 def _in_process(args) -> dict:
     from whip_optimizer.campaign import Campaign
     from whip_optimizer.workers import in_process_episodes
-    if args.resume and not args.log:
-        raise UsageError('--resume needs the --log of the campaign to continue')
-    if args.log and Path(args.log).is_dir():
-        raise UsageError(f'--log {args.log} is a directory; name a log file')
+    arguments.check_log(args, 'campaign')
     budget = args.max_evaluations or 600 * len(args.targets)
     progress = SearchProgress(budget)
     try:

@@ -1,9 +1,7 @@
 """whip reproduce: a search in-process (DIRECT-L by default), or the rest of an interrupted one."""
-from pathlib import Path
 import sys
 
 from .. import arguments
-from ..arguments import UsageError
 from ..progress import SearchProgress
 
 HELP = "run a search in-process (DIRECT-L, the study's, by default)"
@@ -40,10 +38,7 @@ def main(args) -> int:
     """Run (or resume) the search and print its best evaluation."""
     from whip_optimizer.target_search import SearchFinished, TargetSearch
     from whip_optimizer.workers import in_process_episodes
-    if args.resume and not args.log:
-        raise UsageError('--resume needs the --log of the search to continue')
-    if args.log and Path(args.log).is_dir():
-        raise UsageError(f'--log {args.log} is a directory; name a log file')
+    arguments.check_log(args, 'search')
     spec = arguments.search_spec(args)
     whip = arguments.whip_of(args)
     workers = args.workers if spec.optimiser == 'cma-es' else 1

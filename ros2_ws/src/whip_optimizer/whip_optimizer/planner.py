@@ -1,0 +1,153 @@
+"""
+Planning a strike in simulation: the atlas's nearest passes, then Newton steps on a model.
+
+A movement's sweep passes a target at some distance d, at one scored node and one
+instant (the nearest pass). Near that pass the sweep is a surface, and the target lies
+off it along the normal n = (target - pass) / d. Moving the parameters moves that point
+of the surface (the same node at the same instant) by J dtheta, so the step that brings
+the surface to the target, to first order and with the least change, is
+
+    dtheta = d g / |g|^2,   g = n . J   (9 numbers, by forward differences: 9 episodes),
+
+taken in the box scaled to [0, 1] and within a trust region: a step that does not bring
+the pass nearer is halved and tried again; one that does is taken and the region grows.
+This is Gauss-Newton on one residual, the signed distance along the normal; the target is
+reached when a node passes within AIM of it (a hit needs HIT_DISTANCE, 0.05 m; AIM leaves
+a margin for a whip that is not the model).
+
+The planner starts from the movements given (e.g. the best throw so far) and the atlas's
+nearest passes, simulated to find the nearest; a start whose steps stall gives way to the
+next. Every episode is simulated on the planner's own model (a Simulator): a plan never
+looks at a plant.
+"""
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+from whip_common.movement import Movement
+
+from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
+from .sweeps import HIT_DISTANCE
+
+AIM = 0.025                # m: a plan is done when the model's nearest pass is this near
+CANDIDATES = 4             # the atlas's nearest passes simulated as starts
+DIFFERENCE_STEP = 0.005    # forward-difference step, a share of each parameter's range
+TRUST_START = 0.1          # trust region (largest change of any scaled parameter)
+TRUST_MIN = 0.005
+TRUST_MAX = 0.3
+PLAN_BUDGET = 200          # simulated episodes a plan may take
+LOW, HIGH = np.asarray(LOWER_BOUNDS), np.asarray(UPPER_BOUNDS)
+SPAN = HIGH - LOW
+
+
+@dataclass
+class Plan:
+    """A planned movement, its nearest pass on the model, and the episodes it took."""
+
+    params: tuple
+    distance: float
+    episodes: int
+    starts: int = 0                       # starts tried
+    history: list = field(default_factory=list)   # (purpose, params, distance) per episode
+
+    @property
+    def hit(self) -> bool:
+        """Whether the plan hits on its model."""
+        return self.distance <= HIT_DISTANCE
+
+
+class Planner:
+    """Plans movements to targets on one Simulator, from an atlas's nearest passes."""
+
+    def __init__(self, simulator, atlas=None, aim: float = AIM, budget: int = PLAN_BUDGET,
+                 candidates: int = CANDIDATES, on_episode=None, should_stop=None):
+        """
+        Plan on `simulator` (its whip model); `atlas` gives starts (None: only those given).
+
+        `on_episode(purpose, params, distance)` hears of every simulated episode;
+        `should_stop()` ends a plan early (SearchStopped from the caller's side).
+        """
+        self.simulator, self.atlas, self.aim, self.budget = simulator, atlas, aim, budget
+        self.candidates = candidates
+        self._on_episode = on_episode or (lambda purpose, params, distance: None)
+        self._should_stop = should_stop or (lambda: False)
+
+    def plan(self, xyz, starts=()) -> Plan:
+        """Return the best movement found for the target (a hit within AIM if one was)."""
+        xyz = np.asarray(xyz, float)
+        self._plan = Plan((), math.inf, 0)
+        self._xyz = xyz
+        pool = [tuple(float(v) for v in s) for s in starts]
+        if self.atlas is not None:
+            pool += [c.params for c in self.atlas.nearest(xyz, self.candidates)]
+        tried = []
+        for params in dict.fromkeys(pool):          # in order, without repeats
+            if self._left() <= 0:
+                break
+            tried.append((self._sweep('start', params), params))
+        tried.sort(key=lambda item: item[0][1].distance)
+        for (sweep, nearest), params in tried:
+            if self._plan.distance <= self.aim or self._left() <= 0:
+                break
+            self._plan.starts += 1
+            self._descend(np.asarray(params), sweep, nearest)
+        return self._plan
+
+    # -- Newton steps -------------------------------------------------------------------
+    def _descend(self, theta, sweep, nearest) -> None:
+        """Gauss-Newton steps from one start until the aim, a stall or the budget."""
+        trust = TRUST_START
+        while nearest.distance > self.aim and self._left() > 9:
+            gradient = self._gradient(theta, sweep, nearest)
+            if gradient is None:
+                return
+            step = nearest.distance * gradient / float(gradient @ gradient)
+            while True:
+                scaled = step * min(1.0, trust / max(np.abs(step).max(), 1e-12))
+                candidate = np.clip(theta + scaled * SPAN, LOW, HIGH)
+                if self._left() <= 0:
+                    return
+                new_sweep, new_nearest = self._sweep('step', candidate)
+                if new_nearest.distance < nearest.distance:
+                    theta, sweep, nearest = candidate, new_sweep, new_nearest
+                    trust = min(TRUST_MAX, 2 * trust)
+                    break
+                trust /= 2
+                if trust < TRUST_MIN:
+                    return
+
+    def _gradient(self, theta, sweep, nearest):
+        """G = n . d(point)/d(scaled params) at the nearest pass; None if it cannot be had."""
+        normal = (self._xyz - np.asarray(nearest.point)) / max(nearest.distance, 1e-12)
+        gradient = np.zeros(len(theta))
+        for j in range(len(theta)):
+            sign = 1.0 if theta[j] + DIFFERENCE_STEP * SPAN[j] <= HIGH[j] else -1.0
+            moved = theta.copy()
+            moved[j] += sign * DIFFERENCE_STEP * SPAN[j]
+            if self._left() <= 0:
+                return None
+            other, _ = self._sweep('difference', moved)
+            point = other.point(nearest.step, nearest.node)
+            if point is not None:
+                gradient[j] = normal @ (point - np.asarray(nearest.point)) / \
+                    (sign * DIFFERENCE_STEP)
+        return gradient if np.any(gradient) else None
+
+    def _sweep(self, purpose, params):
+        """Simulate one movement: (Sweep, its nearest pass to the target)."""
+        if self._should_stop():
+            from .search import SearchStopped
+            raise SearchStopped()
+        params = tuple(float(v) for v in params)
+        sweep = self.simulator.sweep(Movement.from_params(params))
+        nearest = sweep.nearest(self._xyz)
+        plan = self._plan
+        plan.episodes += 1
+        plan.history.append((purpose, params, nearest.distance))
+        if nearest.distance < plan.distance:
+            plan.params, plan.distance = params, nearest.distance
+        self._on_episode(purpose, params, nearest.distance)
+        return sweep, nearest
+
+    def _left(self) -> int:
+        return self.budget - self._plan.episodes

@@ -1,0 +1,278 @@
+"""
+A strike at any target: planned in simulation, then adapted throw by throw on a plant.
+
+1. Plan on the model (planner.py): the atlas's nearest passes, then Newton steps, until
+   the study's whip passes within AIM of the target.
+2. Throw on the plant. A hit ends the strike. A miss is seen: its L*, closest node and
+   time, and the motion capture's frames of the whole throw (whip_state).
+3. Identify the whip from the throws' frames (identify.py), plan again on the identified
+   whip from the last movement thrown (and the atlas's passes), and throw that; again
+   until a hit or `max_throws`.
+The planner never reads the plant's whip: it sees only what a robot with a motion
+capture sees. Without frames (a plant with whip_state off) the throws after the first
+are BOBYQA's about the best throw, as `whip adapt` does.
+
+One log holds both kinds of episode, numbered in order (`evaluation`), each with its
+`kind`: `simulated` (the planner's, on its model: `model`, `purpose`, `params`, `l_star`,
+`hit`, `distance`) and `throw` (on the plant: `throw`, `params`, `l_star`, `hit`,
+`closest_node`, `closest_time`, `end_time`, `wall_s`, `frames`, `provenance`, and
+`planned_on`: the whip it was planned on). Resuming replays the throws (never thrown
+again) and simulates the planner's episodes again (deterministic), checking both against
+the log.
+"""
+from dataclasses import dataclass
+import math
+import time
+
+from whip_common.episodes import difference
+from whip_common.movement import Movement
+from whip_common.targets import target_position
+
+from .evaluation_log import EvaluationLog, LogError, read_log
+from .identify import identify
+from .planner import AIM, CANDIDATES, PLAN_BUDGET, Planner
+from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
+from .search import optimise, SearchStopped
+from .sweeps import Frames, HIT_DISTANCE, Simulator, whip_of
+from .target_search import default_log_path
+
+STRIKE_FORMAT = 1
+MAX_THROWS = 10
+THROW_LIMIT = 1000
+FALLBACK_STEP = 0.02           # BOBYQA about the best throw, when no frames are seen
+MODEL = {'node_mass': 1.0, 'link_length': 1.0, 'stiffness': 1.0, 'damping': 1.0}
+
+
+@dataclass
+class StrikeResult:
+    """What a strike found: the best throw, throws and simulated episodes, times."""
+
+    target: list
+    hit: bool
+    throws: int
+    l_star: float
+    params: list
+    simulated_episodes: int
+    planning_s: float
+    wall_s: float
+    log: str
+    whip: dict                   # the whip the last throw was planned on (factors)
+    stopped: bool = False
+    replayed: int = 0            # throws taken from a resumed log
+
+    def as_dict(self) -> dict:
+        """Return `whip strike --json`'s object."""
+        return {'target': self.target, 'hit': self.hit, 'throws': self.throws,
+                'l_star': self.l_star, 'params': self.params,
+                'simulated_episodes': self.simulated_episodes,
+                'planning_s': self.planning_s, 'wall_s': self.wall_s, 'log': self.log}
+
+
+class StrikeLog:
+    """The strike's log: episodes written in order, or replayed from a resumed log."""
+
+    def __init__(self, path, settings: dict, resume: bool):
+        """Open `path` (refused if it exists, unless resumed with the same settings)."""
+        self.path, self.logged, self.count = path, [], 0
+        if path.is_dir():
+            raise ValueError(f'{path} is a directory, not a log file')
+        if resume:
+            if not path.exists():
+                raise LogError(f'{path}: no such log to resume')
+            logged, self.logged = read_log(path)
+            if logged != settings:
+                changed = sorted(k for k in set(settings) | set(logged or {})
+                                 if (logged or {}).get(k) != settings.get(k))
+                raise LogError(f'{path} was made with other settings ({", ".join(changed)} '
+                               'differ): resume it with the settings it records')
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self._log = EvaluationLog(path, settings, append=resume)
+
+    def next_logged(self, kind: str, params):
+        """Return the logged record of the next episode, or None past the log's end."""
+        if self.count >= len(self.logged):
+            return None
+        record = self.logged[self.count]
+        if record.get('kind') != kind or record['params'] != list(params):
+            raise LogError(f'{self.path}: evaluation {self.count + 1} differs from what the '
+                           'strike asks now; the log is not of this strike')
+        return record
+
+    def write(self, record: dict) -> None:
+        """Count an episode; log it unless it was replayed."""
+        self.count += 1
+        if self.count > len(self.logged):
+            self._log.write({'evaluation': self.count, **record})
+
+    def close(self) -> None:
+        """Close the file."""
+        self._log.close()
+
+
+class Strike:
+    """One strike at a target over a plant (`throw(movement, xyz)`); see the module."""
+
+    def __init__(self, *, target, plant, atlas, max_throws: int = MAX_THROWS,
+                 log_path=None, resume: bool = False):
+        """Check everything before anything is thrown; ValueError or LogError if wrong."""
+        if not 1 <= max_throws <= THROW_LIMIT:
+            raise ValueError(f'max_throws must be in 1..{THROW_LIMIT}, got {max_throws}')
+        self.xyz = [float(v) for v in target_position(target)]
+        self.plant, self.atlas, self.max_throws = plant, atlas, max_throws
+        self.control_period = float(plant.control_period)
+        settings = {'strike': STRIKE_FORMAT, 'target': self.xyz, 'atlas': atlas.sha256,
+                    'backend': plant.backend, 'control_period': self.control_period,
+                    'max_throws': max_throws,
+                    'planner': {'aim': AIM, 'candidates': CANDIDATES, 'budget': PLAN_BUDGET}}
+        from pathlib import Path
+        self.log_path = Path(log_path or default_log_path('strike'))
+        self.log = StrikeLog(self.log_path, settings, resume)
+
+    def run(self, on_throw=None, on_episode=None, should_stop=None) -> StrikeResult:
+        """Plan, throw, identify and plan again until a hit or the throws run out."""
+        start = time.perf_counter()
+        self._on_throw, self._on_episode = on_throw, on_episode
+        self._should_stop = should_stop or (lambda: False)
+        self._thrown, self._planning_s, self._replayed = [], 0.0, 0
+        self._provenance, self._simulated = None, 0
+        whip, stopped = dict(MODEL), False
+        try:
+            movement = self._plan(whip, [])
+            while len(self._thrown) < self.max_throws:
+                result, frames = self._throw(movement, whip)
+                if result['hit']:
+                    break
+                if len(self._thrown) >= self.max_throws:
+                    break
+                if len(frames.stamps_ns) < 2:
+                    self._search_without_frames(whip)
+                    break
+                whip = self._identify(whip)
+                movement = self._plan(whip, [self._thrown[-1][0]])
+                if list(movement) in [params for params, _, _ in self._thrown]:
+                    self._search_without_frames(whip)
+                    break
+        except SearchStopped:
+            stopped = True
+        finally:
+            self.log.close()
+        return self._result(time.perf_counter() - start, whip, stopped)
+
+    @property
+    def simulated_episodes(self) -> int:
+        """Return the planner's episodes so far."""
+        return self._simulated
+
+    # -- planning -----------------------------------------------------------------------
+    def _plan(self, whip: dict, starts) -> tuple:
+        """Plan on a model of `whip` (factors); return the movement's params."""
+        t0 = time.perf_counter()
+        label = 'model' if whip == MODEL else 'identified'
+        simulator = Simulator(whip_of(whip), control_period=self.control_period)
+
+        def heard(purpose, params, distance):
+            hit = distance <= HIT_DISTANCE
+            distance = distance if math.isfinite(distance) else None
+            self._simulated_episode({'kind': 'simulated', 'model': label, 'whip': whip,
+                                     'purpose': purpose, 'params': list(params),
+                                     'l_star': 0.0 if hit else distance, 'hit': hit,
+                                     'distance': distance})
+        plan = Planner(simulator, self.atlas, on_episode=heard,
+                       should_stop=self._should_stop).plan(self.xyz, starts)
+        self._planning_s += time.perf_counter() - t0
+        return plan.params
+
+    def _identify(self, whip: dict) -> dict:
+        """Fit the whip to the throws' frames; return its factors."""
+        t0 = time.perf_counter()
+        throws = [(Movement.from_params(p), frames) for p, _, frames in self._thrown]
+
+        def heard(factors, movement):
+            self._simulated_episode({'kind': 'simulated', 'model': 'fit', 'whip': factors,
+                                     'purpose': 'identify', 'params': list(movement.params),
+                                     'l_star': None, 'hit': False, 'distance': None})
+        found = identify(throws, self.control_period, start=whip, on_episode=heard)
+        self._planning_s += time.perf_counter() - t0
+        return found.factors
+
+    def _simulated_episode(self, record: dict) -> None:
+        """Count and log one of the planner's episodes (checked against a resumed log)."""
+        logged = self.log.next_logged('simulated', record['params'])
+        if logged is not None and (logged.get('whip') != record['whip'] or
+                                   not _same(logged['distance'], record['distance'])):
+            raise LogError(f'{self.log_path}: simulated episode {self.log.count + 1} gives '
+                           f'{record["distance"]!r}, the log {logged["distance"]!r}: the '
+                           'model changed')
+        self._simulated += 1
+        self.log.write(record)
+        if self._on_episode:
+            self._on_episode(record)
+
+    # -- throwing -----------------------------------------------------------------------
+    def _throw(self, params, whip: dict):
+        """Throw a movement on the plant (or replay it from the log): (record, Frames)."""
+        if self._should_stop():
+            raise SearchStopped()
+        params = tuple(float(v) for v in params)
+        logged = self.log.next_logged('throw', params)
+        if logged is not None:
+            record, frames = logged, Frames.from_dict(logged['frames'])
+            self._replayed += 1
+        else:
+            t0 = time.perf_counter()
+            result, frames = self.plant.throw(Movement.from_params(params), self.xyz)
+            self._check_provenance(result.provenance)
+            record = {'kind': 'throw', 'throw': len(self._thrown) + 1, 'params': list(params),
+                      'l_star': result.l_star, 'hit': result.hit,
+                      'closest_node': result.closest_node,
+                      'closest_time': result.closest_time, 'end_time': result.end_time,
+                      'wall_s': time.perf_counter() - t0, 'planned_on': whip,
+                      'frames': frames.as_dict(), 'provenance': result.provenance}
+        self._thrown.append((list(params), record, frames))
+        self.log.write(record)
+        if self._on_throw:
+            self._on_throw(record, self._best())
+        return record, frames
+
+    def _check_provenance(self, provenance: dict) -> None:
+        if self._provenance is None:
+            self._provenance = provenance
+            return
+        changed = difference(self._provenance, provenance)
+        if changed:
+            from .target_search import MixedProvenance
+            raise MixedProvenance(f'the plant or controller changed during the strike '
+                                  f'({changed}): start a new strike')
+
+    def _search_without_frames(self, whip: dict) -> None:
+        """BOBYQA about the best throw on the plant, for the throws left."""
+        left = self.max_throws - len(self._thrown)
+        if left <= 0:
+            return
+
+        def evaluate(params):
+            record, _ = self._throw(params, whip)
+            return record['l_star'], record['hit']
+        optimise(evaluate, 'bobyqa', lower=LOWER_BOUNDS, upper=UPPER_BOUNDS,
+                 max_evaluations=left, should_stop=self._should_stop,
+                 start=self._best()[1]['params'], step=FALLBACK_STEP)
+
+    def _best(self):
+        """Return (index, record) of the best throw so far."""
+        index = min(range(len(self._thrown)), key=lambda i: self._thrown[i][1]['l_star'])
+        return index, self._thrown[index][1]
+
+    def _result(self, wall_s: float, whip: dict, stopped: bool) -> StrikeResult:
+        if not self._thrown:
+            return StrikeResult(self.xyz, False, 0, math.inf, [], self._simulated,
+                                self._planning_s, wall_s, str(self.log_path), whip, stopped)
+        _, best = self._best()
+        return StrikeResult(self.xyz, bool(best['hit']), len(self._thrown),
+                            float(best['l_star']), list(best['params']), self._simulated,
+                            self._planning_s, wall_s, str(self.log_path), whip, stopped,
+                            self._replayed)
+
+
+def _same(a, b) -> bool:
+    return a == b or (a is None and b is None) or (
+        isinstance(a, float) and isinstance(b, float) and math.isinf(a) and math.isinf(b))

@@ -1,0 +1,89 @@
+"""
+The optimiser node's `strike` action: a strike planned here, thrown on the plant node.
+
+The plan runs in this process, on the optimiser's own model of the whip (an atlas and
+MuJoCo, as a robot's planning computer has); the throws go to the plant and controller
+nodes, and what the plant's whip_state shows of each (a motion capture) is all the
+strike learns of the whip.
+"""
+import math
+from pathlib import Path
+
+from whip_common.episodes import EpisodeFailed
+from whip_common.movement import Movement
+from whip_common.movement_message import to_message
+from whip_common.targets import target_position
+from whip_msgs.action import Strike as StrikeAction
+
+from .atlas import Atlas, default_atlas_path
+from .goal_server import cancelled, check_name, GoalServer, requested_log
+from .strike import MAX_THROWS, Strike, THROW_LIMIT
+
+ATLAS_SUFFIX = '.npz'
+
+
+def strike_server(node) -> GoalServer:
+    """Return the `strike` action server of the optimiser node."""
+    return GoalServer(node, StrikeAction, 'strike', lambda goal, result:
+                      run_strike(node, goal, result))
+
+
+def run_strike(node, goal_handle, result) -> None:
+    """Run one strike goal over the first plant and controller pair; fill `result`."""
+    request = goal_handle.request
+
+    def feedback(record, best_throw):
+        goal_handle.publish_feedback(StrikeAction.Feedback(
+            throws=record['throw'], l_star=record['l_star'], hit=record['hit'],
+            best_l_star=best_throw[1]['l_star'], simulated_episodes=strike.simulated_episodes))
+
+    try:
+        settings = node.settings()
+        xyz, max_throws = _check(request)
+        atlas = Atlas.read(_atlas_path(request.atlas, settings['output_dir']))
+        log_path = requested_log(request, settings['output_dir'], 'strike')
+        episodes = node.pair_episodes(settings, request.control_period)
+        strike = Strike(target=xyz, plant=node.throws(episodes), atlas=atlas,
+                        max_throws=max_throws, log_path=log_path, resume=request.resume)
+    except (ValueError, EpisodeFailed) as error:
+        result.success, result.message = False, f'request refused: {error}'
+        return
+    result.log_path = str(strike.log_path)
+    node.get_logger().info(f'strike at {xyz}, at most {max_throws} throws, log '
+                           f'{strike.log_path}')
+    outcome = strike.run(on_throw=feedback, should_stop=cancelled(node, goal_handle))
+    result.hit, result.throws, result.l_star = outcome.hit, outcome.throws, outcome.l_star
+    if outcome.params:
+        to_message(Movement.from_params(outcome.params), result.movement)
+    result.simulated_episodes = outcome.simulated_episodes
+    result.planning_s, result.wall_s = outcome.planning_s, outcome.wall_s
+    result.success = not outcome.stopped
+    ending = 'hit' if outcome.hit else f'no hit (best L* {outcome.l_star:.4f} m)'
+    result.message = (f'{"canceled" if outcome.stopped else "done"}: {ending} after '
+                      f'{outcome.throws} throws, {outcome.simulated_episodes} simulated '
+                      'episodes')
+    node.get_logger().info(result.message)
+
+
+def _check(request):
+    """(target xyz, max throws) of a request, or ValueError."""
+    xyz = tuple(request.target_xyz) if request.target == 0 else int(request.target)
+    xyz = target_position(xyz)              # ValueError with the reason if it is not one
+    max_throws = request.max_throws or MAX_THROWS
+    if max_throws > THROW_LIMIT:
+        raise ValueError(f'max_throws {max_throws} exceeds {THROW_LIMIT}')
+    period = request.control_period
+    if not (math.isfinite(period) and period >= 0):
+        raise ValueError(f'control_period must be positive (or 0 for the default), got {period}')
+    return xyz, max_throws
+
+
+def _atlas_path(name: str, output_dir) -> Path:
+    """Return the atlas a request names inside output_dir ('' the installed one)."""
+    if not name:
+        return default_atlas_path()
+    check_name(name, ATLAS_SUFFIX, 'atlas')
+    path = Path(output_dir) / name
+    if not path.is_file():
+        raise ValueError(f'no atlas {name!r} in the output directory')
+    return path

@@ -9,14 +9,16 @@ import numpy as np
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
+from whip_optimizer.atlas import default_atlas_path
 from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.primitives import LOWER_BOUNDS, primitive, primitive_of, UPPER_BOUNDS
 from whip_optimizer.search import STOCHASTIC
-from whip_optimizer.workers import EpisodePool
+from whip_optimizer.tasks import task_map, TaskPool
 
 from . import beyond
 from .analysis import fit_plane, miss_deviation
 from .beyond_adaptation import adaptation_section, build_repertoires, run_adaptations
+from .beyond_strike import strike_section
 from .cells import first_hit_median, hits_of, slug
 from .paper import hand_path, SENSITIVITY_RESOLUTION, SENSITIVITY_STEP, trace_episode
 from .plotting import plt
@@ -520,13 +522,19 @@ FORMAT_SECTION = [
 
 
 def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
-                 report=print) -> Path:
-    """Run what is missing, then write OUT/README.md with its figures."""
+                 report=print, address: str = None, atlas=None) -> Path:
+    """
+    Run what is missing, then write OUT/README.md with its figures.
+
+    Jobs are Ray tasks: a local Ray of `workers` CPUs, or the cluster at `address`;
+    `atlas` is the strike study's (default: the installed one).
+    """
     out_dir, paper_logs = Path(out_dir), Path(paper_logs)
     out_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    with EpisodePool(workers) as pool:
-        study = Study(out_dir, paper_logs, pool, report)
+    atlas = atlas or default_atlas_path()
+    with task_map(workers, address) as run:
+        study = Study(out_dir, paper_logs, TaskPool(run, workers), report)
         study.search(study.all_runs)
         study.run_campaigns()
         lines = ['# Beyond the paper: its open questions on its own model', '',
@@ -550,6 +558,8 @@ def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
         run_adaptations(study, strikes, repertoires)
         lines += adaptation_section(study, strikes, repertoires)
         lines += robust_search_section(study, movements, table, joint_rates)
+        report('strike study ...')
+        lines += strike_section(out_dir / 'logs', atlas, run)
         lines[head:head] = machine_time(study)
     lines += FORMAT_SECTION
     lines += [f'Regenerated in {time.perf_counter() - start:.0f} s on {workers} workers.', '']

@@ -58,7 +58,7 @@ class AtlasBuild:
     """One atlas build: its file, size, seed and control period; `run` does the batches."""
 
     def __init__(self, out, movements: int, seed: int = 1, control_period: float = None,
-                 resume: bool = False):
+                 resume: bool = False, batch: int = BATCH, checkpoint_s: float = CHECKPOINT_S):
         """Check everything before anything runs; ValueError or AtlasError if wrong."""
         self.out = Path(out)
         if not 1 <= movements <= MAX_MOVEMENTS:
@@ -69,7 +69,7 @@ class AtlasBuild:
         settings = {'primitive': 'single', 'control_period': period,
                     'model_sha256': model_sha256(period), 'seed': seed,
                     'space_filling': max(1, math.ceil(SPACE_FILLING * movements)),
-                    'batch': BATCH}
+                    'batch': batch}
         if self.out.is_dir():
             raise ValueError(f'{self.out} is a directory, not an atlas file')
         if resume and self.out.exists():
@@ -88,6 +88,7 @@ class AtlasBuild:
             self.atlas = Atlas(settings)
         self.atlas.meta['movements'] = movements
         self.movements, self.seed, self.control_period = movements, seed, period
+        self.batch, self.checkpoint_s = batch, checkpoint_s
         self._sobol = None
 
     def run(self, task_map, on_batch=None) -> Atlas:
@@ -104,7 +105,7 @@ class AtlasBuild:
             meta['episodes'] += len(batch)
             meta['wall_s'] += time.perf_counter() - started
             meta['complete'] = atlas.size >= self.movements
-            if meta['complete'] or time.monotonic() - last_write > CHECKPOINT_S:
+            if meta['complete'] or time.monotonic() - last_write >= self.checkpoint_s:
                 atlas.write(self.out)
                 last_write = time.monotonic()
             if on_batch:
@@ -117,7 +118,7 @@ class AtlasBuild:
     def next_batch(self) -> list:
         """Return the next batch's [(params, origin)]: space filling first, then the edge."""
         atlas = self.atlas
-        count = min(BATCH, self.movements - atlas.size)
+        count = min(self.batch, self.movements - atlas.size)
         filling = atlas.meta['space_filling']
         if atlas.size < filling:
             end = atlas.size + min(count, filling - atlas.size)

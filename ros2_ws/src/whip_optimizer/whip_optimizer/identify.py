@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
+from whip_common.study import EPISODE_DURATION
 from whip_sim.model import WhipParams
 
 from .sweeps import Simulator, whip_of
@@ -41,7 +42,8 @@ class Identified:
         return whip_of(self.factors)
 
 
-def identify(throws, control_period: float, start: dict = None, on_episode=None) -> Identified:
+def identify(throws, control_period: float, duration: float = EPISODE_DURATION,
+             start: dict = None, on_episode=None) -> Identified:
     """
     Fit the whip to throws [(Movement, Frames seen)] (the latest THROWS_USED with frames).
 
@@ -63,7 +65,7 @@ def identify(throws, control_period: float, start: dict = None, on_episode=None)
 
     def residuals(x):
         factors = factors_of(x)
-        simulator = Simulator(whip_of(factors), control_period=control_period)
+        simulator = Simulator(whip_of(factors), control_period, duration)
         parts = []
         for movement, seen in throws:
             if on_episode:

@@ -16,6 +16,7 @@ from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from whip_common.episodes import EpisodeFailed, PLANT_KEYS
 from whip_common.liveliness import CONFIRMED_WITHIN, PeerWatch
+from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
 from whip_common.movement_message import to_message
 from whip_common.services import call, lifecycle_state, resolve, ServiceFailed
@@ -31,6 +32,7 @@ CONTROLLER = 'impedance_controller'
 SET_MOVEMENT_TIMEOUT = 10.0   # s: a trivial call, re-sent every 0.5 s until answered
 FRAMES_TIMEOUT = 10.0         # s after an episode's result for its last whip_state frame
 FIRST_FRAME_TIMEOUT = 1.0     # s after it with no frame at all: the plant's whip_state is off
+MATCH_TIMEOUT = 10.0          # s for a new whip_state subscription to match the plant
 # whip_state kept while a throw runs: every frame of a 10 s episode at 1 kHz, none dropped.
 FRAMES_QOS = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST,
                         reliability=ReliabilityPolicy.RELIABLE)
@@ -202,8 +204,9 @@ class NodeThrows:
     backend = 'nodes'
 
     def __init__(self, episodes: NodeEpisodes):
-        """Throw through `episodes`, watching the whip_state of its plant."""
+        """Throw through `episodes` (of the plant's episode duration, read now), watching."""
         self._episodes = episodes
+        self.duration = episodes.duration or episodes.plant_parameter('episode_duration')
         self._frames, self._lock = {}, threading.Lock()
         self._arrived = threading.Condition(self._lock)
         namespace = episodes.namespace
@@ -211,11 +214,19 @@ class NodeThrows:
         self._subscription = episodes.node.create_subscription(
             WhipState, topic, self._on_frame, FRAMES_QOS,
             callback_group=ReentrantCallbackGroup())
+        # Matched before the first throw, or its first frames go unseen.
+        if not wait_until(lambda: self._subscription.get_publisher_count() > 0, MATCH_TIMEOUT):
+            self.destroy()
+            raise EpisodeFailed(f'no plant publishes {topic} (its whip_state)')
 
     @property
     def control_period(self) -> float:
         """Return the control period the throws run at."""
         return self._episodes.control_period
+
+    def destroy(self) -> None:
+        """Stop watching whip_state."""
+        self._episodes.node.destroy_subscription(self._subscription)
 
     def throw(self, movement, xyz):
         """One throw: the plant's result and the frames of its whip_state."""

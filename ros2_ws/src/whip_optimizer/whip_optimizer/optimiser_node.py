@@ -26,7 +26,7 @@ from whip_common.parameters import declare, values
 
 from .campaign_server import campaign_server
 from .goal_server import SearchSlot
-from .node_episodes import NodeEpisodes, NodeThrows
+from .node_episodes import NodeEpisodes
 from .optimise_server import OptimiseServer
 from .strike_server import strike_server
 
@@ -55,7 +55,7 @@ class OptimiserNode(Node):
         self.callback_group = ReentrantCallbackGroup()
         self.slot = SearchSlot()
         self.shutting_down = threading.Event()
-        self._episode_clients, self._throws = {}, {}
+        self._episode_clients = {}
         self.servers = [OptimiseServer(self), campaign_server(self), strike_server(self)]
         self._alive = announce(self)
 
@@ -82,12 +82,6 @@ class OptimiserNode(Node):
         episodes.control_period = control_period
         episodes.resolve_control_period()
         return episodes
-
-    def throws(self, episodes: NodeEpisodes) -> NodeThrows:
-        """Return throws through `episodes`, seen by its plant's whip_state (kept)."""
-        if id(episodes) not in self._throws:
-            self._throws[id(episodes)] = NodeThrows(episodes)
-        return self._throws[id(episodes)]
 
     def stop_searches(self, timeout_s: float = 3.0) -> None:
         """Stop a running search before its next episode (or pending call) and wait for it."""

@@ -40,6 +40,27 @@ LOW, HIGH = np.asarray(LOWER_BOUNDS), np.asarray(UPPER_BOUNDS)
 SPAN = HIGH - LOW
 
 
+@dataclass(frozen=True)
+class PlannerSettings:
+    """What a plan depends on besides the model and the atlas (a strike log records it)."""
+
+    aim: float = AIM
+    candidates: int = CANDIDATES
+    budget: int = PLAN_BUDGET
+    difference_step: float = DIFFERENCE_STEP
+    trust_start: float = TRUST_START
+
+    def check(self) -> 'PlannerSettings':
+        """Return self, or raise ValueError naming a setting out of its range."""
+        ranges = {'aim': (1e-4, 0.05), 'candidates': (1, 64), 'budget': (10, 10_000),
+                  'difference_step': (1e-5, 0.1), 'trust_start': (TRUST_MIN, TRUST_MAX)}
+        for name, (low, high) in ranges.items():
+            value = getattr(self, name)
+            if not low <= value <= high:
+                raise ValueError(f'planner {name} must be in [{low}, {high}], got {value}')
+        return self
+
+
 @dataclass
 class Plan:
     """A planned movement, its nearest pass on the model, and the episodes it took."""
@@ -59,16 +80,16 @@ class Plan:
 class Planner:
     """Plans movements to targets on one Simulator, from an atlas's nearest passes."""
 
-    def __init__(self, simulator, atlas=None, aim: float = AIM, budget: int = PLAN_BUDGET,
-                 candidates: int = CANDIDATES, on_episode=None, should_stop=None):
+    def __init__(self, simulator, atlas=None, settings: PlannerSettings = PlannerSettings(),
+                 on_episode=None, should_stop=None):
         """
         Plan on `simulator` (its whip model); `atlas` gives starts (None: only those given).
 
         `on_episode(purpose, params, distance)` hears of every simulated episode;
         `should_stop()` ends a plan early (SearchStopped from the caller's side).
         """
-        self.simulator, self.atlas, self.aim, self.budget = simulator, atlas, aim, budget
-        self.candidates = candidates
+        self.simulator, self.atlas, self.settings = simulator, atlas, settings.check()
+        self.aim, self.budget = settings.aim, settings.budget
         self._on_episode = on_episode or (lambda purpose, params, distance: None)
         self._should_stop = should_stop or (lambda: False)
 
@@ -79,7 +100,7 @@ class Planner:
         self._xyz = xyz
         pool = [tuple(float(v) for v in s) for s in starts]
         if self.atlas is not None:
-            pool += [c.params for c in self.atlas.nearest(xyz, self.candidates)]
+            pool += [c.params for c in self.atlas.nearest(xyz, self.settings.candidates)]
         tried = []
         for params in dict.fromkeys(pool):          # in order, without repeats
             if self._left() <= 0:
@@ -96,7 +117,7 @@ class Planner:
     # -- Newton steps -------------------------------------------------------------------
     def _descend(self, theta, sweep, nearest) -> None:
         """Gauss-Newton steps from one start until the aim, a stall or the budget."""
-        trust = TRUST_START
+        trust = self.settings.trust_start
         while nearest.distance > self.aim and self._left() > 9:
             gradient = self._gradient(theta, sweep, nearest)
             if gradient is None:
@@ -119,18 +140,17 @@ class Planner:
     def _gradient(self, theta, sweep, nearest):
         """G = n . d(point)/d(scaled params) at the nearest pass; None if it cannot be had."""
         normal = (self._xyz - np.asarray(nearest.point)) / max(nearest.distance, 1e-12)
-        gradient = np.zeros(len(theta))
+        gradient, h = np.zeros(len(theta)), self.settings.difference_step
         for j in range(len(theta)):
-            sign = 1.0 if theta[j] + DIFFERENCE_STEP * SPAN[j] <= HIGH[j] else -1.0
+            sign = 1.0 if theta[j] + h * SPAN[j] <= HIGH[j] else -1.0
             moved = theta.copy()
-            moved[j] += sign * DIFFERENCE_STEP * SPAN[j]
+            moved[j] += sign * h * SPAN[j]
             if self._left() <= 0:
                 return None
             other, _ = self._sweep('difference', moved)
             point = other.point(nearest.step, nearest.node)
             if point is not None:
-                gradient[j] = normal @ (point - np.asarray(nearest.point)) / \
-                    (sign * DIFFERENCE_STEP)
+                gradient[j] = normal @ (point - np.asarray(nearest.point)) / (sign * h)
         return gradient if np.any(gradient) else None
 
     def _sweep(self, purpose, params):

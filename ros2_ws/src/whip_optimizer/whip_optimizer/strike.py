@@ -20,7 +20,7 @@ One log holds both kinds of episode, numbered in order (`evaluation`), each with
 again) and simulates the planner's episodes again (deterministic), checking both against
 the log.
 """
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 import math
 import time
 
@@ -30,7 +30,7 @@ from whip_common.targets import target_position
 
 from .evaluation_log import EvaluationLog, LogError, read_log
 from .identify import identify
-from .planner import AIM, CANDIDATES, PLAN_BUDGET, Planner
+from .planner import Planner, PlannerSettings
 from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from .search import optimise, SearchStopped
 from .sweeps import Frames, HIT_DISTANCE, Simulator, whip_of
@@ -113,17 +113,20 @@ class Strike:
     """One strike at a target over a plant (`throw(movement, xyz)`); see the module."""
 
     def __init__(self, *, target, plant, atlas, max_throws: int = MAX_THROWS,
-                 log_path=None, resume: bool = False):
+                 log_path=None, resume: bool = False,
+                 planner: PlannerSettings = PlannerSettings()):
         """Check everything before anything is thrown; ValueError or LogError if wrong."""
         if not 1 <= max_throws <= THROW_LIMIT:
             raise ValueError(f'max_throws must be in 1..{THROW_LIMIT}, got {max_throws}')
         self.xyz = [float(v) for v in target_position(target)]
         self.plant, self.atlas, self.max_throws = plant, atlas, max_throws
-        self.control_period = float(plant.control_period)
+        self.planner = planner.check()
+        self.control_period, self.duration = float(plant.control_period), float(plant.duration)
         settings = {'strike': STRIKE_FORMAT, 'target': self.xyz, 'atlas': atlas.sha256,
                     'backend': plant.backend, 'control_period': self.control_period,
+                    'duration': self.duration,
                     'max_throws': max_throws,
-                    'planner': {'aim': AIM, 'candidates': CANDIDATES, 'budget': PLAN_BUDGET}}
+                    'planner': asdict(self.planner)}
         from pathlib import Path
         self.log_path = Path(log_path or default_log_path('strike'))
         self.log = StrikeLog(self.log_path, settings, resume)
@@ -136,6 +139,10 @@ class Strike:
         self._thrown, self._planning_s, self._replayed = [], 0.0, 0
         self._provenance, self._simulated = None, 0
         whip, stopped = dict(MODEL), False
+        finished = self._finished()
+        if finished is not None:
+            self.log.close()
+            return finished
         try:
             movement = self._plan(whip, [])
             while len(self._thrown) < self.max_throws:
@@ -168,7 +175,7 @@ class Strike:
         """Plan on a model of `whip` (factors); return the movement's params."""
         t0 = time.perf_counter()
         label = 'model' if whip == MODEL else 'identified'
-        simulator = Simulator(whip_of(whip), control_period=self.control_period)
+        simulator = Simulator(whip_of(whip), self.control_period, self.duration)
 
         def heard(purpose, params, distance):
             hit = distance <= HIT_DISTANCE
@@ -177,7 +184,7 @@ class Strike:
                                      'purpose': purpose, 'params': list(params),
                                      'l_star': 0.0 if hit else distance, 'hit': hit,
                                      'distance': distance})
-        plan = Planner(simulator, self.atlas, on_episode=heard,
+        plan = Planner(simulator, self.atlas, self.planner, on_episode=heard,
                        should_stop=self._should_stop).plan(self.xyz, starts)
         self._planning_s += time.perf_counter() - t0
         return plan.params
@@ -191,7 +198,8 @@ class Strike:
             self._simulated_episode({'kind': 'simulated', 'model': 'fit', 'whip': factors,
                                      'purpose': 'identify', 'params': list(movement.params),
                                      'l_star': None, 'hit': False, 'distance': None})
-        found = identify(throws, self.control_period, start=whip, on_episode=heard)
+        found = identify(throws, self.control_period, self.duration, start=whip,
+                         on_episode=heard)
         self._planning_s += time.perf_counter() - t0
         return found.factors
 
@@ -227,12 +235,20 @@ class Strike:
                       'closest_node': result.closest_node,
                       'closest_time': result.closest_time, 'end_time': result.end_time,
                       'wall_s': time.perf_counter() - t0, 'planned_on': whip,
+                      'planning_s': self._planning_s,
                       'frames': frames.as_dict(), 'provenance': result.provenance}
         self._thrown.append((list(params), record, frames))
         self.log.write(record)
         if self._on_throw:
             self._on_throw(record, self._best())
         return record, frames
+
+    def _finished(self):
+        """Return the StrikeResult of a resumed log that holds a whole strike, else None."""
+        throws = [r for r in self.log.logged if r.get('kind') == 'throw']
+        if not throws or not (throws[-1]['hit'] or len(throws) >= self.max_throws):
+            return None
+        return read_strike(self.log_path, replayed=len(throws))
 
     def _check_provenance(self, provenance: dict) -> None:
         if self._provenance is None:
@@ -271,6 +287,24 @@ class Strike:
                             float(best['l_star']), list(best['params']), self._simulated,
                             self._planning_s, wall_s, str(self.log_path), whip, stopped,
                             self._replayed)
+
+
+def read_strike(log_path, replayed: int = 0) -> StrikeResult:
+    """Return a strike's result from its log (LogError if it is not a strike's)."""
+    settings, records = read_log(log_path)
+    if not settings or 'strike' not in settings:
+        raise LogError(f'{log_path} is not a strike log')
+    throws = [r for r in records if r.get('kind') == 'throw']
+    simulated = sum(r.get('kind') == 'simulated' for r in records)
+    planning_s = throws[-1]['planning_s'] if throws else 0.0
+    wall_s = planning_s + sum(r['wall_s'] for r in throws)
+    if not throws:
+        return StrikeResult(settings['target'], False, 0, math.inf, [], simulated, planning_s,
+                            wall_s, str(log_path), dict(MODEL), replayed=replayed)
+    best = min(throws, key=lambda r: r['l_star'])
+    return StrikeResult(settings['target'], bool(best['hit']), len(throws),
+                        float(best['l_star']), list(best['params']), simulated, planning_s,
+                        wall_s, str(log_path), throws[-1]['planned_on'], replayed=replayed)
 
 
 def _same(a, b) -> bool:

@@ -17,6 +17,7 @@ from whip_msgs.action import Strike as StrikeAction
 
 from .atlas import Atlas, default_atlas_path
 from .goal_server import cancelled, check_name, GoalServer, requested_log
+from .node_episodes import NodeThrows
 from .strike import MAX_THROWS, Strike, THROW_LIMIT
 
 ATLAS_SUFFIX = '.npz'
@@ -40,18 +41,26 @@ def run_strike(node, goal_handle, result) -> None:
     try:
         settings = node.settings()
         xyz, max_throws = _check(request)
-        atlas = Atlas.read(_atlas_path(request.atlas, settings['output_dir']))
         log_path = requested_log(request, settings['output_dir'], 'strike')
-        episodes = node.pair_episodes(settings, request.control_period)
-        strike = Strike(target=xyz, plant=node.throws(episodes), atlas=atlas,
-                        max_throws=max_throws, log_path=log_path, resume=request.resume)
+        atlas = Atlas.read(_atlas_path(request.atlas, settings['output_dir']))
+        throws = NodeThrows(node.pair_episodes(settings, request.control_period))
     except (ValueError, EpisodeFailed) as error:
+        result.success, result.message = False, f'request refused: {error}'
+        return
+    try:
+        strike = Strike(target=xyz, plant=throws, atlas=atlas, max_throws=max_throws,
+                        log_path=log_path, resume=request.resume)
+    except ValueError as error:
+        throws.destroy()
         result.success, result.message = False, f'request refused: {error}'
         return
     result.log_path = str(strike.log_path)
     node.get_logger().info(f'strike at {xyz}, at most {max_throws} throws, log '
                            f'{strike.log_path}')
-    outcome = strike.run(on_throw=feedback, should_stop=cancelled(node, goal_handle))
+    try:
+        outcome = strike.run(on_throw=feedback, should_stop=cancelled(node, goal_handle))
+    finally:
+        throws.destroy()
     result.hit, result.throws, result.l_star = outcome.hit, outcome.throws, outcome.l_star
     if outcome.params:
         to_message(Movement.from_params(outcome.params), result.movement)

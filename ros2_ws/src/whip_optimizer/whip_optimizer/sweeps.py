@@ -172,10 +172,11 @@ class SimulatedPlant:
 
     backend = 'inprocess'
 
-    def __init__(self, whip: WhipParams = None, control_period: float = None):
-        """Return a plant with `whip` (the study's by default)."""
-        self._simulator = Simulator(whip, control_period)
-        self.control_period = self._simulator.control_period
+    def __init__(self, whip: WhipParams = None, control_period: float = None,
+                 duration: float = EPISODE_DURATION):
+        """Return a plant with `whip` (the study's by default) and episodes of `duration` s."""
+        self._simulator = Simulator(whip, control_period, duration)
+        self.control_period, self.duration = self._simulator.control_period, duration
         self._every = self._simulator.runner.schedule.ticks_per(VIEWING_RATE)
 
     def throw(self, movement: Movement, xyz):

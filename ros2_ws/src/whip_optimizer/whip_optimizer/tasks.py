@@ -47,3 +47,27 @@ def cluster_cpus() -> int:
     """Return the CPUs of the Ray cluster this process is connected to (1 without Ray)."""
     import ray
     return int(ray.cluster_resources().get('CPU', 1)) if ray.is_initialized() else 1
+
+
+class TaskPool:
+    """EpisodePool's `starmap_runner` over a task map: `function(runner, job)` per job."""
+
+    def __init__(self, run, workers: int):
+        """Run jobs with `run` (a task_map's map) on `workers` CPUs."""
+        self._run, self.workers = run, workers
+
+    def starmap_runner(self, function, jobs) -> list:
+        """Return [function(runner, job)]: each worker keeps an in-process EpisodeRunner."""
+        return self._run(_runner_job, [(function, job) for job in jobs])
+
+
+_runner = None
+
+
+def _runner_job(item):
+    global _runner
+    function, job = item
+    if _runner is None:
+        from .episode import EpisodeRunner
+        _runner = EpisodeRunner()
+    return function(_runner, job)

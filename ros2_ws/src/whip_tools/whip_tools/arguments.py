@@ -154,6 +154,14 @@ def add_run_options(command, what: str) -> None:
     command.add_argument('--resume', action='store_true', help=f'continue the {what} of --log')
 
 
+def check_name(name: str, option: str) -> None:
+    """Raise UsageError unless `name` is a plain name: letters, digits, '.', '_', '-'."""
+    import re
+    if not re.fullmatch(r'[A-Za-z0-9][A-Za-z0-9._-]{0,127}', name):
+        raise UsageError(f'{option} {name!r}: use letters, digits, ".", "_" and "-" only '
+                         '(a name, not a path)')
+
+
 def check_log(args, what: str) -> None:
     """Raise UsageError for a --resume without --log, or a --log that is a directory."""
     if args.resume and not args.log:

@@ -314,3 +314,34 @@ def _floor_realtime(setup, delay, system) -> dict:
     finally:
         controller.send_signal(signal.SIGINT)   # SIGTERM ends rclpy's threads uncleanly
         controller.wait(timeout=10)
+
+
+def atlas_throughput(workers: int = 2, movements: int = 16, report=print) -> dict:
+    """
+    Atlas building's simulated episodes per second per core, beside bare MuJoCo's.
+
+    In one run: a bare mj_step loop over one episode's steps (the floor, one core), an
+    atlas of `movements` built in this process, and the same built as Ray tasks on
+    `workers` CPUs of a local Ray (its start-up included).
+    """
+    import tempfile
+
+    from whip_optimizer.atlas_build import AtlasBuild
+    from whip_optimizer.tasks import task_map
+    runner = EpisodeRunner()
+    movement = Movement.from_params(TABLE1[1])
+    bare = bare_physics_seconds(runner, movement, (1e3, 0.0, 0.0), runner.schedule.steps)
+    rates = {'bare MuJoCo (mj_step loop, 1 core)': 1.0 / bare}
+    with tempfile.TemporaryDirectory() as directory:
+        for label, count in (('atlas build, this process (1 core)', 1),
+                             (f'atlas build, local Ray ({workers} CPUs)', workers)):
+            start = time.perf_counter()
+            with task_map(count) as run:
+                atlas = AtlasBuild(f'{directory}/{count}.npz', movements).run(run)
+            wall = time.perf_counter() - start
+            rates[label] = atlas.size / wall / count
+    floor = rates['bare MuJoCo (mj_step loop, 1 core)']
+    report(f'simulated 2.1 s episodes per second per core ({movements} movements, one run):')
+    for label, rate in rates.items():
+        report(f'  {label:<40} {rate:6.3f}  ({rate / floor:.2f} of bare MuJoCo)')
+    return rates

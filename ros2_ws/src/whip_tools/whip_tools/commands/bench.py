@@ -11,6 +11,8 @@ BENCHMARKS = {
                 'longest miss run, latency percentiles, per-tick costs, over the Table 1 '
                 'movements at 1 kHz, with command delay 0 and 1',
     'cma': 'a CMA-ES search serial and with its generations over 2 workers',
+    'atlas': "an atlas build's simulated episodes per second per core, in this process and "
+             'as Ray tasks, beside a bare mj_step loop',
 }
 
 
@@ -33,6 +35,8 @@ def main(args) -> int:
         bench.realtime(repeats=args.repeats)
     elif args.what == 'cma':
         bench.cma_es_speedup()
+    elif args.what == 'atlas':
+        bench.atlas_throughput()
     else:
         bench.nodes_vs_inprocess(repeats=args.repeats)
     return 0

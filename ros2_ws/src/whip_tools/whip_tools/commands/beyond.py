@@ -1,4 +1,6 @@
 """whip beyond: the paper's open questions on its own model, as docs/beyond/README.md."""
+import argparse
+from dataclasses import fields
 import sys
 
 from .. import arguments
@@ -9,7 +11,11 @@ DESCRIPTION = ('Run the searches whose logs are missing from OUT/logs (all of th
                'OUT/README.md: evaluations to the first hit per optimiser and target at equal '
                'budgets, target 6 per primitive, campaigns over all six targets, the '
                "strikes' planarity and duration sensitivity, their robustness to whip model "
-               'error, adaptation to perturbed whips, and robust searches.')
+               'error, adaptation to perturbed whips, robust searches, and `whip strike` '
+               'judged on targets and whips nobody tuned on (docs/beyond/strike-protocol.md). '
+               'Jobs run as Ray tasks (a local Ray, or --address). With --tune NAME, only '
+               "the strike's tuning set runs, with the --set settings, into "
+               'OUT/logs/strike-tuning/NAME/, and its summary is printed.')
 
 
 def add_arguments(parser) -> None:
@@ -19,13 +25,52 @@ def add_arguments(parser) -> None:
     parser.add_argument('--paper-logs', default='docs/paper/logs', metavar='DIR',
                         help='the DIRECT-L logs of `whip paper` (default docs/paper/logs; '
                         'searched again if missing)')
-    parser.add_argument('--workers', type=arguments.budget, default=2,
-                        help='worker processes (default 2)')
+    arguments.add_cluster_options(parser)
+    parser.add_argument('--atlas', metavar='FILE', help="the strike study's atlas (default: "
+                        'the one installed with whip_optimizer)')
+    parser.add_argument('--tune', metavar='NAME', help="run the strike's tuning set only, "
+                        'into OUT/logs/strike-tuning/NAME/')
+    parser.add_argument('--set', metavar='KEY=VALUE', action='append', default=[],
+                        type=_setting, help='a planner setting of the tuning run: ' +
+                        ', '.join(_planner_fields()))
+
+
+def _planner_fields() -> dict:
+    from whip_optimizer.planner import PlannerSettings
+    return {f.name: f.type for f in fields(PlannerSettings)}
+
+
+def _setting(text: str):
+    key, _, value = text.partition('=')
+    kinds = _planner_fields()
+    if key not in kinds:
+        raise argparse.ArgumentTypeError(f'unknown setting {key!r}: use one of '
+                                         f'{", ".join(kinds)}')
+    kind = int if kinds[key] in (int, 'int') else float
+    try:
+        return key, kind(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{key} needs a number, got {value!r}') from None
 
 
 def main(args) -> int:
-    """Write the report."""
+    """Write the report, or run one tuning run of the strike."""
+    from pathlib import Path
+
+    from whip_optimizer.atlas import default_atlas_path
+    atlas = args.atlas or default_atlas_path()
+    if args.tune:
+        from whip_analysis.beyond_strike import tune
+        from whip_optimizer.planner import PlannerSettings
+        from whip_optimizer.tasks import task_map
+        arguments.check_name(args.tune, '--tune')
+        settings = PlannerSettings(**dict(args.set)).check()
+        with task_map(args.workers, args.address) as run:
+            tune(Path(args.out) / 'logs', args.tune, atlas, settings, run)
+        return 0
+    if args.set:
+        raise arguments.UsageError('--set is for a tuning run (--tune NAME)')
     from whip_analysis.beyond_report import write_report
-    write_report(args.out, args.paper_logs, workers=args.workers,
-                 report=lambda line: print(line, file=sys.stderr))
+    write_report(args.out, args.paper_logs, workers=args.workers, address=args.address,
+                 atlas=atlas, report=lambda line: print(line, file=sys.stderr))
     return 0

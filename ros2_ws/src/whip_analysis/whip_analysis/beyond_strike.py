@@ -1,0 +1,224 @@
+"""
+`whip beyond`'s strike study: the judged cases of docs/beyond/strike-protocol.md, and tuning.
+
+Every case is a strike into its own log (logs/strike/ for the judged set,
+logs/strike-tuning/RUN/ for a tuning run), run as a Ray task; a finished log is read, not
+run again, and an interrupted one is resumed. The report is computed from the logs.
+"""
+from dataclasses import asdict
+import json
+from pathlib import Path
+import statistics
+
+from whip_optimizer.planner import PlannerSettings
+
+from . import strike_cases
+
+STRIKE_DIR = 'strike'
+TUNING_DIR = 'strike-tuning'
+REFERENCE_FILE = 'reference.json'
+MODEL = 'model'
+WITHIN = (1, 3, 5, 10)
+
+_atlases = {}
+
+
+def strike_job(job) -> dict:
+    """Task: one strike case into its log (resumed); the result's JSON object."""
+    from whip_optimizer.atlas import Atlas
+    from whip_optimizer.strike import Strike
+    from whip_optimizer.sweeps import SimulatedPlant, whip_of
+    xyz, factors, atlas_path, log_path, settings = job
+    if atlas_path not in _atlases:
+        _atlases[atlas_path] = Atlas.read(atlas_path)
+    plant = SimulatedPlant(whip_of(factors) if factors else None)
+    log_path = Path(log_path)
+    strike = Strike(target=xyz, plant=plant, atlas=_atlases[atlas_path],
+                    max_throws=strike_cases.MAX_THROWS, log_path=log_path,
+                    resume=log_path.exists(), planner=PlannerSettings(**settings))
+    return strike.run().as_dict()
+
+
+def reference(log_dir: Path, task_map) -> set:
+    """Return the workspace cells: from the reference log, or simulated and logged."""
+    path = log_dir / STRIKE_DIR / REFERENCE_FILE
+    if path.exists():
+        return {tuple(c) for c in json.loads(path.read_text())['cells']}
+    crossed = task_map(strike_cases.reference_sweep, strike_cases.reference_sample())
+    cells = sorted({tuple(c) for movement in crossed for c in movement})
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({'seed': strike_cases.REFERENCE_SEED,
+                                'movements': strike_cases.REFERENCE_MOVEMENTS,
+                                'radius': strike_cases.REFERENCE_RADIUS,
+                                'cells': [list(c) for c in cells]}) + '\n')
+    return set(cells)
+
+
+def cases(targets, whips, cells) -> list:
+    """[(target, whip label, factors)]: each target on the model, then on each reaching whip."""
+    found = [(t, MODEL, None) for t in targets]
+    found += [(t, label, factors) for t in targets for label, factors in whips
+              if strike_cases.reachable(t, factors, cells)]
+    return found
+
+
+def run_cases(directory: Path, case_list, atlas_path, settings: PlannerSettings,
+              task_map) -> list:
+    """Run (or read) every case's strike; [(target, whip label, result)] in order."""
+    directory.mkdir(parents=True, exist_ok=True)
+    jobs = [(list(t.xyz), factors, str(atlas_path), str(directory / f'{label}-{t.name}.jsonl'),
+             asdict(settings)) for t, label, factors in case_list]
+    results = task_map(strike_job, jobs)
+    return [(t, label, r) for (t, label, _), r in zip(case_list, results)]
+
+
+def tune(log_dir: Path, name: str, atlas_path, settings: PlannerSettings, task_map,
+         report=print) -> dict:
+    """Run the tuning set with `settings` into strike-tuning/NAME; return its summary."""
+    cells = reference(log_dir, task_map)
+    case_list = cases(strike_cases.tuning_targets(cells), strike_cases.tuning_whips(), cells)
+    directory = log_dir / TUNING_DIR / name
+    directory.mkdir(parents=True, exist_ok=True)
+    (directory / 'settings.json').write_text(json.dumps(asdict(settings)) + '\n')
+    results = run_cases(directory, case_list, atlas_path, settings, task_map)
+    summary = summarise(results)
+    report(json.dumps({'run': name, 'settings': asdict(settings), **summary}))
+    return summary
+
+
+def summarise(results) -> dict:
+    """Return the study's measures of [(target, whip label, result)] (see the protocol)."""
+    model = [r for _, label, r in results if label == MODEL]
+    whips = [r for _, label, r in results if label != MODEL]
+    limit = strike_cases.MAX_THROWS
+
+    def throws(r):
+        return r['throws'] if r['hit'] else limit + 1
+    return {
+        'model_cases': len(model), 'model_hits': sum(r['hit'] for r in model),
+        'model_one_throw': sum(r['hit'] and r['throws'] == 1 for r in model),
+        'model_median_episodes': _median([r['simulated_episodes'] for r in model]),
+        'whip_cases': len(whips), 'whip_hits': sum(r['hit'] for r in whips),
+        'whip_median_throws': _median([throws(r) for r in whips]),
+        'whip_within': {n: sum(throws(r) <= n for r in whips) for n in WITHIN},
+        'whip_median_episodes': _median([r['simulated_episodes'] for r in whips]),
+        'whip_median_planning_s': _median([r['planning_s'] for r in whips]),
+        'largest_planning_s': max([r['planning_s'] for r in model + whips], default=0.0),
+    }
+
+
+def _median(values):
+    return statistics.median(values) if values else None
+
+
+def judged(log_dir: Path, atlas_path, task_map) -> tuple:
+    """Run (or read) the judged cases; (results, cells, targets, whips)."""
+    cells = reference(log_dir, task_map)
+    targets = strike_cases.judged_targets(cells)
+    whips = strike_cases.judged_whips()
+    results = run_cases(log_dir / STRIKE_DIR, cases(targets, whips, cells), atlas_path,
+                        PlannerSettings(), task_map)
+    return results, cells, targets, whips
+
+
+def tuning_runs(log_dir: Path) -> list:
+    """Return [(run name, settings, summary)] of every logged tuning run, by name."""
+    from whip_optimizer.strike import read_strike
+    runs = []
+    for directory in sorted((log_dir / TUNING_DIR).glob('*/')):
+        settings = json.loads((directory / 'settings.json').read_text())
+        results = []
+        for path in sorted(directory.glob('*.jsonl')):
+            label = path.stem.split('-')[0]
+            results.append((None, label, read_strike(path).as_dict()))
+        runs.append((directory.name, settings, summarise(results)))
+    return runs
+
+
+def strike_section(log_dir: Path, atlas_path, task_map) -> list:
+    """Return the report's section on `whip strike` (see the protocol)."""
+    results, cells, targets, whips = judged(log_dir, atlas_path, task_map)
+    summary = summarise(results)
+    study = [(t, label, r) for t, label, r in results if t.kind == 'study']
+    lines = ['## Strike any point (`whip strike`)', '',
+             'Judged as [strike-protocol.md](strike-protocol.md) says, written before any '
+             f'setting was tuned: {len(targets)} targets (the six study targets, '
+             f'{strike_cases.JUDGED_INSIDE} inside the workspace, {strike_cases.JUDGED_EDGE} '
+             f'at its edge), {len(whips)} whips with each field within '
+             f"{strike_cases.WHIP_SPREAD:.0%} of the model's, at most "
+             f'{strike_cases.MAX_THROWS} throws; the workspace has {len(cells)} of its '
+             f'{_sector_cells()} direction cells. Logs: logs/strike/.', '']
+    lines += _summary_lines(summary, study)
+    lines += _case_table(results)
+    lines += _tuning_lines(log_dir)
+    return lines
+
+
+def _sector_cells() -> int:
+    width = strike_cases.SECTOR_CELL_DEG
+    return round((strike_cases.SECTOR_AZIMUTH[1] - strike_cases.SECTOR_AZIMUTH[0]) / width) * \
+        round((strike_cases.SECTOR_ELEVATION[1] - strike_cases.SECTOR_ELEVATION[0]) / width)
+
+
+def _summary_lines(summary, study) -> list:
+    limit = strike_cases.MAX_THROWS
+    model_study = [r for _, label, r in study if label == MODEL]
+    within = summary['whip_within']
+    cases_n = summary['whip_cases']
+    return [
+        '| | cases | hit | median | within 1 / 3 / 5 / 10 throws | simulated episodes '
+        '(median) | planning (median, s) |', '|---|---|---|---|---|---|---|',
+        f'| on the model | {summary["model_cases"]} | {summary["model_hits"]} | '
+        f'{summary["model_one_throw"]} in one throw | | '
+        f'{_fmt(summary["model_median_episodes"])} | |',
+        f'| on whips not the model | {cases_n} | {summary["whip_hits"]} | '
+        f'{_throws(summary["whip_median_throws"], limit)} throws | '
+        + ' / '.join(f'{within[n]} ({100 * within[n] / max(cases_n, 1):.0f}%)'
+                     for n in WITHIN) +
+        f' | {_fmt(summary["whip_median_episodes"])} | '
+        f'{_fmt(summary["whip_median_planning_s"])} |', '',
+        f'The six study targets on the model: '
+        f'{sum(r["simulated_episodes"] for r in model_study)} simulated episodes in all, '
+        f'{sum(r["hit"] and r["throws"] == 1 for r in model_study)} of 6 hit at the first '
+        f'throw. Longest planning of a case: {summary["largest_planning_s"]:.0f} s.', '']
+
+
+def _case_table(results) -> list:
+    lines = ['| target | kind | whip | hit | throws | simulated episodes | planning (s) |',
+             '|---|---|---|---|---|---|---|']
+    for target, label, r in results:
+        lines.append(f'| {target.name} | {target.kind} | {label} | '
+                     f'{"yes" if r["hit"] else "no"} | {r["throws"]} | '
+                     f'{r["simulated_episodes"]} | {r["planning_s"]:.0f} |')
+    return lines + ['']
+
+
+def _tuning_lines(log_dir: Path) -> list:
+    runs = tuning_runs(log_dir)
+    adopted = asdict(PlannerSettings())
+    lines = ['### How the settings were chosen', '',
+             'On the tuning set only (strike-protocol.md): every run below is logged in '
+             'logs/strike-tuning/RUN/.', '',
+             '| run | settings | whip cases hit | median throws | median episodes | adopted |',
+             '|---|---|---|---|---|---|']
+    for name, settings, summary in runs:
+        changed = {k: v for k, v in settings.items() if adopted.get(k) != v}
+        lines.append(f'| {name} | {json.dumps(changed) if changed else "the adopted"} | '
+                     f'{summary["whip_hits"]}/{summary["whip_cases"]} | '
+                     f'{_fmt(summary["whip_median_throws"])} | '
+                     f'{_fmt(summary["whip_median_episodes"])} | '
+                     f'{"yes" if settings == adopted else ""} |')
+    return lines + ['']
+
+
+def _throws(median, limit: int) -> str:
+    """Return a median of throws, misses counted as more than `limit`."""
+    if median is None:
+        return '-'
+    return f'> {limit}' if median > limit else f'{median:g}'
+
+
+def _fmt(value) -> str:
+    return '-' if value is None else f'{value:g}'
+
+

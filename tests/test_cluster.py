@@ -36,7 +36,7 @@ def processes_of(marker: str) -> list:
 
 @pytest.fixture
 def cluster():
-    """A Ray head and a second Ray node on this machine, one CPU each, ended after the test."""
+    """Start a Ray head and a second Ray node here, one CPU each; end them after the test."""
     if shutil.which('ray') is None:
         pytest.fail('ray (requirements.txt) is not installed')
     temp = tempfile.mkdtemp(prefix='ray-', dir='/tmp')        # short: socket paths

@@ -32,7 +32,7 @@ def node_parameters(output_dir):
 
 @pytest.fixture(scope='module')
 def atlas(output_dir):
-    """An atlas of one movement (Table 1's target 3), in the optimiser's output_dir."""
+    """Return an atlas of one movement (Table 1's target 3), in the optimiser's output_dir."""
     atlas = Atlas({'primitive': 'single', 'control_period': PERIOD})
     sweep = Simulator(control_period=PERIOD, duration=DURATION).sweep(
         Movement.from_params(TABLE1[3]))

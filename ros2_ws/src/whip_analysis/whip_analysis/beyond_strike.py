@@ -220,5 +220,3 @@ def _throws(median, limit: int) -> str:
 
 def _fmt(value) -> str:
     return '-' if value is None else f'{value:g}'
-
-

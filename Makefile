@@ -6,7 +6,7 @@ BUILD_STAMP := ros2_ws/install/.whip-build-stamp
 SOURCES := $(shell find ros2_ws/src -type f -not -path '*/__pycache__/*' -not -name '*.pyc')
 RUN := . scripts/env.sh &&
 
-.PHONY: setup build test demo bench clean
+.PHONY: setup build test demo bench atlas clean
 
 setup: $(BUILD_STAMP)
 
@@ -27,6 +27,11 @@ demo: setup
 
 bench: setup
 	$(RUN) whip bench episode
+
+# The atlas `whip strike` plans from, shipped in whip_optimizer/atlas/ (README: its time).
+atlas: setup
+	$(RUN) whip atlas build --out ros2_ws/src/whip_optimizer/atlas/strike-atlas.npz \
+	    --movements 4096 --workers 2 --resume
 
 clean:
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

@@ -18,7 +18,7 @@ from whip_optimizer.tasks import task_map, TaskPool
 from . import beyond
 from .analysis import fit_plane, miss_deviation
 from .beyond_adaptation import adaptation_section, build_repertoires, run_adaptations
-from .beyond_strike import strike_section
+from .beyond_strike import STRIKE_FORMAT_SECTION, strike_section
 from .cells import first_hit_median, hits_of, slug
 from .paper import hand_path, SENSITIVITY_RESOLUTION, SENSITIVITY_STEP, trace_episode
 from .plotting import plt
@@ -561,7 +561,7 @@ def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
         report('strike study ...')
         lines += strike_section(out_dir / 'logs', atlas, run)
         lines[head:head] = machine_time(study)
-    lines += FORMAT_SECTION
+    lines += FORMAT_SECTION + STRIKE_FORMAT_SECTION
     lines += [f'Regenerated in {time.perf_counter() - start:.0f} s on {workers} workers.', '']
     path = out_dir / 'README.md'
     path.write_text('\n'.join(lines))

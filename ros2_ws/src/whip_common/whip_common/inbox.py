@@ -1,0 +1,69 @@
+"""
+Checks of the messages a node takes, where it takes them: a bad one is dropped, counted.
+
+A node on a shared domain takes whatever any peer publishes on its topics. Each message is
+checked before it is used (names, shape, finiteness); one that fails is dropped with its
+reason and counted by reason (`Drops`), never raised into the loop that took it. The
+counts go out with the episode result and on /diagnostics.
+"""
+from collections import Counter
+import math
+
+
+class Drops:
+    """Messages dropped, counted by reason; `report(reason)` hears of each kind's first."""
+
+    def __init__(self, report=None):
+        """No drops yet; `report(line)` (e.g. a logger's warning) hears of new reasons."""
+        self.counts = Counter()
+        self._report = report or (lambda line: None)
+
+    def drop(self, reason: str) -> None:
+        """Count one dropped message."""
+        if reason not in self.counts:
+            self._report(f'dropped a message: {reason}')
+        self.counts[reason] += 1
+
+    @property
+    def total(self) -> int:
+        """Return how many messages were dropped."""
+        return sum(self.counts.values())
+
+    def clear(self) -> None:
+        """Forget the counts (a new episode)."""
+        self.counts.clear()
+
+    def summary(self) -> str:
+        """Return 'N dropped (reason: n, ...)', or '' if none."""
+        if not self.counts:
+            return ''
+        parts = ', '.join(f'{reason}: {n}' for reason, n in self.counts.most_common())
+        return f'{self.total} dropped ({parts})'
+
+
+def all_finite(values) -> bool:
+    """Tell whether every value is a finite number."""
+    return all(math.isfinite(v) for v in values)
+
+
+def joint_state_problem(names, positions, velocities, expected) -> str:
+    """Return why a joint state cannot be used ('' if it can): every joint, once, finite."""
+    if len(names) != len(expected) or set(names) != set(expected):
+        return f'joint names {list(names)[:8]} are not {list(expected)}'
+    if len(positions) != len(names) or len(velocities) != len(names):
+        return (f'{len(positions)} positions and {len(velocities)} velocities for '
+                f'{len(names)} joints')
+    if not (all_finite(positions) and all_finite(velocities)):
+        return 'a position or velocity that is not finite'
+    return ''
+
+
+def effort_problem(effort, count: int, names=None, expected=None) -> str:
+    """Return why a torque command cannot be used ('' if it can)."""
+    if names is not None and list(names) != list(expected):
+        return f'joint names {list(names)[:8]} are not {list(expected)}'
+    if len(effort) != count:
+        return f'{len(effort)} efforts, not {count}'
+    if not all_finite(effort):
+        return 'an effort that is not finite'
+    return ''

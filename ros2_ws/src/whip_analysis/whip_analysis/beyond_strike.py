@@ -99,13 +99,18 @@ def run_cases(directory: Path, case_list, atlas_path, settings: PlannerSettings,
 
 
 def tune(log_dir: Path, name: str, atlas_path, settings: PlannerSettings, task_map,
-         report=print) -> dict:
-    """Run the tuning set with `settings` into strike-tuning/NAME; return its summary."""
+         note: str = '', report=print) -> dict:
+    """
+    Run the tuning set with `settings` into strike-tuning/NAME; return its summary.
+
+    `note` says what else differs from the run before (a change of method, not a setting).
+    """
     cells = reference(log_dir, task_map)
     case_list = cases(strike_cases.tuning_targets(cells), strike_cases.tuning_whips(), cells)
     directory = log_dir / TUNING_DIR / name
     directory.mkdir(parents=True, exist_ok=True)
-    (directory / 'settings.json').write_text(json.dumps(asdict(settings)) + '\n')
+    (directory / 'settings.json').write_text(json.dumps({**asdict(settings),
+                                                        'note': note}) + '\n')
     results = run_cases(directory, case_list, atlas_path, settings, task_map)
     summary = summarise(results)
     report(json.dumps({'run': name, 'settings': asdict(settings), **summary}))
@@ -153,6 +158,7 @@ def tuning_runs(log_dir: Path) -> list:
     runs = []
     for directory in sorted((log_dir / TUNING_DIR).glob('*/')):
         settings = json.loads((directory / 'settings.json').read_text())
+        settings.setdefault('note', '')
         results = []
         for path in sorted(directory.glob('*.jsonl')):
             label = path.stem.split('-')[0]
@@ -225,15 +231,18 @@ def _tuning_lines(log_dir: Path) -> list:
     lines = ['### How the settings were chosen', '',
              'On the tuning set only (strike-protocol.md): every run below is logged in '
              'logs/strike-tuning/RUN/.', '',
-             '| run | settings | whip cases hit | median throws | median episodes | adopted |',
-             '|---|---|---|---|---|---|']
+             '| run | settings (those not adopted) | what else changed | model: planned hits, '
+             'median episodes | whips: cases hit, median throws, median episodes |',
+             '|---|---|---|---|---|']
     for name, settings, summary in runs:
+        note = settings.pop('note')
         changed = {k: v for k, v in settings.items() if adopted.get(k) != v}
         lines.append(f'| {name} | {json.dumps(changed) if changed else "the adopted"} | '
-                     f'{summary["whip_hits"]}/{summary["whip_cases"]} | '
-                     f'{_fmt(summary["whip_median_throws"])} | '
-                     f'{_fmt(summary["whip_median_episodes"])} | '
-                     f'{"yes" if settings == adopted else ""} |')
+                     f'{note} | {summary["model_hits"]}/{summary["model_cases"]}, '
+                     f'{_fmt(summary["model_median_episodes"])} | '
+                     f'{summary["whip_hits"]}/{summary["whip_cases"]}, '
+                     f'{_fmt(summary["whip_median_throws"])}, '
+                     f'{_fmt(summary["whip_median_episodes"])} |')
     return lines + ['']
 
 

@@ -11,18 +11,19 @@ import math
 
 
 class Drops:
-    """Messages dropped, counted by reason; `report(reason)` hears of each kind's first."""
+    """Messages dropped, counted by kind; `report(line)` hears of each kind's first."""
 
     def __init__(self, report=None):
-        """No drops yet; `report(line)` (e.g. a logger's warning) hears of new reasons."""
+        """No drops yet; `report(line)` (e.g. a logger's warning) hears of new kinds."""
         self.counts = Counter()
         self._report = report or (lambda line: None)
 
-    def drop(self, reason: str) -> None:
-        """Count one dropped message."""
-        if reason not in self.counts:
-            self._report(f'dropped a message: {reason}')
-        self.counts[reason] += 1
+    def drop(self, problem) -> None:
+        """Count one dropped message of a (kind, detail) problem; the detail is logged once."""
+        kind, detail = problem
+        if kind not in self.counts:
+            self._report(f'dropped a message ({kind}): {detail}')
+        self.counts[kind] += 1
 
     @property
     def total(self) -> int:
@@ -46,24 +47,24 @@ def all_finite(values) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
-def joint_state_problem(names, positions, velocities, expected) -> str:
-    """Return why a joint state cannot be used ('' if it can): every joint, once, finite."""
+def joint_state_problem(names, positions, velocities, expected):
+    """Return (kind, detail) of why a joint state cannot be used, or None if it can."""
     if len(names) != len(expected) or set(names) != set(expected):
-        return f'joint names {list(names)[:8]} are not {list(expected)}'
+        return 'joint names', f'{list(names)[:8]} are not {list(expected)}'
     if len(positions) != len(names) or len(velocities) != len(names):
-        return (f'{len(positions)} positions and {len(velocities)} velocities for '
-                f'{len(names)} joints')
+        return 'lengths', (f'{len(positions)} positions and {len(velocities)} velocities for '
+                           f'{len(names)} joints')
     if not (all_finite(positions) and all_finite(velocities)):
-        return 'a position or velocity that is not finite'
-    return ''
+        return 'not finite', 'a position or velocity is not a finite number'
+    return None
 
 
-def effort_problem(effort, count: int, names=None, expected=None) -> str:
-    """Return why a torque command cannot be used ('' if it can)."""
+def effort_problem(effort, count: int, names=None, expected=None):
+    """Return (kind, detail) of why a torque command cannot be used, or None if it can."""
     if names is not None and list(names) != list(expected):
-        return f'joint names {list(names)[:8]} are not {list(expected)}'
+        return 'joint names', f'{list(names)[:8]} are not {list(expected)}'
     if len(effort) != count:
-        return f'{len(effort)} efforts, not {count}'
+        return 'lengths', f'{len(effort)} efforts, not {count}'
     if not all_finite(effort):
-        return 'an effort that is not finite'
-    return ''
+        return 'not finite', 'an effort is not a finite number'
+    return None

@@ -1,4 +1,6 @@
 """The lifecycle both managed nodes share: serve while active, release on cleanup/shutdown."""
+import threading
+
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
 
@@ -14,16 +16,63 @@ class ServingNode(LifecycleNode):
         """Not configured, not serving."""
         super().__init__(name, **node_options)
         self._active = False
+        self.failure = None          # why a thread of the node failed, once one has
 
     def on_activate(self, state) -> TransitionCallbackReturn:
         """Start serving."""
+        super().on_activate(state)
         self._active = True
         return TransitionCallbackReturn.SUCCESS
 
     def on_deactivate(self, state) -> TransitionCallbackReturn:
-        """Stop serving (transitions wait for a callback that is running)."""
+        """Stop serving (transitions wait for a callback that is running); ERROR on a failure."""
+        super().on_deactivate(state)
         self._active = False
-        return TransitionCallbackReturn.SUCCESS
+        return TransitionCallbackReturn.ERROR if self.failure else TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, state) -> TransitionCallbackReturn:
+        """After a failure: release, and end (Finalized); the process then exits (main)."""
+        self._active = False
+        self._release()
+        return TransitionCallbackReturn.FAILURE
+
+    def fail(self, reason: str) -> None:
+        """
+        Go to ErrorProcessing after an unexpected error in a thread of the node.
+
+        The reason is logged; deactivate answers ERROR, so the node goes through
+        ErrorProcessing to Finalized and its process ends with status 1 (`exit_status`):
+        its supervisor (whip up, launch) reports it by name, and a respawn starts it again.
+        The transition runs in a thread of its own (it joins the failed thread).
+        """
+        if self.failure is not None:
+            return
+        self.failure = reason
+        self._active = False
+        self.get_logger().error(f'{reason}: the node goes to ErrorProcessing')
+        threading.Thread(target=self._to_error, daemon=True).start()
+
+    def _to_error(self) -> None:
+        if self._state_machine.current_state[1] == 'active':
+            self.trigger_deactivate()
+        else:
+            self.on_error(None)
+        self.context.try_shutdown()          # main's spin ends: the process exits 1
+
+    def guarded(self, loop):
+        """Return `loop` with a guard: an unexpected error in it is the node's `fail`."""
+        def guarded_loop():
+            try:
+                loop()
+            except Exception as error:          # a bug or a message no check caught
+                self.fail(f'{threading.current_thread().name} stopped: '
+                          f'{type(error).__name__}: {error}')
+        return guarded_loop
+
+    @property
+    def exit_status(self) -> int:
+        """Return the process's exit status: 1 after a failure, else 0."""
+        return 1 if self.failure else 0
 
     def on_cleanup(self, state) -> TransitionCallbackReturn:
         """Release what configure built."""

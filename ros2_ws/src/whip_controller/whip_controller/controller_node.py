@@ -24,6 +24,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Header
+from whip_common.inbox import Drops, joint_state_problem
 from whip_common.liveliness import announce
 from whip_common.lockstep import DirectSubscription, LOCKSTEP_QOS
 from whip_common.managed import ServingNode
@@ -102,11 +103,13 @@ class ImpedanceControllerNode(ServingNode):
                                                     LOCKSTEP_QOS)
         self._states = DirectSubscription(self, JointState, 'joint_states')
         self._service = self.create_service(SetMovement, '~/set_movement', self._set_movement)
-        self._times, self._reported = StageTimes(('take', 'law', 'publish')), 0
+        self._times, self._reported = StageTimes(('take', 'law', 'publish')), (0, 0)
+        self._drops = Drops(lambda line: self.get_logger().warning(line))
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._diagnostics_timer = self.create_timer(1.0, self._publish_diagnostics)
         self._stop = threading.Event()
-        self._loop = threading.Thread(target=self._control_loop, daemon=True)
+        self._loop = threading.Thread(target=self.guarded(self._control_loop),
+                                      name='the answer loop', daemon=True)
         self._loop.start()
         apply_setup(self, self._collector)
         self._collector.pause()          # the answer loop never collects (if frozen)
@@ -116,7 +119,8 @@ class ImpedanceControllerNode(ServingNode):
         if self.controller is None:
             return
         self._stop.set()
-        self._loop.join(timeout=1.0)
+        if threading.current_thread() is not self._loop:
+            self._loop.join(timeout=1.0)
         self._collector.resume()
         self.destroy_publisher(self._publisher)
         self.destroy_timer(self._diagnostics_timer)
@@ -167,7 +171,7 @@ class ImpedanceControllerNode(ServingNode):
             return response
         self._publish_diagnostics()             # the last movement's answer times
         self._times.clear()
-        self._reported = 0
+        self._reported = (0, self._drops.total)
         self.controller = self._law(movement)    # the live Kq and Bq, from this movement on
         response.success, response.message = True, 'following the new movement'
         response.controller_sha256 = self.controller.gains_sha256
@@ -184,11 +188,12 @@ class ImpedanceControllerNode(ServingNode):
     def _publish_diagnostics(self):
         """Return the answer loop's times per stage since the movement was set, on /diagnostics."""
         times = self._times
-        count = times.count
+        count = (times.count, self._drops.total)
         if count == self._reported:
             return
         self._reported = count
-        values = [KeyValue(key='answers', value=str(count))] + [
+        values = [KeyValue(key='answers', value=str(times.count)),
+                  KeyValue(key='dropped', value=str(self._drops.total))] + [
             KeyValue(key=key, value=f'{value:.1f}') for key, value in times.summary().items()]
         status = DiagnosticStatus(level=DiagnosticStatus.OK, name=f'{self.get_name()}: answers',
                                   hardware_id=self.get_fully_qualified_name(),
@@ -227,19 +232,23 @@ class ImpedanceControllerNode(ServingNode):
         times.record('publish', time.perf_counter() - t2)
 
     def _arm_state(self, state: JointState):
-        """Q and dq in the controller's joint order, whatever order the driver uses."""
-        names = state.name
+        """
+        Q and dq in the controller's joint order, whatever order the driver uses.
+
+        (None, None) for a state that cannot be used (inbox.joint_state_problem): dropped
+        and counted, never raised into the answer loop.
+        """
+        names, positions, velocities = state.name, state.position, state.velocity
+        problem = joint_state_problem(names, positions, velocities, self.joint_names)
+        if problem:
+            self._drops.drop(problem)
+            return None, None
         if names != self._state_names:
-            missing = set(self.joint_names) - set(names)
-            if missing or len(state.position) != len(names) or len(state.velocity) != len(names):
-                self.get_logger().error(f'joint state lacks {sorted(missing) or "positions"}',
-                                        throttle_duration_sec=5.0)
-                return None, None
             self._state_names = list(names)
             self._order = [self._state_names.index(n) for n in self.joint_names]
         if self._order == IDENTITY_ORDER:
-            return state.position[:N_JOINTS], state.velocity[:N_JOINTS]
-        return [state.position[i] for i in self._order], [state.velocity[i] for i in self._order]
+            return positions[:N_JOINTS], velocities[:N_JOINTS]
+        return [positions[i] for i in self._order], [velocities[i] for i in self._order]
 
 
 def _matrix(values):
@@ -261,3 +270,4 @@ def main(args=None):
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+    return node.exit_status

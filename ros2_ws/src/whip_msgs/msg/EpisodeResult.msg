@@ -9,6 +9,8 @@ uint32 steps              # physics steps scored
 float64 end_time          # s: simulated time the physics ran to (past a hit, to the end of
                           # its check block): the stamp of the episode's last whip_state
 float64 wall_s            # wall-clock time of the episode (s)
+uint32 dropped_messages   # commands the plant dropped: malformed, another movement's, or
+                          # answering no state it sent (a foreign peer's, or stale)
 # Real-time mode only (0 in lockstep): torque commands that missed their tick's deadline
 # (the previous torque was held), the longest run of consecutive misses, command latency
 # after the joint state was published, and simulated time / wall time.

@@ -19,6 +19,7 @@ class EpisodeResult:
     steps: int
     wall_s: float
     end_time: float = 0.0            # s: simulated time the physics ran to (see EpisodeResult.msg)
+    dropped_messages: int = 0        # commands the plant dropped (nodes only)
     # Real-time mode only (the nodes' wall clock); 0 in lockstep and in-process.
     deadline_misses: int = 0
     longest_miss_run: int = 0

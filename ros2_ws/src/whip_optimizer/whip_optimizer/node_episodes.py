@@ -15,11 +15,13 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from whip_common.episodes import EpisodeFailed, PLANT_KEYS
+from whip_common.inbox import all_finite, Drops
 from whip_common.liveliness import CONFIRMED_WITHIN, PeerWatch
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
 from whip_common.movement_message import to_message
 from whip_common.services import call, lifecycle_state, resolve, ServiceFailed
+from whip_common.study import WHIP_NODES
 from whip_common.timing import to_nanoseconds
 from whip_msgs.msg import WhipState
 from whip_msgs.srv import RunEpisode, SetMovement
@@ -38,9 +40,9 @@ FRAMES_QOS = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST,
                         reliability=ReliabilityPolicy.RELIABLE)
 # EpisodeResult fields copied from the message as they are.
 RESULT_FIELDS = ('hit', 'closest_node', 'closest_time', 'unstable', 'steps', 'wall_s',
-                 'end_time', 'deadline_misses', 'longest_miss_run', 'latency_p50_us',
-                 'latency_p99_us', 'latency_p999_us', 'latency_max_us', 'real_time_factor',
-                 'physics_us', 'publish_us')
+                 'end_time', 'dropped_messages', 'deadline_misses', 'longest_miss_run',
+                 'latency_p50_us', 'latency_p99_us', 'latency_p999_us', 'latency_max_us',
+                 'real_time_factor', 'physics_us', 'publish_us')
 
 
 class NodeEpisodes:
@@ -207,6 +209,7 @@ class NodeThrows:
         """Throw through `episodes` (of the plant's episode duration, read now), watching."""
         self._episodes = episodes
         self.duration = episodes.duration or episodes.plant_parameter('episode_duration')
+        self.drops = Drops(lambda line: episodes.node.get_logger().warning(line))
         self._frames, self._lock = {}, threading.Lock()
         self._arrived = threading.Condition(self._lock)
         namespace = episodes.namespace
@@ -229,10 +232,16 @@ class NodeThrows:
         self._episodes.node.destroy_subscription(self._subscription)
 
     def throw(self, movement, xyz):
-        """One throw: the plant's result and the frames of its whip_state."""
+        """
+        One throw: the plant's result and the frames of its whip_state.
+
+        EpisodeFailed if a node other than the plant writes whip_state (its frames could
+        be forged); frames that are malformed are dropped and counted (`drops`).
+        """
         with self._lock:
             self._frames.clear()
         result = self._episodes.run(movement, xyz)
+        self._check_writers()
         end_ns = round(result.end_time * 1e9)
         now = time.monotonic()
         first, last = now + FIRST_FRAME_TIMEOUT, now + FRAMES_TIMEOUT
@@ -250,8 +259,21 @@ class NodeThrows:
         shape = (len(stamps), len(nodes[0]) if nodes else 0, 3)
         return result, Frames(tuple(stamps), np.asarray(nodes, float).reshape(shape))
 
+    def _check_writers(self) -> None:
+        if self._subscription.get_publisher_count() <= 1:
+            return
+        node = self._episodes.node
+        writers = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in
+                          node.get_publishers_info_by_topic(self._subscription.topic_name)})
+        if len(writers) > 1:
+            raise EpisodeFailed(f'more than one node writes {self._subscription.topic_name} '
+                                f'({", ".join(writers)}): its frames could be forged')
+
     def _on_frame(self, message) -> None:
         nodes = [(p.x, p.y, p.z) for p in message.nodes]
+        if len(nodes) != WHIP_NODES or not all_finite(v for n in nodes for v in n):
+            self.drops.drop(('malformed frame', f'{len(nodes)} nodes, or one not finite'))
+            return
         with self._lock:
             self._frames[to_nanoseconds(message.header.stamp)] = nodes
             self._arrived.notify_all()

@@ -31,6 +31,7 @@ from .optimise_server import OptimiseServer
 from .strike_server import strike_server
 
 SETTINGS = ('episode_timeout', 'output_dir', 'worker_namespaces', 'restart_timeout')
+WAKE_EVERY = 0.2          # s: how soon an idle node sees Ctrl-C
 
 
 class OptimiserNode(Node):
@@ -100,14 +101,17 @@ def main(args=None):
     Run the optimiser node until Ctrl-C or shutdown.
 
     Ctrl-C (SIGINT) stops a running search before the node goes (its goal aborted, its log
-    complete), so nothing is done on a destroyed node.
+    complete), so nothing is done on a destroyed node. The executor is spun in slices of
+    WAKE_EVERY: without rclpy's signal handler (which would shut the context down under a
+    running search), Python sees a signal only when the main thread leaves the wait.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = OptimiserNode()
     executor = MultiThreadedExecutor(num_threads=4)
     executor.add_node(node)
     try:
-        executor.spin()
+        while rclpy.ok(context=node.context):
+            executor.spin_once(timeout_sec=WAKE_EVERY)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

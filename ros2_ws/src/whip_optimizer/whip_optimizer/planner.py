@@ -9,8 +9,9 @@ the surface to the target, to first order and with the least change, is
 
     dtheta = d g / |g|^2,   g = n . J   (9 numbers, by forward differences: 9 episodes),
 
-taken in the box scaled to [0, 1] and within a trust region: a step that does not bring
-the pass nearer is halved and tried again; one that does is taken and the region grows.
+taken in the box scaled to [0, 1] and within a trust region (parameters at a bound the
+step would cross are held): a step that does not bring the pass nearer is halved and
+tried again; one that does is taken and the region grows.
 This is Gauss-Newton on one residual, the signed distance along the normal; the target is
 reached when a node passes within AIM of it (a hit needs HIT_DISTANCE, 0.05 m; AIM leaves
 a margin for a whip that is not the model).
@@ -36,6 +37,8 @@ TRUST_START = 0.1          # trust region (largest change of any scaled paramete
 TRUST_MIN = 0.005
 TRUST_MAX = 0.3
 PLAN_BUDGET = 200          # simulated episodes a plan may take
+STALL_GAIN = 0.1           # a step that brings the pass less than this share nearer is weak
+STALL_STEPS = 2            # weak steps in a row end a start
 LOW, HIGH = np.asarray(LOWER_BOUNDS), np.asarray(UPPER_BOUNDS)
 SPAN = HIGH - LOW
 
@@ -77,6 +80,26 @@ class Plan:
         return self.distance <= HIT_DISTANCE
 
 
+def _step(theta, gradient, distance: float) -> np.ndarray:
+    """
+    Return the least change of the scaled parameters that moves the pass by `distance`.
+
+    Parameters at a bound that the step would push past are held (an active set): the
+    step is the least one in the others.
+    """
+    free = np.ones(len(theta), bool)
+    for _ in range(len(theta)):
+        g = np.where(free, gradient, 0.0)
+        if not np.any(g):
+            return np.zeros(len(theta))
+        step = distance * g / float(g @ g)
+        blocked = free & (((theta <= LOW) & (step < 0)) | ((theta >= HIGH) & (step > 0)))
+        if not np.any(blocked):
+            return step
+        free &= ~blocked
+    return np.zeros(len(theta))
+
+
 class Planner:
     """Plans movements to targets on one Simulator, from an atlas's nearest passes."""
 
@@ -116,13 +139,20 @@ class Planner:
 
     # -- Newton steps -------------------------------------------------------------------
     def _descend(self, theta, sweep, nearest) -> None:
-        """Gauss-Newton steps from one start until the aim, a stall or the budget."""
-        trust = self.settings.trust_start
-        while nearest.distance > self.aim and self._left() > 9:
+        """
+        Gauss-Newton steps from one start until the aim, a stall or the budget.
+
+        A start stalls when its trust region shrinks below TRUST_MIN, or when STALL_STEPS
+        steps in a row each bring the pass less than STALL_GAIN of the way nearer.
+        """
+        trust, weak = self.settings.trust_start, 0
+        while nearest.distance > self.aim and self._left() > len(theta):
             gradient = self._gradient(theta, sweep, nearest)
             if gradient is None:
                 return
-            step = nearest.distance * gradient / float(gradient @ gradient)
+            step = _step(theta, gradient, nearest.distance)
+            if not np.any(step):
+                return
             while True:
                 scaled = step * min(1.0, trust / max(np.abs(step).max(), 1e-12))
                 candidate = np.clip(theta + scaled * SPAN, LOW, HIGH)
@@ -130,12 +160,16 @@ class Planner:
                     return
                 new_sweep, new_nearest = self._sweep('step', candidate)
                 if new_nearest.distance < nearest.distance:
+                    gain = 1.0 - new_nearest.distance / nearest.distance
+                    weak = weak + 1 if gain < STALL_GAIN else 0
                     theta, sweep, nearest = candidate, new_sweep, new_nearest
                     trust = min(TRUST_MAX, 2 * trust)
                     break
                 trust /= 2
                 if trust < TRUST_MIN:
                     return
+            if weak >= STALL_STEPS:
+                return
 
     def _gradient(self, theta, sweep, nearest):
         """G = n . d(point)/d(scaled params) at the nearest pass; None if it cannot be had."""

@@ -55,6 +55,9 @@ class FakeController:
     def idle(self, until):
         pass
 
+    def check_writers(self, tick):
+        pass
+
 
 def run(source, ticks=SCHEDULE.count):
     """Return the torque of each tick, as the stamp (in ticks) of the answer that acted."""

@@ -8,6 +8,7 @@ transport, so they run (and are tested) without ROS:
     transport.publish_state(stamp_ns, q, dq, effort)   # the joint state of a tick
     transport.take(timeout_s, poll_s) -> Command | None # the next torque command
     transport.idle(until)                               # viewing work, until a wall time
+    transport.check_writers(tick)                       # EpisodeFailed: a foreign writer
 
 Lockstep waits for the answer to each state, so a run is deterministic. The real-time
 loop starts each tick at its wall time and never waits past a deadline: a command not
@@ -23,6 +24,7 @@ import os
 import time
 
 from whip_common.episodes import EpisodeFailed
+from whip_common.inbox import Drops, effort_problem
 from whip_common.study import N_JOINTS
 
 RESEND_AFTER = 0.1     # s of wall time: a lockstep state unanswered this long is sent again
@@ -38,12 +40,23 @@ class Command:
 
 
 class _Answers:
-    """The commands of one episode: each checked, kept by the stamp they answer."""
+    """
+    The commands of one episode: each checked, kept by the stamp they answer.
+
+    A command that cannot be this episode's answer is dropped and counted (`drops`), never
+    raised: malformed, another movement's, or answering a state this plant has not sent
+    (a foreign peer's, or a stale one). Every tick also checks that no writer other than
+    the one controller publishes commands or joint states (`transport.check_writers`):
+    a foreign writer fails the episode, named.
+    """
 
     def __init__(self, transport, movement_id: int):
+        """Answers to the states sent (`sending` each), checked against the movement id."""
         self._transport, self._movement_id = transport, movement_id
+        self._sent = set()        # stamps of the states sent this episode
         self._early = {}          # answers to states after the one waited for
         self.heard = 0.0          # wall time of the last command received
+        self.drops = Drops()
 
     def wait_for(self, stamp_ns: int, timeout_s: float, poll_s: float = 0.0,
                  clock=time.perf_counter):
@@ -57,40 +70,48 @@ class _Answers:
             if command is None:
                 return None
             self.heard = clock()
-            effort = self._check(command)
-            if command.stamp_ns in (stamp_ns, None):     # None: a forward command, the newest
-                return effort
-            if command.stamp_ns > stamp_ns:
-                self._early[command.stamp_ns] = effort
+            effort = self.check(command)
+            if effort is not None:
+                if command.stamp_ns in (stamp_ns, None):   # None: forward, the newest
+                    return effort
+                if command.stamp_ns > stamp_ns:
+                    self._early[command.stamp_ns] = effort
             if remaining <= 0:
                 return None
+
+    def sending(self, stamp_ns: int) -> None:
+        """Note a state about to be sent: answers to it may come."""
+        self._sent.add(stamp_ns)
 
     def drop_queued(self) -> None:
         """
         Drop the answers queued before this episode's first state goes out.
 
-        They are an earlier episode's, late (real time, or a failed episode, lets them be):
-        checked against this episode's movement, they would fail it.
+        They are an earlier episode's, late (real time, or a failed episode, lets them be).
         """
         while self._transport.take(0.0) is not None:
             pass
 
-    def _check(self, command: Command) -> list:
-        """
-        Return the effort of a command; EpisodeFailed for another movement's or a malformed one.
-
-        A forward command (ros2_control's) carries no movement id: it is not checked.
-        """
+    def check(self, command: Command):
+        """Return the effort of a command this episode can use, or None (dropped, counted)."""
         if command.movement_id is not None and command.movement_id != self._movement_id:
-            raise EpisodeFailed(
-                f'the controller follows another movement (id {command.movement_id}), not '
-                f"this episode's (id {self._movement_id}): give it the movement with "
-                'impedance_controller/set_movement first')
-        effort = command.effort
-        if len(effort) != N_JOINTS or not all(math.isfinite(v) for v in effort):
-            raise EpisodeFailed(f'malformed torque command at t = {command.stamp_ns / 1e9:.4f} '
-                                f's: {list(effort)}')
-        return effort
+            self.drops.drop(('another movement', f'movement id {command.movement_id}, not '
+                             f"this episode's {self._movement_id}"))
+            return None
+        if command.stamp_ns is not None and command.stamp_ns not in self._sent:
+            self.drops.drop(('no state sent', f'it answers t = {command.stamp_ns / 1e9:.4f} s, '
+                             'a joint state this plant has not sent'))
+            return None
+        problem = effort_problem(command.effort, N_JOINTS)
+        if problem:
+            self.drops.drop(problem)
+            return None
+        return command.effort
+
+    def timeout_reason(self) -> str:
+        """Return what the commands dropped say about an answer that never came ('' none)."""
+        summary = self.drops.summary()
+        return f' ({summary})' if summary else ''
 
 
 class LockstepCommands:
@@ -119,11 +140,17 @@ class LockstepCommands:
         self._sent = {}           # stamp -> (q, dq, effort) of the states still awaited
         self.stats = None         # lockstep keeps no deadline statistics
 
+    @property
+    def drops(self) -> Drops:
+        """Return the commands this episode dropped, by kind."""
+        return self._answers.drops
+
     def __call__(self, tick: int, q, dq):
         """Return the torque of tick `tick`, whose state is q, dq."""
         stamp_ns = self._schedule.stamp_ns(tick)
         if tick == 0:
             self._answers.drop_queued()
+        self._transport.check_writers(tick)
         self._publish(stamp_ns, q, dq)
         wanted = stamp_ns if self._delay == 0 or tick == 0 else self._schedule.stamp_ns(tick - 1)
         if tick == 1 and self._delay:
@@ -135,6 +162,7 @@ class LockstepCommands:
 
     def _publish(self, stamp_ns, q, dq):
         self._sent[stamp_ns] = (q, dq, self._effort)
+        self._answers.sending(stamp_ns)
         self._transport.publish_state(stamp_ns, q, dq, self._effort)
 
     def _await(self, stamp_ns, timeout_s):
@@ -149,7 +177,7 @@ class LockstepCommands:
                 raise EpisodeFailed(
                     f'no torque command answered the joint state at t = {stamp_ns / 1e9:.4f} s '
                     f'within {timeout_s} s: is {self._controller} running and following a '
-                    'movement?')
+                    f'movement?{self._answers.timeout_reason()}')
             q, dq, effort = self._sent[stamp_ns]
             self._transport.publish_state(stamp_ns, q, dq, effort)      # sent again
 
@@ -231,9 +259,15 @@ class RealtimeCommands:
         self._arrived = {}        # stamp -> (effort, latency s), answers not yet applied
         self.stats = DeadlineStats(schedule.count)
 
+    @property
+    def drops(self) -> Drops:
+        """Return the commands this episode dropped, by kind."""
+        return self._answers.drops
+
     def __call__(self, tick: int, q, dq):
         """Return the torque of tick `tick`, whose state is q, dq."""
         stamp_ns = self._schedule.stamp_ns(tick)
+        self._transport.check_writers(tick)
         if tick == 0:
             self._returned = self._handshake(stamp_ns, q, dq)
             return self._effort
@@ -260,12 +294,13 @@ class RealtimeCommands:
 
     def _handshake(self, stamp_ns, q, dq):
         self._answers.drop_queued()
+        self._answers.sending(stamp_ns)
         self._transport.publish_state(stamp_ns, q, dq, self._effort)
         effort = self._answers.wait_for(stamp_ns, self._start_timeout, clock=self._clock)
         if effort is None:
             raise EpisodeFailed(f'no torque command answered the first joint state within '
                                 f'{self._start_timeout} s: is {self._controller} running and '
-                                'following a movement?')
+                                f'following a movement?{self._answers.timeout_reason()}')
         self._effort = effort
         self.start = self._answers.heard = self._clock()
         if self._delay:                           # tick 1 applies this answer
@@ -275,6 +310,7 @@ class RealtimeCommands:
 
     def _publish(self, stamp_ns, q, dq):
         t0 = self._clock()
+        self._answers.sending(stamp_ns)
         self._transport.publish_state(stamp_ns, q, dq, self._effort)
         self._published[stamp_ns] = t0
         self.stats.publish_s += self._clock() - t0
@@ -307,7 +343,9 @@ class RealtimeCommands:
     def _file(self, command) -> None:
         """File an answer under the state it answers, with its latency (or drop it)."""
         now = self._answers.heard = self._clock()
-        effort = self._answers._check(command)
+        effort = self._answers.check(command)
+        if effort is None:
+            return
         # A forward command has no stamp: it answers the latest state.
         stamp = command.stamp_ns if command.stamp_ns is not None else \
             max(self._published, default=None)

@@ -108,6 +108,7 @@ class PlantNode(ServingNode):
         self.add_on_set_parameters_callback(self._check_parameters)
         self.plant = None
         self._collector = FrozenCollector()
+        self._dropped = 0              # commands the last episode dropped
         self._alive = announce(self)          # peers see this process die within a second
 
     # -- lifecycle ------------------------------------------------------------------------
@@ -174,6 +175,7 @@ class PlantNode(ServingNode):
         result.closest_node, result.closest_time = approach.node, approach.time
         result.unstable, result.steps = approach.unstable, approach.steps
         result.end_time = seconds(schedule.end_stamp_ns(ticks - 1))
+        result.dropped_messages = self._dropped
         result.wall_s = time.perf_counter() - start
         provenance = self.plant.provenance(schedule.duration, schedule.period, delay)
         for key, value in provenance.items():
@@ -228,8 +230,13 @@ class PlantNode(ServingNode):
                                       settings['start_timeout'], settings['command_timeout'],
                                       settings['poll_window'], delay,
                                       transport.controller_name())
-        approach, ticks = run_ticks(plant, schedule, source, transport.after_step)
+        try:
+            approach, ticks = run_ticks(plant, schedule, source, transport.after_step)
+        finally:
+            self._dropped = source.drops.total
         transport.end_episode(ticks)
+        if source.drops.total:
+            self.get_logger().warning(f'the episode {source.drops.summary()}')
         stats = source.stats
         if stats is not None and ticks > 1:
             simulated = (ticks - 1) * schedule.period
@@ -248,3 +255,4 @@ def main(args=None):
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+    return node.exit_status

@@ -15,6 +15,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 from visualization_msgs.msg import Marker, MarkerArray
 from whip_common import study
+from whip_common.episodes import EpisodeFailed
 from whip_common.lockstep import DirectSubscriptions, LOCKSTEP_QOS, set_stamp
 from whip_common.timing import to_nanoseconds
 from whip_msgs.msg import TorqueCommand, WhipState
@@ -23,6 +24,9 @@ from .command_sources import Command
 
 TORQUE_TOPIC = 'torque_command'
 FORWARD_TOPIC = 'effort_controller/commands'     # ros2_control's forward effort controller
+WRITERS_EVERY = 100          # ticks between counts of the joint states' writers
+NAMES_WITHIN = 1.0           # s for the graph to name a newly discovered writer's node
+UNKNOWN = '_NODE_NAME_UNKNOWN_'   # what the graph says of a node not yet (or never) named
 DESCRIPTION_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
 
@@ -35,6 +39,9 @@ class PlantTransport:
         self._node, self._plant = node, plant
         self._state = JointState(name=list(study.JOINT_NAMES))
         self._state_pub = node.create_publisher(JointState, 'joint_states', LOCKSTEP_QOS)
+        self._states_topic = node.resolve_topic_name('joint_states')
+        self._me = node.get_fully_qualified_name()
+        self._clean = (1, 1)        # writer counts last found to be the system's own
         self._clock_pub = node.create_publisher(Clock, '/clock', 10)
         self._whip_pub = node.create_publisher(WhipState, 'whip_state', 10)
         self._marker_pub = node.create_publisher(MarkerArray, 'whip_markers', 10)
@@ -86,6 +93,56 @@ class PlantTransport:
             t0 = time.perf_counter()
             work()
             self._costs[kind] = max(0.8 * self._costs[kind], time.perf_counter() - t0)
+
+    def check_writers(self, tick: int) -> None:
+        """
+        Raise EpisodeFailed if a node other than the controller or this plant writes.
+
+        Commands must come from one node, joint states from this plant alone: another
+        writer on either could change the episode's result. Each tick asks the command
+        subscriptions how many writers they match (a microsecond or two); the joint
+        states' writers are counted every WRITERS_EVERY ticks; tick 0, and a count above the
+        last one found clean, look them up in the graph. Writers are told apart by node name: a
+        respawned node's dead predecessor lingers in the graph under the same name, and
+        a peer that takes another's name is not seen (SROS2's enclaves are the answer).
+        """
+        commands = sum(sub.get_publisher_count() for sub in self._commands.subscriptions)
+        counted = tick % WRITERS_EVERY == 0
+        states = self._node.count_publishers(self._states_topic) if counted else 0
+        clean_commands, clean_states = self._clean
+        # A count that falls is the new clean one: a writer that then joins is looked up.
+        self._clean = (min(clean_commands, commands), min(clean_states, states) if counted
+                       else clean_states)
+        if tick and commands <= self._clean[0] and states <= self._clean[1]:
+            return
+        deadline = time.monotonic() + NAMES_WITHIN
+        while True:        # a writer just discovered may not have its node's name yet
+            found = {topic: self._writers(topic) for topic in
+                     (TORQUE_TOPIC, FORWARD_TOPIC, 'joint_states')}
+            unnamed = any(w.startswith('an unnamed') for names in found.values() for w in names)
+            if not unnamed or time.monotonic() > deadline:
+                break
+            time.sleep(0.02)
+        writers = sorted(set(found[TORQUE_TOPIC] + found[FORWARD_TOPIC]))
+        if len(writers) > 1:
+            raise EpisodeFailed(f'more than one node writes torque commands '
+                                f'({", ".join(writers)}): a foreign writer could change the '
+                                "episode's result")
+        others = sorted(set(found['joint_states']) - {self._me})
+        if others:
+            raise EpisodeFailed(f'a node other than this plant writes joint_states '
+                                f'({", ".join(others)}): a foreign writer could change the '
+                                "episode's result")
+        # Clean as far as the graph names them: counts it has not named yet stay suspect.
+        self._clean = (min(commands, len(found[TORQUE_TOPIC]) + len(found[FORWARD_TOPIC])),
+                       min(states, len(found['joint_states'])) if counted else self._clean[1])
+
+    def _writers(self, topic: str) -> list:
+        """Return the names of the nodes that write a topic (an unnamed one by its GID)."""
+        infos = self._node.get_publishers_info_by_topic(self._node.resolve_topic_name(topic))
+        return [f'an unnamed node (gid {bytes(info.endpoint_gid)[:8].hex()})'
+                if UNKNOWN in info.node_name else _qualified(info.node_namespace, info.node_name)
+                for info in infos]
 
     def controller_name(self) -> str:
         """Return the node(s) publishing torque commands, as a reason names them."""
@@ -198,6 +255,10 @@ class SceneView:
         for marker in self._markers.markers:
             marker.header = header
         return self._whip, self._markers
+
+
+def _qualified(namespace: str, name: str) -> str:
+    return f'{namespace.rstrip("/")}/{name}'
 
 
 def _marker(ident, kind, scale, rgba, points=()):

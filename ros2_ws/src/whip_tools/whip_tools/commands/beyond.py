@@ -30,6 +30,8 @@ def add_arguments(parser) -> None:
                         'the one installed with whip_optimizer)')
     parser.add_argument('--tune', metavar='NAME', help="run the strike's tuning set only, "
                         'into OUT/logs/strike-tuning/NAME/')
+    parser.add_argument('--note', default='', help='what else the tuning run changes (kept '
+                        'with its settings)')
     parser.add_argument('--set', metavar='KEY=VALUE', action='append', default=[],
                         type=_setting, help='a planner setting of the tuning run: ' +
                         ', '.join(_planner_fields()))
@@ -66,7 +68,7 @@ def main(args) -> int:
         arguments.check_name(args.tune, '--tune')
         settings = PlannerSettings(**dict(args.set)).check()
         with task_map(args.workers, args.address) as run:
-            tune(Path(args.out) / 'logs', args.tune, atlas, settings, run)
+            tune(Path(args.out) / 'logs', args.tune, atlas, settings, run, args.note)
         return 0
     if args.set:
         raise arguments.UsageError('--set is for a tuning run (--tune NAME)')

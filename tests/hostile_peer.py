@@ -1,0 +1,127 @@
+"""
+A hostile peer on the system's domain, as a process of its own (tests/test_hostile.py).
+
+    python tests/hostile_peer.py MODE [--movement-id N] [--count N] [--seconds S]
+
+Modes (each publishes as fast as it can for `seconds`, or `count` messages):
+- bad-states: JointStates with the system's joint names and 2 positions, or a position of
+  inf, on joint_states (once stopped the controller's answer loop for good);
+- future-states: well-formed JointStates stamped ahead of any episode, on joint_states;
+- forged-commands: TorqueCommands carrying the movement id and stamps ahead, efforts of
+  +-20 N m, on torque_command;
+- fuzz: random JointStates, TorqueCommands, Float64MultiArrays and WhipStates of random
+  shapes and values on every topic the nodes take.
+Prints `ready` once its publishers exist and `sent N` at the end; `--rate` paces it.
+"""
+import argparse
+import math
+import random
+import sys
+import time
+
+from geometry_msgs.msg import Point
+import rclpy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from whip_common.lockstep import LOCKSTEP_QOS, to_stamp
+from whip_common.study import JOINT_NAMES
+from whip_msgs.msg import TorqueCommand, WhipState
+
+VALUES = (0.0, 1.0, -1.0, 1e300, -1e300, math.inf, -math.inf, math.nan, 5e-324)
+
+
+def bad_state(rng, k):
+    state = JointState(name=list(JOINT_NAMES))
+    if k % 2:
+        state.position, state.velocity = [0.1, 0.2], [0.0, 0.0]
+    else:
+        state.position, state.velocity = [0.1, math.inf, 0.0, 0.3], [0.0] * 4
+    state.header.stamp = to_stamp(rng.randrange(0, 2_100_000_000, 100_000))
+    return 'joint_states', state
+
+
+def future_state(rng, k):
+    state = JointState(name=list(JOINT_NAMES), position=[-0.9, 1.0, 0.0, 1.4],
+                       velocity=[0.0] * 4)
+    state.header.stamp = to_stamp(100_000 * (k % 21_000))
+    return 'joint_states', state
+
+
+def forged_command(rng, k, movement_id):
+    command = TorqueCommand(name=list(JOINT_NAMES), movement_id=movement_id,
+                            effort=[rng.choice((20.0, -20.0)) for _ in JOINT_NAMES])
+    command.header.stamp = to_stamp(100_000 * (k % 21_000))
+    return 'torque_command', command
+
+
+def fuzz(rng, k, movement_id):
+    def numbers(n):
+        return [rng.choice(VALUES) if rng.random() < 0.3 else rng.uniform(-50, 50)
+                for _ in range(n)]
+    kind = k % 4
+    if kind == 0:
+        names = rng.choice([list(JOINT_NAMES), list(JOINT_NAMES)[:2], ['x'] * 4,
+                            list(reversed(JOINT_NAMES)), []])
+        state = JointState(name=names, position=numbers(rng.randrange(0, 7)),
+                           velocity=numbers(rng.randrange(0, 7)))
+        state.header.stamp = to_stamp(rng.randrange(0, 3_000_000_000))
+        return 'joint_states', state
+    if kind == 1:
+        command = TorqueCommand(name=rng.choice([list(JOINT_NAMES), ['a']]),
+                                movement_id=rng.choice([movement_id, rng.randrange(2**32)]),
+                                effort=numbers(rng.randrange(0, 7)))
+        command.header.stamp = to_stamp(rng.randrange(0, 3_000_000_000, 100_000))
+        return 'torque_command', command
+    if kind == 2:
+        return 'effort_controller/commands', Float64MultiArray(data=numbers(rng.randrange(7)))
+    frame = WhipState(nodes=[Point(x=v, y=v, z=v) for v in numbers(rng.randrange(0, 30))])
+    frame.header.stamp = to_stamp(rng.randrange(0, 3_000_000_000))
+    return 'whip_state', frame
+
+
+MODES = {'bad-states': bad_state, 'future-states': future_state,
+         'forged-commands': forged_command, 'fuzz': fuzz}
+TYPES = {'joint_states': JointState, 'torque_command': TorqueCommand,
+         'effort_controller/commands': Float64MultiArray, 'whip_state': WhipState}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser()
+    parser.add_argument('mode', choices=list(MODES))
+    parser.add_argument('--movement-id', type=int, default=0)
+    parser.add_argument('--count', type=int, default=0, help='messages (0: until --seconds)')
+    parser.add_argument('--seconds', type=float, default=10.0)
+    parser.add_argument('--seed', type=int, default=1)
+    parser.add_argument('--rate', type=float, default=0.0, help='messages a second (0: fast)')
+    args = parser.parse_args()
+    rclpy.init()
+    node = rclpy.create_node('hostile_peer')
+    publishers = {}                      # only the topics the mode writes
+
+    rng = random.Random(args.seed)
+    make = MODES[args.mode]
+    extra = () if args.mode in ('bad-states', 'future-states') else (args.movement_id,)
+    for topic, message in (make(rng, k, *extra) for k in range(8)):   # every topic it writes
+        if topic not in publishers:
+            publishers[topic] = node.create_publisher(TYPES[topic], topic, LOCKSTEP_QOS)
+    print('ready', flush=True)
+    sent, deadline = 0, time.monotonic() + args.seconds
+    while (args.count and sent < args.count) or (not args.count and time.monotonic() < deadline):
+        topic, message = make(rng, sent, *extra)
+        if topic not in publishers:
+            publishers[topic] = node.create_publisher(TYPES[topic], topic, LOCKSTEP_QOS)
+        publishers[topic].publish(message)
+        sent += 1
+        if args.rate:
+            time.sleep(1.0 / args.rate)
+        elif sent % 50 == 0:
+            time.sleep(0.001)          # let the middleware deliver
+    time.sleep(0.5)
+    print(f'sent {sent}', flush=True)
+    node.destroy_node()
+    rclpy.shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,120 @@
+"""
+A hostile peer on the domain can neither stop the system nor change a result.
+
+The peer (tests/hostile_peer.py) is a process of its own: what it sends is dropped, or
+fails the episode naming it.
+"""
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+from whip_common.episodes import EpisodeFailed
+from whip_common.lockstep import wait_until
+from whip_common.movement import Movement
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
+from whip_optimizer.episode import EpisodeRunner
+from whip_optimizer.node_episodes import NodeEpisodes
+
+PERIOD = 0.001
+PEER = Path(__file__).with_name('hostile_peer.py')
+MOVEMENT = Movement.from_params(TABLE1[3])
+TARGET = target_position(3)
+COMPARED = ('l_star', 'hit', 'closest_node', 'closest_time', 'steps', 'end_time')
+
+
+def node_parameters(output_dir):
+    return {'whip_plant': {'control_period': PERIOD, 'command_timeout': 2.0}}
+
+
+@pytest.fixture(scope='module')
+def in_process():
+    result = EpisodeRunner(control_period=PERIOD).run(MOVEMENT, TARGET)
+    return {k: getattr(result, k) for k in COMPARED}
+
+
+@pytest.fixture(scope='module')
+def episodes(client):
+    episodes = NodeEpisodes(client, timeout_s=120.0)
+    episodes.check_active()
+    episodes.resolve_control_period()
+    return episodes
+
+
+def same(result, expected) -> bool:
+    return {k: getattr(result, k) for k in COMPARED} == expected
+
+
+class Peer:
+    """The hostile peer process, ended (and waited for) on leaving."""
+
+    def __init__(self, mode, *options):
+        self.process = subprocess.Popen([sys.executable, str(PEER), mode, *options],
+                                        stdout=subprocess.PIPE, text=True)
+
+    def __enter__(self):
+        assert self.process.stdout.readline().strip() == 'ready'
+        return self
+
+    def finish(self, timeout=60) -> int:
+        out, _ = self.process.communicate(timeout=timeout)
+        return int(out.split()[-1])
+
+    def __exit__(self, *exc):
+        if self.process.poll() is None:
+            self.process.kill()
+        self.process.wait(10)
+
+
+def test_malformed_joint_states_leave_the_controller_answering(nodes, episodes, in_process):
+    with Peer('bad-states', '--count', '2000', '--seconds', '30') as peer:
+        assert peer.finish() == 2000
+    assert 'impedance_controller' not in nodes.dead()
+    assert same(episodes.run(MOVEMENT, TARGET), in_process)
+
+
+@pytest.mark.parametrize('mode, topic, written', [
+    ('forged-commands', 'torque commands', '/torque_command'),
+    ('future-states', 'joint_states', '/joint_states')])
+def test_a_foreign_writer_fails_the_episode_naming_it(nodes, client, episodes, in_process,
+                                                      mode, topic, written):
+    with Peer(mode, '--movement-id', str(MOVEMENT.movement_id), '--seconds', '8') as peer:
+        # Once the graph shows the writer, the plant must see it at the first tick.
+        assert wait_until(lambda: 'hostile_peer' in writers(client, written), 10.0)
+        with pytest.raises(EpisodeFailed) as failure:
+            episodes.run(MOVEMENT, TARGET)
+        assert peer.finish() > 0
+    assert 'hostile_peer' in str(failure.value) and topic in str(failure.value)
+    assert same(episodes.run(MOVEMENT, TARGET), in_process)      # once the writer is gone
+
+
+def test_a_writer_not_yet_seen_changes_no_result(nodes, episodes, in_process):
+    """Answers to joint states the plant never sent are dropped, counted, whatever the graph."""
+    with Peer('future-states', '--seconds', '6') as peer:
+        try:
+            result = episodes.run(MOVEMENT, TARGET)
+            assert same(result, in_process)
+        except EpisodeFailed as failure:
+            assert 'hostile_peer' in str(failure)
+        assert peer.finish() > 0
+
+
+def writers(client, topic) -> list:
+    return [i.node_name for i in client.get_publishers_info_by_topic(topic)]
+
+
+def test_a_fuzz_of_every_topic_changes_no_result(nodes, episodes, in_process):
+    outcomes = []
+    with Peer('fuzz', '--movement-id', str(MOVEMENT.movement_id), '--count', '4400',
+              '--rate', '800', '--seconds', '120') as peer:
+        while peer.process.poll() is None and len(outcomes) < 6:
+            try:
+                outcomes.append(same(episodes.run(MOVEMENT, TARGET), in_process))
+            except EpisodeFailed as failure:
+                outcomes.append('hostile_peer' in str(failure) or str(failure))
+        assert peer.finish() == 4400          # 1,100 a topic
+    assert outcomes and all(o is True for o in outcomes), outcomes
+    for name in ('whip_plant', 'impedance_controller', 'whip_optimizer'):
+        assert name not in nodes.dead(), name
+    assert same(episodes.run(MOVEMENT, TARGET), in_process)

@@ -1,42 +1,63 @@
-# Plant, controller and optimiser as separate containers on the host's network (DDS
-# discovery as between processes of one machine), and a one-off `whip optimise` client.
-#   docker compose -f docker/compose.yaml up -d plant controller optimiser
+# Plant, controller and optimiser as three containers on the host's network, each a
+# `whip up --nodes NODE` (its node brought to active), and a client that runs a search.
+#   make docker                                          # the image, whip:latest
+#   docker compose -f docker/compose.yaml up -d          # (docker-compose with compose v1)
 #   docker compose -f docker/compose.yaml run --rm optimise
-# The lifecycle nodes start unconfigured: the `activate` service brings them to active.
+#   docker compose -f docker/compose.yaml down
+# ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE come from the environment; runs/ (logs,
+# bags) is the repository's, written as WHIP_UID:WHIP_GID (make docker-demo sets them to
+# the invoking user's). A container that dies is restarted, and the optimiser waits for
+# its node (restart_timeout), so a search goes on with the uninterrupted result.
+version: "3.8"
+
 x-whip: &whip
-  image: whip:jazzy
-  build:
-    context: ..
-    dockerfile: docker/Dockerfile
+  image: ${WHIP_IMAGE:-whip:latest}
   network_mode: host
-  ipc: host
+  ipc: host                 # Fast DDS's shared memory between the containers
+  user: "${WHIP_UID:-1000}:${WHIP_GID:-1000}"
   environment:
     ROS_DOMAIN_ID: "${ROS_DOMAIN_ID:-0}"
+    ROS_AUTOMATIC_DISCOVERY_RANGE: "${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+    HOME: /home/whip
+    ROS_LOG_DIR: /tmp/ros-log
   volumes:
     - ../runs:/home/whip/runs
+  restart: on-failure
 
 services:
   plant:
     <<: *whip
-    command: ["ros2", "run", "whip_sim", "plant_node", "--ros-args", "--params-file",
-              "/opt/whip/ros2_ws/install/whip_bringup/share/whip_bringup/config/whip_plant.yaml"]
+    command: ["whip", "up", "--nodes", "whip_plant", "-p",
+              "whip_plant:control_period:=${WHIP_CONTROL_PERIOD:-0.0001}"]
+    healthcheck:
+      test: ["CMD", "/opt/whip/docker/healthcheck.sh", "/whip_plant"]
+      interval: 2s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
   controller:
     <<: *whip
-    command: ["ros2", "run", "whip_controller", "impedance_controller", "--ros-args",
-              "--params-file",
-              "/opt/whip/ros2_ws/install/whip_bringup/share/whip_bringup/config/impedance_controller.yaml"]
+    command: ["whip", "up", "--nodes", "impedance_controller"]
+    healthcheck:
+      test: ["CMD", "/opt/whip/docker/healthcheck.sh", "/impedance_controller"]
+      interval: 2s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
   optimiser:
     <<: *whip
-    command: ["ros2", "run", "whip_optimizer", "optimiser_node", "--ros-args", "--params-file",
-              "/opt/whip/ros2_ws/install/whip_bringup/share/whip_bringup/config/whip_optimizer.yaml"]
-  activate:
-    <<: *whip
-    restart: "no"
-    depends_on: [plant, controller]
-    command: ["bash", "-c", "for n in whip_plant impedance_controller; do ros2 lifecycle set /$$n configure && ros2 lifecycle set /$$n activate; done"]
+    command: ["whip", "up", "--nodes", "whip_optimizer", "-p",
+              "whip_optimizer:restart_timeout:=30.0"]
+    healthcheck:
+      test: ["CMD", "/opt/whip/docker/healthcheck.sh", "/whip_optimizer"]
+      interval: 2s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
   optimise:
     <<: *whip
     restart: "no"
     profiles: [client]
-    command: ["ros2", "action", "send_goal", "--feedback", "/optimise",
-              "whip_msgs/action/Optimise", "{target: 3}"]
+    command: ["whip", "optimise", "--target", "${WHIP_TARGET:-3}",
+              "--max-evaluations", "${WHIP_EVALUATIONS:-39}", "--log-name",
+              "${WHIP_LOG_NAME:-compose-optimise.jsonl}", "--json"]

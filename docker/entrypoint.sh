@@ -1,9 +1,8 @@
 #!/bin/bash
-# Source ROS 2 Jazzy, the pip-only dependencies' venv and the built workspace, then run
-# the command (default: a shell).
+# The venv (ROS 2 from PyPI and the pinned wheels) and the built workspace, then the
+# command: a node (`whip ros run PKG EXE ...`), or any `whip` command. Runs (logs, bags) go
+# to /home/whip/runs, the compose file's volume.
 set -e
-source /opt/ros/jazzy/setup.bash
-source /opt/whip/venv/bin/activate
-source /opt/whip/ros2_ws/install/setup.bash
-export PATH="/opt/whip/ros2_ws/install/whip_tools/lib/whip_tools:$PATH"   # `whip`
+. /opt/whip/scripts/env.sh
+export WHIP_ROOT=/home/whip
 exec "$@"

@@ -42,8 +42,9 @@ if patched:
     print(f'setup: patched Python include paths in {patched} CMake files')
 PY
 
-# MuJoCo renders offscreen through OSMesa (whip report --video): Debian's libosmesa6.
-if ! ldconfig -p | grep -q libOSMesa; then
+# MuJoCo renders offscreen through OSMesa (whip report --video): Debian's libosmesa6
+# (WHIP_NO_APT=1: left to the caller, e.g. an image that installs it in another stage).
+if [ -z "${WHIP_NO_APT:-}" ] && ! ldconfig -p | grep -q libOSMesa; then
     if [ "$(id -u)" = 0 ] && command -v apt-get > /dev/null; then
         echo "setup: installing libosmesa6 (offscreen rendering)"
         apt-get install -y -q libosmesa6 > /dev/null 2>&1 \

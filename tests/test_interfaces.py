@@ -171,6 +171,19 @@ def test_structural_parameter_applies_at_configure(client):
     ('whip_plant', 'scored_nodes', 99, 'range'),
     ('impedance_controller', 'stiffness', [1.0, 2.0], '16 finite'),
     ('whip_optimizer', 'episode_timeout', 0.0, 'range'),
+    # Values of the right type that would aim the system at harm (whip_common.limits).
+    ('whip_plant', 'realtime_factor', 1e-9, 'realtime_factor must be in'),
+    ('whip_plant', 'control_period', 10.0, 'range'),
+    ('impedance_controller', 'stiffness', [1e300] + [0.0] * 4 + [1.0] + [0.0] * 4 + [1.0]
+     + [0.0] * 4 + [1.0], 'eigenvalue'),
+    ('impedance_controller', 'stiffness', [1e6] + [0.0] * 4 + [1.0] + [0.0] * 4 + [1.0]
+     + [0.0] * 4 + [1.0], 'eigenvalue'),
+    ('impedance_controller', 'stiffness', [-1.0] + [0.0] * 4 + [1.0] + [0.0] * 4 + [1.0]
+     + [0.0] * 4 + [1.0], 'positive definite'),
+    ('impedance_controller', 'stiffness', [1.0, 2.0] + [0.0] * 3 + [1.0] + [0.0] * 4 + [1.0]
+     + [0.0] * 4 + [1.0], 'symmetric'),
+    ('whip_optimizer', 'output_dir', '/etc', 'read-only'),
+    ('whip_optimizer', 'worker_namespaces', ['bad ns!!'], 'worker namespace'),
 ])
 def test_bad_parameter_values_are_refused_with_a_reason(client, node_name, name, value, reason):
     result = set_parameter(client, node_name, name, value)

@@ -199,6 +199,10 @@ def test_whip_report_renders_the_recorded_throw_to_video(best_of_two, tmp_path):
     (dict(target=0, target_xyz=[1.0, float('nan'), 0.0]), 'three finite'),
     (dict(target=3, backend='gpu'), 'unknown backend'),
     (dict(target=3, control_period=float('nan')), 'control_period'),
+    (dict(target=3, control_period=10.0), 'control_period must be in'),
+    (dict(target=3, control_period=1e-9), 'control_period must be in'),
+    (dict(target=0, target_xyz=[1e300, 0.0, 0.0]), 'out of reach'),
+    (dict(target=3, log_name='missing.jsonl', resume=True), 'to resume'),
     (dict(target=3, optimiser='nelder-mead'), 'unknown optimiser'),
     (dict(target=3, primitive='quadruple'), 'unknown primitive'),
 ])
@@ -227,6 +231,8 @@ def movement_request(initial, final, duration, target=(2.0, 0.0, 0.0), period=1e
     (movement_request([0.0] * 4, [0.0] * 4, -1.0), 'positive'),
     (movement_request([0.0] * 4, [0.0] * 4, 0.5, target=(1.0, 2.0)), 'three finite'),
     (movement_request([0.0] * 4, [0.0] * 4, 0.5, period=1.5e-4), 'multiple'),
+    (movement_request([0.0] * 4, [0.0] * 4, 0.5, period=10.0), 'control_period must be in'),
+    (movement_request([0.0] * 4, [0.0] * 4, 0.5, target=(1e300, 0.0, 0.0)), 'out of reach'),
     (movement_request([0.0] * 4, [0.0] * 4, 0.5, scale=[9.0, 1.0]), 'stability guard'),
     (movement_request([0.0] * 4, [0.0] * 4, 0.5, later=[([0.0] * 3, 0.5, 0.1)]),
      '4 joint angles'),
@@ -237,7 +243,7 @@ def test_plant_refuses_malformed_episodes_and_keeps_serving(client, request_, re
     assert not answer.success and reason in answer.message
     controller = client.create_client(SetMovement, '/impedance_controller/set_movement')
     refused = call(controller, SetMovement.Request(movement=request_.movement), 30.0)
-    if reason not in ('three finite', 'multiple'):          # the controller's checks too
+    if reason not in ('three finite', 'multiple', 'control_period must be in', 'out of reach'):
         assert not refused.success and reason in refused.message
     assert NodeEpisodes(client, control_period=1e-3).run(ROW3, target_position(3)).hit
 

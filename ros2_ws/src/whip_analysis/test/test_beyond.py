@@ -3,7 +3,7 @@ import json
 import math
 
 import pytest
-from whip_analysis import beyond, beyond_report
+from whip_analysis import beyond, beyond_report, strike_cases
 from whip_analysis.beyond import read_run
 from whip_analysis.beyond_adaptation import adaptation_cases, adaptation_verdict
 from whip_common.targets import target_position
@@ -21,6 +21,10 @@ def small_study(monkeypatch):
                         ('DIRECT_L_BUDGET', 4), ('JOINT_MODELS', 2), ('ROBUST_MODELS', 2),
                         ('ROBUST_BUDGET', 2), ('ONE_AT_A_TIME', (0.8, 1.2))):
         monkeypatch.setattr(beyond, name, value)
+    # The strike study: target 3 on the model, from a reference of 4 movements.
+    for name, value in (('STUDY_TARGETS', (3,)), ('JUDGED_INSIDE', 0), ('JUDGED_EDGE', 0),
+                        ('JUDGED_WHIPS', 0), ('REFERENCE_MOVEMENTS', 4)):
+        monkeypatch.setattr(strike_cases, name, value)
 
 
 def test_beyond_searches_reports_and_then_reuses_its_logs(small_study, tmp_path):
@@ -32,7 +36,8 @@ def test_beyond_searches_reports_and_then_reuses_its_logs(small_study, tmp_path)
     for heading in ('## 1. Evaluations to the first hit', '## 2. Target 6', '## 3. Campaigns',
                     '## 4. The new strikes', '## 5. Robustness', '## 6. Adaptation',
                     '### With a repertoire from simulation', '## Movement files',
-                    '## Whip files', '## Repertoire files'):
+                    '## Whip files', '## Repertoire files', '## Strike any point',
+                    '## Atlas files', '## Strike logs'):
         assert heading in text
     # The table row of target 3 holds what the logs hold.
     cma, _ = read_run(out / 'logs' / 'cma-es-single-t3-s1.jsonl')

@@ -54,13 +54,13 @@ def strike_job(job) -> dict:
     from whip_optimizer.atlas import Atlas
     from whip_optimizer.strike import Strike
     from whip_optimizer.sweeps import SimulatedPlant, whip_of
-    xyz, factors, atlas_path, log_path, settings = job
+    xyz, factors, atlas_path, log_path, settings, max_throws = job
     if atlas_path not in _atlases:
         _atlases[atlas_path] = Atlas.read(atlas_path)
     plant = SimulatedPlant(whip_of(factors) if factors else None)
     log_path = Path(log_path)
     strike = Strike(target=xyz, plant=plant, atlas=_atlases[atlas_path],
-                    max_throws=strike_cases.MAX_THROWS, log_path=log_path,
+                    max_throws=max_throws, log_path=log_path,
                     resume=log_path.exists(), planner=PlannerSettings(**settings))
     return strike.run().as_dict()
 
@@ -93,7 +93,7 @@ def run_cases(directory: Path, case_list, atlas_path, settings: PlannerSettings,
     """Run (or read) every case's strike; [(target, whip label, result)] in order."""
     directory.mkdir(parents=True, exist_ok=True)
     jobs = [(list(t.xyz), factors, str(atlas_path), str(directory / f'{label}-{t.name}.jsonl'),
-             asdict(settings)) for t, label, factors in case_list]
+             asdict(settings), strike_cases.MAX_THROWS) for t, label, factors in case_list]
     results = task_map(strike_job, jobs)
     return [(t, label, r) for (t, label, _), r in zip(case_list, results)]
 

@@ -46,6 +46,7 @@ JUDGED_WHIPS = 8
 TUNING_WHIP_SEED = 30002
 TUNING_WHIPS = 4
 MAX_THROWS = 10
+STUDY_TARGETS = tuple(TARGETS)   # the study's six, judged with the drawn targets
 
 
 @dataclass(frozen=True)
@@ -108,7 +109,7 @@ def draw_targets(cells: set, seed: int, inside: int, edge: int) -> list:
 def judged_targets(cells: set) -> list:
     """Return the judged targets: the six study targets, then the drawn ones."""
     study = [Target(f'T{t}', tuple(float(v) for v in target_position(t)), 'study')
-             for t in TARGETS]
+             for t in STUDY_TARGETS]
     return study + draw_targets(cells, JUDGED_TARGET_SEED, JUDGED_INSIDE, JUDGED_EDGE)
 
 

@@ -180,3 +180,30 @@ def decode_messages(path, topics=None):
     store = typestore()
     for topic, msgtype, timestamp, data in read_messages(path, topics):
         yield topic, timestamp, store.deserialize_cdr(data, msgtype)
+
+
+def bag_info(path) -> str:
+    """Return what `ros2 bag info` prints of a bag (BagError for one that cannot be read)."""
+    import datetime
+    with Reader(check_bag(path)) as reader:
+        files = sorted(p.name for p in Path(path).glob('*.mcap'))
+        size = sum(p.stat().st_size for p in Path(path).iterdir() if p.is_file())
+        start, end = reader.start_time, reader.end_time
+        width = max((len(c.topic) for c in reader.connections), default=0)
+        topics = [f'Topic: {c.topic:<{width}} | Type: {c.msgtype} | Count: {c.msgcount} | '
+                  f'Serialization Format: cdr' for c in reader.connections]
+
+        def when(ns):
+            moment = datetime.datetime.fromtimestamp(ns / 1e9, datetime.timezone.utc)
+            return f'{moment:%b %d %Y %H:%M:%S}.{ns % 10**9:09d} ({ns / 1e9:.9f})'
+        lines = [f'Files:             {files[0] if files else "-"}',
+                 *(f'                   {name}' for name in files[1:]),
+                 f'Bag size:          {size / 1024:.1f} KiB',
+                 'Storage id:        mcap',
+                 f'Duration:          {(end - start) / 1e9:.9f}s',
+                 f'Start:             {when(start)}',
+                 f'End:               {when(end)}',
+                 f'Messages:          {reader.message_count}',
+                 f'Topic information: {topics[0] if topics else ""}',
+                 *(f'                   {line}' for line in topics[1:])]
+    return '\n'.join(lines)

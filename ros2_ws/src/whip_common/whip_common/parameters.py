@@ -44,3 +44,43 @@ def accept() -> SetParametersResult:
 def values(node, names) -> dict:
     """Return the current values of `names` on `node` (read at the start of each episode)."""
     return {name: node.get_parameter(name).value for name in names}
+
+
+class ParameterRefused(ValueError):
+    """A parameter value given at start that the node's checks refuse."""
+
+
+def check_declared(node, check) -> None:
+    """
+    Run a node's on-set check over its declared values: overrides given at start.
+
+    A value given on the command line or in a parameters file is declared without the
+    on-set callback; this gives it the checks a live set gets. ParameterRefused names
+    the parameter and the node's reason.
+    """
+    from rclpy.parameter import Parameter
+    for name in node.list_parameters([], 0).names:
+        parameter = node.get_parameter(name)
+        if parameter.type_ == Parameter.Type.NOT_SET:
+            continue
+        result = check([parameter])
+        if not result.successful:
+            raise ParameterRefused(f'{name} = {parameter.value!r} refused: {result.reason}')
+
+
+def make_node(make):
+    """
+    Return `make()`, or None after printing why its start was refused (one line).
+
+    A value out of a parameter's range (rclpy's check at declaration) or refused by the
+    node's own checks (ParameterRefused) ends the node's start with its reason; its main
+    then exits 2, with no traceback.
+    """
+    from rclpy.exceptions import InvalidParameterValueException
+    try:
+        return make()
+    except (ParameterRefused, InvalidParameterValueException) as error:
+        import sys
+        print(f'{sys.argv[0].rsplit("/", 1)[-1]}: {" ".join(str(error).split())}',
+              file=sys.stderr)
+        return None

@@ -1,6 +1,7 @@
 """Target positions: the study's numbered targets (whip_common.study) and explicit xyz."""
 import math
 
+from .limits import check_target_distance
 from .study import TARGETS
 
 
@@ -21,4 +22,5 @@ def target_position(target) -> tuple:
     xyz = tuple(float(v) for v in target)
     if len(xyz) != 3 or not all(math.isfinite(v) for v in xyz):
         raise ValueError('an xyz target needs three finite coordinates')
+    check_target_distance(xyz)
     return xyz

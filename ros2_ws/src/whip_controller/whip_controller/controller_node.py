@@ -25,11 +25,12 @@ from rclpy.lifecycle import TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Header
 from whip_common.inbox import Drops, joint_state_problem
+from whip_common.limits import check_gains
 from whip_common.liveliness import announce
 from whip_common.lockstep import DirectSubscription, LOCKSTEP_QOS
 from whip_common.managed import ServingNode
 from whip_common.movement_message import from_message
-from whip_common.parameters import accept, declare, refuse
+from whip_common.parameters import accept, check_declared, declare, make_node, refuse
 from whip_common.realtime import apply_setup, declare_setup, FrozenCollector, SETUP_PARAMETERS
 from whip_common.study import JOINT_NAMES, N_JOINTS, STIFFNESS
 from whip_common.timing import seconds, StageTimes, to_nanoseconds
@@ -76,7 +77,9 @@ class ImpedanceControllerNode(ServingNode):
                 f'Float64MultiArray on {FORWARD_TOPIC} in the order of joint_names (ros2_control'
                 "'s forward effort controller); applies at configure")
         declare_setup(self)
+        self.controller = None
         self.add_on_set_parameters_callback(self._check_parameters)
+        check_declared(self, self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._poll_window = self.get_parameter('poll_window').value
         self._answer_delay = self.get_parameter('answer_delay').value
@@ -150,7 +153,7 @@ class ImpedanceControllerNode(ServingNode):
             if parameter.name == 'stiffness' or (parameter.name == 'damping'
                                                  and list(parameter.value) != DEFAULT_DAMPING):
                 try:
-                    _matrix(parameter.value)
+                    check_gains(_matrix(parameter.value), parameter.name)
                 except (TypeError, ValueError) as error:
                     return refuse(f'{parameter.name}: {error}')
         return accept()
@@ -262,7 +265,10 @@ def _matrix(values):
 def main(args=None):
     """Run the controller node (unconfigured until a lifecycle manager configures it)."""
     rclpy.init(args=args)
-    node = ImpedanceControllerNode()
+    node = make_node(ImpedanceControllerNode)
+    if node is None:
+        rclpy.try_shutdown()
+        return 2
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -7,7 +7,7 @@ from whip_msgs.action import Campaign as CampaignAction
 from whip_msgs.msg import TargetResult
 
 from .campaign import Campaign
-from .goal_server import cancelled, GoalServer, requested_log
+from .goal_server import cancelled, GoalServer, requested_log, requested_period
 
 
 def campaign_server(node) -> GoalServer:
@@ -30,9 +30,13 @@ def run_campaign(node, goal_handle, result) -> None:
 
     try:
         settings = node.settings()
+        if not request.targets:
+            raise ValueError(f'name the targets of the campaign (study targets {min(TARGETS)}-'
+                             f'{max(TARGETS)})')
+        period = requested_period(request.control_period)
         log_path = requested_log(request, settings['output_dir'], 'campaign')
-        episodes = node.pair_episodes(settings, request.control_period)
-        campaign = Campaign(targets=list(request.targets) or sorted(TARGETS), episodes=episodes,
+        episodes = node.pair_episodes(settings, period)
+        campaign = Campaign(targets=list(request.targets), episodes=episodes,
                             seed=request.seed or 1, budget=request.max_evaluations or None,
                             log_path=log_path, resume=request.resume)
     except (ValueError, EpisodeFailed) as error:

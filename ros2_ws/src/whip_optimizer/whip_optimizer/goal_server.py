@@ -9,8 +9,14 @@ from pathlib import Path
 import re
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from .target_search import default_log_path
+
+# Requests queued per service (goals, cancels, results, the optimise service): a burst of
+# 50 of each gets an answer each, accepted or refused (the default depth, 10, lost some).
+REQUEST_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+AFTER_CANCEL_WAIT_S = 60.0     # s a goal sent after a cancel waits for the slot
 
 FILE_NAME = re.compile(r'[A-Za-z0-9][A-Za-z0-9._-]{0,127}')
 
@@ -23,17 +29,32 @@ class GoalServer:
         self._node, self._type, self._name, self._run = node, action_type, name, run
         self._server = ActionServer(node, action_type, name, self._execute,
                                     goal_callback=self._on_goal,
-                                    cancel_callback=lambda _: CancelResponse.ACCEPT,
-                                    callback_group=node.callback_group)
+                                    cancel_callback=self._on_cancel,
+                                    callback_group=node.callback_group,
+                                    goal_service_qos_profile=REQUEST_QOS,
+                                    result_service_qos_profile=REQUEST_QOS,
+                                    cancel_service_qos_profile=REQUEST_QOS)
 
     def _on_goal(self, goal) -> GoalResponse:
+        """Accept a goal if the slot is free, or held by a search being cancelled."""
         slot = self._node.slot
-        if not slot.take(f'a {self._name} goal'):
-            self._node.get_logger().warning(f'goal refused: {slot.busy_reason()}')
-            return GoalResponse.REJECT
-        return GoalResponse.ACCEPT
+        if slot.take(f'a {self._name} goal') or slot.queue_after_cancel():
+            return GoalResponse.ACCEPT
+        self._node.get_logger().warning(f'goal refused: {slot.busy_reason()}')
+        return GoalResponse.REJECT
+
+    def _on_cancel(self, goal_handle) -> CancelResponse:
+        self._node.slot.cancelling()
+        return CancelResponse.ACCEPT
 
     def _execute(self, goal_handle):
+        slot = self._node.slot
+        if slot.holder is None or slot.queued:      # accepted after a cancel: wait for it
+            if not slot.take_queued(f'a {self._name} goal', AFTER_CANCEL_WAIT_S):
+                result = self._type.Result(success=False, message='request refused: '
+                                           + slot.busy_reason())
+                goal_handle.abort()
+                return result
         try:
             result = self._type.Result()
             try:
@@ -57,26 +78,55 @@ class GoalServer:
 
 
 class SearchSlot:
-    """One search at a time: who holds the slot, for the refusals' reason."""
+    """
+    One search at a time: who holds the slot, for the refusals' reason.
+
+    A goal that comes while the holder is being cancelled is accepted and waits for it
+    (one such goal at a time): a cancel then a new goal is the usual way to change a search.
+    """
 
     def __init__(self):
         """Return a free slot."""
         import threading
-        self._lock = threading.Lock()
-        self.holder = None
+        self._lock = threading.Condition()
+        self.holder, self.queued, self._cancelling = None, False, False
 
     def take(self, who: str) -> bool:
         """Take the slot for `who`; False if it is held."""
         with self._lock:
+            if self.holder is not None or self.queued:
+                return False
+            self.holder, self._cancelling = who, False
+            return True
+
+    def cancelling(self) -> None:
+        """Note that the holder was asked to stop."""
+        with self._lock:
+            self._cancelling = self.holder is not None
+
+    def queue_after_cancel(self) -> bool:
+        """Queue one goal behind a holder being cancelled; False if it cannot be."""
+        with self._lock:
+            if not self._cancelling or self.queued:
+                return False
+            self.queued = True
+            return True
+
+    def take_queued(self, who: str, timeout_s: float) -> bool:
+        """Wait for the cancelled holder to free the slot, then take it; False on timeout."""
+        with self._lock:
+            self._lock.wait_for(lambda: self.holder is None, timeout_s)
+            self.queued = False
             if self.holder is not None:
                 return False
-            self.holder = who
+            self.holder, self._cancelling = who, False
             return True
 
     def free(self) -> None:
         """Free the slot."""
         with self._lock:
-            self.holder = None
+            self.holder, self._cancelling = None, False
+            self._lock.notify_all()
 
     def busy_reason(self) -> str:
         """Return why a request is refused while the slot is held."""
@@ -94,9 +144,23 @@ def requested_log(request, output_dir, default_name) -> Path:
         check_name(request.log_name, '.jsonl', 'log name')
     if request.resume and not request.log_name:
         raise ValueError('resume needs the log_name of the run to continue')
-    if request.log_name:
-        return Path(output_dir) / request.log_name
-    return default_log_path(default_name, output_dir)
+    if not request.log_name:
+        return default_log_path(default_name, output_dir)
+    path = Path(output_dir) / request.log_name
+    if request.resume and not path.is_file():
+        raise ValueError(f'no log {request.log_name!r} in the output directory to resume')
+    return path
+
+
+def requested_period(period: float) -> float:
+    """Return a request's control period: 0 (the plant's) or a valid one; ValueError."""
+    if period == 0.0:
+        return period
+    from whip_common.limits import check_control_period
+    from whip_common.study import TIMESTEP
+    from whip_common.timing import period_steps
+    period_steps(check_control_period(period), TIMESTEP)
+    return period
 
 
 def check_name(name: str, suffix: str, what: str) -> None:

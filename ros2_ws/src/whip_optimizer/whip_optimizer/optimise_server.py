@@ -5,7 +5,6 @@ Both run the same search: the action with feedback per evaluation and cancel, th
 answering at its end (progress on `optimise/progress`). Over the nodes a CMA-ES
 generation is spread over the `worker_namespaces` pairs; `record` keeps a bag.
 """
-import math
 import time
 
 from whip_bag.bag import bag_path
@@ -16,7 +15,13 @@ from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
 
-from .goal_server import cancelled, GoalServer, requested_log
+from .goal_server import (
+    cancelled,
+    GoalServer,
+    REQUEST_QOS,
+    requested_log,
+    requested_period,
+)
 from .node_episodes import NodeEpisodePool
 from .search import MAX_BUDGET, MAX_EVALUATIONS
 from .target_search import PooledEpisodes, SearchFinished, SearchSpec, TargetSearch
@@ -34,7 +39,7 @@ class OptimiseServer:
         """Serve both on `node` (the optimiser node: its slot, settings and clients)."""
         self._node = node
         self._progress = node.create_publisher(OptimiseProgress, 'optimise/progress', 10)
-        node.create_service(Optimise, 'optimise', self._service,
+        node.create_service(Optimise, 'optimise', self._service, qos_profile=REQUEST_QOS,
                             callback_group=node.callback_group)
         self._action = GoalServer(node, OptimiseAction, 'optimise', self._goal)
 
@@ -164,9 +169,7 @@ def _check(request):
     backend = request.backend or 'nodes'
     if backend not in BACKENDS:
         raise ValueError(f'unknown backend {backend!r}: use one of {", ".join(BACKENDS)}')
-    period = request.control_period
-    if not (math.isfinite(period) and period >= 0):
-        raise ValueError(f'control_period must be positive (or 0 for the default), got {period}')
+    period = requested_period(request.control_period)
     default = SearchSpec()
     spec = SearchSpec(request.optimiser or default.optimiser, request.seed or default.seed,
                       request.primitive or default.primitive).check()

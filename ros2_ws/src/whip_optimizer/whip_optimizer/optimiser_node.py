@@ -22,7 +22,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from whip_common.liveliness import announce
 from whip_common.output import runs_directory
-from whip_common.parameters import declare, values
+from whip_common.parameters import accept, check_declared, declare, make_node, refuse, values
 
 from .campaign_server import campaign_server
 from .goal_server import SearchSlot
@@ -43,8 +43,8 @@ class OptimiserNode(Node):
         declare(self, 'episode_timeout', 300.0, 'wall time (s) one episode may take before '
                 'the search fails; applies from the next search', value_range=(1.0, 3600.0))
         declare(self, 'output_dir', str(runs_directory()), 'where evaluation logs and bags '
-                'are written (requests name a bag inside it, never a path); applies from the '
-                'next search')
+                'are written (requests name files inside it, never a path); read only: set at '
+                'start', read_only=True)
         declare(self, 'restart_timeout', 0.0, 'wall time (s) a search waits for a plant or '
                 'controller that died during an episode to come back and active (a respawn), '
                 'then runs the episode again; 0: the search ends at once; applies from the '
@@ -53,6 +53,8 @@ class OptimiserNode(Node):
                 'pairs of the nodes backend: episodes go to the first, a CMA-ES generation is '
                 'spread over all ([""]: the pair beside this node); applies from the next '
                 'search')
+        self.add_on_set_parameters_callback(_check_parameters)
+        check_declared(self, _check_parameters)
         self.callback_group = ReentrantCallbackGroup()
         self.slot = SearchSlot()
         self.shutting_down = threading.Event()
@@ -96,6 +98,20 @@ class OptimiserNode(Node):
         return 'whip_optimizer is shutting down' if self.shutting_down.is_set() else None
 
 
+def _check_parameters(parameters):
+    """Refuse worker namespaces that are not ROS namespaces (or '' for this node's)."""
+    from rclpy.validate_namespace import validate_namespace
+    for parameter in parameters:
+        if parameter.name == 'worker_namespaces':
+            for namespace in parameter.value:
+                try:
+                    if namespace:
+                        validate_namespace(namespace)
+                except Exception as error:        # rclpy's InvalidNamespaceException
+                    return refuse(f'worker namespace {namespace!r}: {error}')
+    return accept()
+
+
 def main(args=None):
     """
     Run the optimiser node until Ctrl-C or shutdown.
@@ -106,7 +122,10 @@ def main(args=None):
     running search), Python sees a signal only when the main thread leaves the wait.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = OptimiserNode()
+    node = make_node(OptimiserNode)
+    if node is None:
+        rclpy.try_shutdown()
+        return 2
     executor = MultiThreadedExecutor(num_threads=4)
     executor.add_node(node)
     try:

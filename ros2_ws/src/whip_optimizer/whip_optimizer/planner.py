@@ -17,8 +17,9 @@ reached when a node passes within AIM of it (a hit needs HIT_DISTANCE, 0.05 m; A
 a margin for a whip that is not the model).
 
 The planner starts from the movements given (e.g. the best throw so far) and the atlas's
-nearest passes, simulated to find the nearest; a start whose steps stall gives way to the
-next. Every episode is simulated on the planner's own model (a Simulator): a plan never
+nearest passes, simulated in turn until one is within AIM (then it is the plan) or all
+are; Newton steps then go from the nearest, and a start whose steps stall gives way to
+the next. Every episode is simulated on the planner's own model (a Simulator): a plan never
 looks at a plant.
 """
 from dataclasses import dataclass, field
@@ -30,7 +31,7 @@ from whip_common.movement import Movement
 from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from .sweeps import HIT_DISTANCE
 
-AIM = 0.025                # m: a plan is done when the model's nearest pass is this near
+AIM = 0.04                 # m: a plan is done when the model's nearest pass is this near
 CANDIDATES = 4             # the atlas's nearest passes simulated as starts
 DIFFERENCE_STEP = 0.005    # forward-difference step, a share of each parameter's range
 TRUST_START = 0.1          # trust region (largest change of any scaled parameter)
@@ -126,8 +127,8 @@ class Planner:
             pool += [c.params for c in self.atlas.nearest(xyz, self.settings.candidates)]
         tried = []
         for params in dict.fromkeys(pool):          # in order, without repeats
-            if self._left() <= 0:
-                break
+            if self._left() <= 0 or self._plan.distance <= self.aim:
+                break                               # a start within the aim: the plan
             tried.append((self._sweep('start', params), params))
         tried.sort(key=lambda item: item[0][1].distance)
         for (sweep, nearest), params in tried:

@@ -6,7 +6,6 @@ MuJoCo, as a robot's planning computer has); the throws go to the plant and cont
 nodes, and what the plant's whip_state shows of each (a motion capture) is all the
 strike learns of the whip.
 """
-import math
 from pathlib import Path
 
 from whip_common.episodes import EpisodeFailed
@@ -16,7 +15,7 @@ from whip_common.targets import target_position
 from whip_msgs.action import Strike as StrikeAction
 
 from .atlas import Atlas, default_atlas_path
-from .goal_server import cancelled, check_name, GoalServer, requested_log
+from .goal_server import cancelled, check_name, GoalServer, requested_log, requested_period
 from .node_episodes import NodeThrows
 from .strike import MAX_THROWS, Strike, THROW_LIMIT
 
@@ -81,9 +80,7 @@ def _check(request):
     max_throws = request.max_throws or MAX_THROWS
     if max_throws > THROW_LIMIT:
         raise ValueError(f'max_throws {max_throws} exceeds {THROW_LIMIT}')
-    period = request.control_period
-    if not (math.isfinite(period) and period >= 0):
-        raise ValueError(f'control_period must be positive (or 0 for the default), got {period}')
+    requested_period(request.control_period)
     return xyz, max_throws
 
 

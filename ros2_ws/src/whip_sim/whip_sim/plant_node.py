@@ -26,10 +26,18 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import TransitionCallbackReturn
 from whip_common import study
 from whip_common.episodes import EpisodeFailed
+from whip_common.limits import (
+    check_control_period,
+    check_realtime_factor,
+    check_target_distance,
+    MAX_CONTROL_PERIOD,
+    MAX_REALTIME_FACTOR,
+    MIN_REALTIME_FACTOR,
+)
 from whip_common.liveliness import announce
 from whip_common.managed import ServingNode
 from whip_common.movement_message import from_message
-from whip_common.parameters import accept, declare, refuse, values
+from whip_common.parameters import accept, check_declared, declare, make_node, refuse, values
 from whip_common.realtime import apply_setup, declare_setup, FrozenCollector, SETUP_PARAMETERS
 from whip_common.tick_loop import run_ticks
 from whip_common.timing import period_steps, seconds, TickSchedule
@@ -42,7 +50,6 @@ from .plant import WhipPlant
 from .plant_transport import PlantTransport
 
 MAX_EPISODE_DURATION = 10.0   # s of simulation: ~80 MB of sensor samples at 0.1 ms
-MAX_REALTIME_FACTOR = 100.0
 # Read at the start of every episode: a change applies from the next one.
 LIVE_PARAMETERS = ('control_period', 'episode_duration', 'command_timeout', 'start_timeout',
                    'viewing_rate', 'clock_rate', 'frame_id', 'poll_window', 'realtime_factor',
@@ -66,7 +73,7 @@ class PlantNode(ServingNode):
         super().__init__('whip_plant', **node_options)
         declare(self, 'control_period', study.CONTROL_PERIOD, 'controller period (s), a '
                 'multiple of the 0.1 ms physics step; torque is held between commands',
-                value_range=(study.TIMESTEP, 0.1))
+                value_range=(study.TIMESTEP, MAX_CONTROL_PERIOD))
         declare(self, 'episode_duration', study.EPISODE_DURATION, 'default episode length (s)',
                 value_range=(study.TIMESTEP, MAX_EPISODE_DURATION))
         declare(self, 'command_timeout', 1.0, 'wall time (s) to wait for the torque '
@@ -84,8 +91,8 @@ class PlantNode(ServingNode):
                 value_range=(0.0, 0.01))
         declare(self, 'realtime_factor', 0.0, 'run episodes on the wall clock at this factor '
                 'of real time, applying the newest torque (a late one is a deadline miss and '
-                'the previous torque is held, as a drive does); 0: lockstep',
-                value_range=(0.0, MAX_REALTIME_FACTOR))
+                'the previous torque is held, as a drive does), at least '
+                f'{MIN_REALTIME_FACTOR:g}; 0: lockstep', value_range=(0.0, MAX_REALTIME_FACTOR))
         declare(self, 'command_delay_ticks', 0, '0: the torque answering the state of tick k '
                 'acts from tick k; 1: from tick k + 1, as drivers that overlap the exchange '
                 'with the next cycle do (the controller has a whole period)',
@@ -106,6 +113,7 @@ class PlantNode(ServingNode):
                     value_range=(1e-6, 1000.0))
         declare_setup(self)
         self.add_on_set_parameters_callback(self._check_parameters)
+        check_declared(self, self._check_parameters)
         self.plant = None
         self._collector = FrozenCollector()
         self._dropped = 0              # commands the last episode dropped
@@ -135,11 +143,13 @@ class PlantNode(ServingNode):
             if parameter.name in STRUCTURAL_PARAMETERS and self._active:
                 return refuse(f'{parameter.name} shapes the plant: deactivate and clean up '
                               'the node, set it, then configure and activate again')
-            if parameter.name == 'control_period':
-                try:
+            try:
+                if parameter.name == 'control_period':
                     period_steps(parameter.value, study.TIMESTEP)
-                except ValueError as error:
-                    return refuse(str(error))
+                elif parameter.name == 'realtime_factor' and parameter.value != 0.0:
+                    check_realtime_factor(parameter.value)
+            except ValueError as error:
+                return refuse(str(error))
         return accept()
 
     # -- the episode service -------------------------------------------------------------
@@ -198,16 +208,17 @@ class PlantNode(ServingNode):
         target = [float(v) for v in request.target]
         if len(target) != 3 or not all(math.isfinite(v) for v in target):
             raise ValueError('target must be three finite coordinates x, y, z (m)')
+        check_target_distance(target)
         duration = request.duration or settings['episode_duration']
         period = request.control_period or settings['control_period']
         if not (math.isfinite(duration) and 0 < duration <= MAX_EPISODE_DURATION):
             raise ValueError(f'duration must be in (0, {MAX_EPISODE_DURATION}] s, '
                              f'got {duration}')
-        schedule = TickSchedule.for_episode(duration, period, self.plant.timestep)
+        schedule = TickSchedule.for_episode(duration, check_control_period(period),
+                                            self.plant.timestep)
         factor = request.realtime_factor or settings['realtime_factor']
-        if not (math.isfinite(factor) and factor <= MAX_REALTIME_FACTOR):
-            raise ValueError(f'realtime_factor must be at most {MAX_REALTIME_FACTOR}, '
-                             f'got {factor}')
+        if factor > 0 or not math.isfinite(factor):
+            check_realtime_factor(factor)
         delay = settings['command_delay_ticks'] if request.command_delay_ticks < 0 \
             else request.command_delay_ticks
         if delay not in (0, 1):
@@ -247,7 +258,10 @@ class PlantNode(ServingNode):
 def main(args=None):
     """Run the plant node (unconfigured until a lifecycle manager configures it)."""
     rclpy.init(args=args)
-    node = PlantNode()
+    node = make_node(PlantNode)
+    if node is None:
+        rclpy.try_shutdown()
+        return 2
     try:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

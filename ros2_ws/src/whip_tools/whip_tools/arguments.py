@@ -11,6 +11,7 @@ import math
 import os
 from pathlib import Path
 
+from whip_common.limits import check_control_period, check_realtime_factor
 from whip_common.study import TARGETS, TIMESTEP
 from whip_common.targets import target_position
 from whip_common.timing import period_steps
@@ -19,7 +20,6 @@ from whip_optimizer.search import DEFAULT_OPTIMISER, MAX_BUDGET, MAX_EVALUATIONS
 from whip_optimizer.target_search import MAX_SEED
 
 PARAM_NAMES = 'q0i1 q0i2 q0i3 q0i4 q0f1 q0f2 q0f3 q0f4 D'
-MAX_REALTIME_FACTOR = 100.0
 
 
 class UsageError(Exception):
@@ -53,21 +53,21 @@ def positive_float(text: str) -> float:
 
 
 def control_period(text: str) -> float:
-    """Return a control period: a whole number of physics steps."""
+    """Return a control period: a whole number of physics steps, at most 10 ms."""
     value = positive_float(text)
     try:
-        period_steps(value, TIMESTEP)
+        period_steps(check_control_period(value), TIMESTEP)
     except ValueError as error:
         raise argparse.ArgumentTypeError(str(error)) from None
     return value
 
 
 def realtime_factor(text: str) -> float:
-    """Return a real-time factor in (0, 100]."""
-    value = positive_float(text)
-    if value > MAX_REALTIME_FACTOR:
-        raise argparse.ArgumentTypeError(f'must be at most {MAX_REALTIME_FACTOR:g}, got {value}')
-    return value
+    """Return a real-time factor within whip_common.limits' bounds."""
+    try:
+        return check_realtime_factor(positive_float(text))
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def port(text: str) -> int:

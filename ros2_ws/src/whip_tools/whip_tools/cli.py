@@ -16,7 +16,7 @@ from .arguments import UsageError
 
 # The commands, in the order `whip --help` lists them.
 COMMANDS = ('episode', 'reproduce', 'optimise', 'campaign', 'adapt', 'strike', 'atlas', 'up',
-            'demo', 'replay', 'report', 'view', 'bag', 'paper', 'beyond', 'bench')
+            'ros', 'demo', 'replay', 'report', 'view', 'bag', 'paper', 'beyond', 'bench')
 
 
 class WhipParser(argparse.ArgumentParser):

@@ -74,7 +74,7 @@ def running_duplicates(namespace: str = '', nodes=NODES, wait_s: float = DISCOVE
     return sorted(name for name, _ in found)
 
 
-def refuse_duplicates(namespace: str = ''):
+def refuse_duplicates(namespace: str = '', nodes=NODES):
     """
     Raise RuntimeError naming what runs if the system's nodes run on this ROS domain.
 
@@ -83,7 +83,8 @@ def refuse_duplicates(namespace: str = ''):
     graph for DISCOVERY_WAIT, for nodes started by other means or on other hosts.
     """
     domain = os.environ.get('ROS_DOMAIN_ID', '0')
-    suffix = namespace.replace('/', '-')
+    suffix = namespace.replace('/', '-') + ('' if nodes == NODES else
+                                            '-' + '-'.join(n.name for n in nodes))
     lock = open(Path(tempfile.gettempdir()) / f'whip-up-domain-{domain}{suffix}.lock', 'a+')
     try:
         fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -91,13 +92,13 @@ def refuse_duplicates(namespace: str = ''):
         lock.seek(0)
         holder = lock.read().strip() or 'another process'
         lock.close()
-        raise RuntimeError(f'whip_plant, impedance_controller and whip_optimizer already running '
-                           f'on ROS_DOMAIN_ID {domain} (`whip up`, {holder}): stop it (Ctrl-C), '
+        raise RuntimeError(f'{", ".join(n.name for n in nodes)} already running on '
+                           f'ROS_DOMAIN_ID {domain} (`whip up`, {holder}): stop it (Ctrl-C), '
                            'or use another ROS_DOMAIN_ID') from None
     lock.truncate(0)
     lock.write(f'pid {os.getpid()}')
     lock.flush()
-    duplicates = running_duplicates(namespace)
+    duplicates = running_duplicates(namespace, nodes)
     if duplicates:
         lock.close()
         raise RuntimeError(
@@ -189,10 +190,18 @@ def executable(package: str, name: str) -> str:
     return str(Path(get_package_prefix(package)) / 'lib' / package / name)
 
 
-def node_command(node: SystemNode, parameters: dict = None, namespace: str = '') -> list:
-    """Return the command line of one node, with its YAML, namespace and parameter overrides."""
+def node_command(node: SystemNode, parameters: dict = None, namespace: str = '',
+                 params_files=()) -> list:
+    """
+    Return the command line of one node: its YAML, namespace and parameter overrides.
+
+    `params_files` (ROS 2 parameter files, several nodes in one) come after the node's
+    YAML, and `parameters` (name -> value, or YAML text) after them: the later wins.
+    """
     command = [executable(node.package, node.executable), '--ros-args',
                '--params-file', str(bringup_config() / node.parameters)]
+    for path in params_files:
+        command += ['--params-file', str(path)]
     if namespace:
         command += ['-r', f'__ns:={namespace}']
     for name, value in (parameters or {}).items():
@@ -204,7 +213,7 @@ class NodeProcesses:
     """The system's nodes, one process each; a context manager that always stops them."""
 
     def __init__(self, parameters: dict = None, log_dir=None, nodes=NODES,
-                 lockstep_cpu: int = None, namespace: str = ''):
+                 lockstep_cpu: int = None, namespace: str = '', params_files=()):
         """
         Nodes of the system table, not yet started.
 
@@ -216,7 +225,7 @@ class NodeProcesses:
         self.lockstep_cpu = lockstep_cpu
         self.namespace = namespace
         self.log_dir = Path(log_dir) if log_dir else None
-        self.nodes = nodes
+        self.nodes, self.params_files = nodes, tuple(params_files)
         self.processes = {}
 
     def start(self) -> 'NodeProcesses':
@@ -240,7 +249,13 @@ class NodeProcesses:
             return
         with ros_node('whip_lifecycle_manager') as client:
             for name in managed:
-                bring_to_active(client, resolve(name, self.namespace), timeout_s)
+                try:
+                    bring_to_active(client, resolve(name, self.namespace), timeout_s)
+                except ServiceFailed:
+                    if name in self.dead():
+                        raise RuntimeError(f'{name} did not start ({self.exit_reason(name)}): '
+                                           'its reason is in its output above') from None
+                    raise
 
     def start_node(self, name: str) -> subprocess.Popen:
         """Start (or restart) one node's process."""
@@ -259,7 +274,7 @@ class NodeProcesses:
             # Before exec, so that every thread of the node (DDS's too) inherits them.
             set_scheduling(priority, -1 if cpu is None else cpu, all_threads=False)
         self.processes[name] = subprocess.Popen(
-            node_command(node, self.parameters.get(name), self.namespace),
+            node_command(node, self.parameters.get(name), self.namespace, self.params_files),
             stdout=output, stderr=subprocess.STDOUT if output else None,
             env=os.environ.copy(), start_new_session=True, preexec_fn=prepare_child)
         return self.processes[name]

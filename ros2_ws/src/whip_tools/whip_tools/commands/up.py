@@ -3,6 +3,9 @@ import sys
 
 from . import view
 from .. import arguments
+from ..launcher import NODES
+
+NODE_NAMES = tuple(n.name for n in NODES)
 
 HELP = 'start the plant, controller and optimiser nodes until Ctrl-C'
 DESCRIPTION = ('Start whip_plant, impedance_controller and whip_optimizer, each in its own '
@@ -33,21 +36,57 @@ def add_arguments(parser) -> None:
     parser.add_argument('--respawn', action='store_true',
                         help='start a node that died again and bring it back to active (as '
                         "launch_ros's respawn): a search waits for it and goes on")
+    parser.add_argument('--nodes', nargs='+', metavar='NODE', choices=NODE_NAMES,
+                        help=f'start only these ({", ".join(NODE_NAMES)}; default all): one '
+                        'container a node')
+    parser.add_argument('-p', dest='overrides', action='append', default=[],
+                        type=_override, metavar='NODE:NAME:=VALUE',
+                        help='a parameter of one node (VALUE in YAML), e.g. '
+                        'whip_plant:control_period:=0.001; checked by the node at its start '
+                        'as a live set is (a refusal stops whip up with its reason)')
+    parser.add_argument('--params-file', dest='params_files', action='append', default=[],
+                        metavar='FILE', help='a ROS 2 parameters file (several nodes in one: '
+                        '"whip_plant: {ros__parameters: {...}}"), after the nodes\' own YAML')
     parser.add_argument('--whip', metavar='FILE',
                         help="the plant's whip (the whip_* parameters, applied at configure): "
                         'a JSON object with any of node_mass, link_length, stiffness, damping '
                         "(format: docs/beyond/README.md); the controller keeps the study's")
 
 
+def _override(text: str):
+    """Return (node, name, value text) of NODE:NAME:=VALUE."""
+    import argparse
+    node, _, rest = text.partition(':')
+    name, found, value = rest.partition(':=')
+    if node not in NODE_NAMES or not name or not found:
+        raise argparse.ArgumentTypeError(f'{text!r}: use NODE:NAME:=VALUE with NODE one of '
+                                         f'{", ".join(NODE_NAMES)}')
+    return node, name, value
+
+
 def main(args) -> int:
     """Start, supervise until Ctrl-C or SIGTERM, stop."""
+    from pathlib import Path
+
     from ..launcher import node_parameters, NodeProcesses, refuse_duplicates, supervise
     parameters = node_parameters(control_period=args.control_period, realtime=args.realtime,
                                  command_delay=args.command_delay,
                                  whip=arguments.whip_of(args), respawn=args.respawn)
-    lock = refuse_duplicates()            # held while the nodes run
+    for node, name, value in args.overrides:
+        parameters.setdefault(node, {})[name] = value
+    for path in args.params_files:
+        if not Path(path).is_file():
+            raise arguments.UsageError(f'--params-file {path}: no such file')
+    chosen = tuple(n for n in NODES if not args.nodes or n.name in args.nodes)
+    lock = refuse_duplicates(nodes=chosen)            # held while the nodes run
     cpu = None if args.lockstep_cpu in (None, -1) else args.lockstep_cpu
-    nodes = NodeProcesses(parameters, lockstep_cpu=cpu).start()
+    nodes = NodeProcesses(parameters, lockstep_cpu=cpu, nodes=chosen,
+                          params_files=[str(Path(p).resolve()) for p in args.params_files])
+    try:
+        nodes.start()
+    except RuntimeError:
+        lock.close()
+        raise
     live = view.start_view(args.view) if args.view else None
     print('running ' + ', '.join(nodes.processes) + ' (Ctrl-C stops them)', file=sys.stderr)
     try:

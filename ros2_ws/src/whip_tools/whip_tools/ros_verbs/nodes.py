@@ -1,0 +1,50 @@
+"""whip ros nodes: every node of the graph, its state and its endpoints with their types."""
+import time
+
+HELP = 'every node with its lifecycle state, topics, services and actions (ros2 node info)'
+DESCRIPTION = ('Waits --wait s for discovery, then prints each node as `ros2 node info` does '
+               '(subscribers, publishers, service servers, action servers, with their types), '
+               'with the lifecycle state of a managed node.')
+ACTION_SERVICE = '/_action/send_goal'
+
+
+def add_arguments(parser) -> None:
+    """--wait."""
+    parser.add_argument('--wait', type=float, default=2.0, help='s of discovery (default 2)')
+
+
+def main(args) -> int:
+    """Print the graph."""
+    from whip_common.services import lifecycle_state, ServiceFailed
+
+    from ..ros_client import ros_node
+    with ros_node('whip_ros_nodes') as node:
+        time.sleep(args.wait)
+        me = node.get_name()
+        found = sorted((ns, n) for n, ns in node.get_node_names_and_namespaces() if n != me)
+        if not found:
+            raise RuntimeError('no nodes on this domain (start the system with whip up; '
+                               'ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE must match)')
+        for namespace, name in found:
+            full = f'{namespace.rstrip("/")}/{name}'
+            services = node.get_service_names_and_types_by_node(name, namespace)
+            state = ''
+            if any(s == f'{full}/get_state' for s, _ in services):
+                try:
+                    state = f' [{lifecycle_state(node, full, 3.0)}]'
+                except ServiceFailed:
+                    state = ' [state not answered]'
+            print(f'{full}{state}')
+            subscribers = node.get_subscriber_names_and_types_by_node(name, namespace)
+            publishers = node.get_publisher_names_and_types_by_node(name, namespace)
+            sections = (('Subscribers', subscribers), ('Publishers', publishers),
+                        ('Service Servers', [(s, t) for s, t in services
+                                             if '/_action/' not in s]),
+                        ('Action Servers', [(s[:-len(ACTION_SERVICE)],
+                                             [t[0].replace('_SendGoal', '')])
+                                            for s, t in services if s.endswith(ACTION_SERVICE)]))
+            for title, entries in sections:
+                print(f'  {title}:')
+                for topic, types in sorted(entries):
+                    print(f'    {topic}: {", ".join(types)}')
+    return 0

@@ -1,0 +1,91 @@
+"""Bursts of requests each get an answer; a goal sent after a cancel runs; SIGINT ends nodes."""
+import signal
+import subprocess
+import time
+
+from action_msgs.srv import CancelGoal
+from rclpy.action import ActionClient
+from whip_common.lockstep import wait_until
+from whip_msgs.action import Optimise as OptimiseAction
+from whip_msgs.srv import Optimise
+from whip_tools.launcher import NodeProcesses
+
+PERIOD = 1e-3
+BURST = 50
+
+
+def node_parameters(output_dir):
+    return {'whip_plant': {'control_period': PERIOD}}
+
+
+def from_the_executor(client, send):
+    """Call `send()` in the client's executor thread (rclpy files a future only after sending)."""
+    box = []
+    client.executor.create_task(lambda: box.append(send()))
+    assert wait_until(lambda: box, 10.0)
+    return box[0]
+
+
+def answered(futures, timeout_s) -> int:
+    wait_until(lambda: all(f.done() for f in futures), timeout_s)
+    return sum(f.done() for f in futures)
+
+
+def test_a_burst_of_goals_calls_and_cancels_gets_an_answer_each(nodes, client):
+    action = ActionClient(client, OptimiseAction, 'optimise')
+    service = client.create_client(Optimise, 'optimise')
+    try:
+        assert action.wait_for_server(30.0) and service.wait_for_service(30.0)
+        goal = OptimiseAction.Goal(target=6, max_evaluations=600, control_period=PERIOD)
+        started = time.monotonic()
+        goals = [from_the_executor(client, lambda: action.send_goal_async(goal))
+                 for _ in range(BURST)]
+        calls = [from_the_executor(client, lambda: service.call_async(
+            Optimise.Request(target=3, max_evaluations=1))) for _ in range(BURST)]
+        assert answered(goals, 30.0) == BURST and answered(calls, 30.0) == BURST
+        accepted = [f.result() for f in goals if f.result().accepted]
+        assert len(accepted) == 1
+        assert all(not f.result().success and 'already running' in f.result().message
+                   for f in calls)
+        running = accepted[0]
+        cancels = [from_the_executor(client, running.cancel_goal_async) for _ in range(BURST)]
+        assert answered(cancels, 30.0) == BURST
+        assert any(f.result().return_code == CancelGoal.Response.ERROR_NONE for f in cancels)
+        # A goal right after the cancel waits for the cancelled search, then runs.
+        after = from_the_executor(client, lambda: action.send_goal_async(OptimiseAction.Goal(
+            target=3, max_evaluations=2, control_period=PERIOD)))
+        assert answered([after], 10.0) == 1 and after.result().accepted
+        result = from_the_executor(client, after.result().get_result_async)
+        assert answered([result], 120.0) == 1
+        assert result.result().result.success and result.result().result.evaluations == 2
+        burst_s = time.monotonic() - started
+    finally:
+        action.destroy()
+        client.destroy_client(service)
+    print(f'burst of {BURST} goals, {BURST} calls and {BURST} cancels answered, and the next '
+          f'goal run, in {burst_s:.1f} s')
+
+
+def test_sigint_ends_every_node_within_two_seconds_idle_or_busy(isolated_ros_domain,
+                                                                 tmp_path):
+    from whip_tools.ros_client import ros_node
+    for busy in (False, True):
+        logs = tmp_path / f'busy-{busy}'
+        with NodeProcesses({'whip_plant': {'control_period': PERIOD}}, log_dir=logs) as nodes, \
+                ros_node('whip_test_sigint') as client:
+            assert wait_until(lambda: ('whip_optimizer', '/') in
+                              client.get_node_names_and_namespaces(), 30.0)   # all serving
+            if busy:
+                search = subprocess.Popen(['whip', 'optimise', '--target', '6',
+                                           '--control-period', str(PERIOD)],
+                                          stderr=subprocess.PIPE, text=True)
+                time.sleep(4.0)                    # the search is running its episodes
+            asked = time.monotonic()
+            for process in nodes.processes.values():
+                process.send_signal(signal.SIGINT)
+            for name, process in nodes.processes.items():
+                code = process.wait(max(2.0 - (time.monotonic() - asked), 0.01))
+                assert code == 0, (name, busy, code, (logs / f'{name}.log').read_text()[-2000:])
+            if busy:
+                search.kill()
+                search.wait(10)

@@ -6,7 +6,7 @@ BUILD_STAMP := ros2_ws/install/.whip-build-stamp
 SOURCES := $(shell find ros2_ws/src -type f -not -path '*/__pycache__/*' -not -name '*.pyc')
 RUN := . scripts/env.sh &&
 
-.PHONY: setup build test demo bench atlas clean
+.PHONY: setup build test demo bench atlas docker docker-demo clean
 
 setup: $(BUILD_STAMP)
 
@@ -32,6 +32,14 @@ bench: setup
 atlas: setup
 	$(RUN) whip atlas build --out ros2_ws/src/whip_optimizer/atlas/strike-atlas.npz \
 	    --movements 4096 --workers 2 --resume
+
+# The image whip:latest (docker/Dockerfile; its Debian base made here if none can be pulled).
+docker:
+	bash scripts/docker-build.sh whip:latest
+
+# The demo's search through the three containers of docker/compose.yaml; its bag in runs/.
+docker-demo: docker
+	bash scripts/docker-demo.sh
 
 clean:
 	rm -rf ros2_ws/build ros2_ws/install ros2_ws/log

@@ -44,12 +44,13 @@ RUN apt-get update \
     && rm -rf /var/lib/apt/lists/* \
     && useradd --create-home --shell /bin/bash --uid 1000 whip \
     && mkdir -p /home/whip/runs && chown whip:whip /home/whip/runs
-COPY --from=build /opt/whip/.venv /opt/whip/.venv
-COPY --from=build /opt/whip/ros2_ws/install /opt/whip/ros2_ws/install
-COPY --from=build /opt/whip/scripts/env.sh /opt/whip/scripts/whip /opt/whip/scripts/
-COPY docker/entrypoint.sh docker/healthcheck.sh /opt/whip/docker/
-USER whip
 WORKDIR /home/whip
 ENV WHIP_IMAGE=1
 ENTRYPOINT ["/opt/whip/docker/entrypoint.sh"]
 CMD ["whip", "--help"]
+# The venv (~1.3 GB) first, the workspace (a few MB, what a source change rebuilds) last.
+COPY --from=build /opt/whip/.venv /opt/whip/.venv
+COPY docker/entrypoint.sh docker/healthcheck.sh /opt/whip/docker/
+COPY --from=build /opt/whip/scripts/env.sh /opt/whip/scripts/whip /opt/whip/scripts/
+COPY --from=build /opt/whip/ros2_ws/install /opt/whip/ros2_ws/install
+USER 1000:1000

@@ -5,8 +5,8 @@
 #   docker compose -f docker/compose.yaml run --rm optimise
 #   docker compose -f docker/compose.yaml down
 # ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE come from the environment; runs/ (logs,
-# bags) is the repository's, written as WHIP_UID:WHIP_GID (make docker-demo sets them to
-# the invoking user's). A container that dies is restarted, and the optimiser waits for
+# bags) is the repository's (or WHIP_RUNS), written as WHIP_UID:WHIP_GID (make docker-demo
+# sets them to the invoking user's). A container that dies is restarted, and the optimiser waits for
 # its node (restart_timeout), so a search goes on with the uninterrupted result.
 version: "3.8"
 
@@ -21,7 +21,7 @@ x-whip: &whip
     HOME: /home/whip
     ROS_LOG_DIR: /tmp/ros-log
   volumes:
-    - ../runs:/home/whip/runs
+    - ${WHIP_RUNS:-../runs}:/home/whip/runs
   restart: on-failure
 
 services:
@@ -31,33 +31,33 @@ services:
               "whip_plant:control_period:=${WHIP_CONTROL_PERIOD:-0.0001}"]
     healthcheck:
       test: ["CMD", "/opt/whip/docker/healthcheck.sh", "/whip_plant"]
-      interval: 2s
+      interval: 5s          # each check is a short ROS client: ~0.5 s of a core
       timeout: 5s
       retries: 3
-      start_period: 30s
+      start_period: 60s
   controller:
     <<: *whip
     command: ["whip", "up", "--nodes", "impedance_controller"]
     healthcheck:
       test: ["CMD", "/opt/whip/docker/healthcheck.sh", "/impedance_controller"]
-      interval: 2s
+      interval: 5s          # each check is a short ROS client: ~0.5 s of a core
       timeout: 5s
       retries: 3
-      start_period: 30s
+      start_period: 60s
   optimiser:
     <<: *whip
     command: ["whip", "up", "--nodes", "whip_optimizer", "-p",
               "whip_optimizer:restart_timeout:=30.0"]
     healthcheck:
       test: ["CMD", "/opt/whip/docker/healthcheck.sh", "/whip_optimizer"]
-      interval: 2s
+      interval: 5s          # each check is a short ROS client: ~0.5 s of a core
       timeout: 5s
       retries: 3
-      start_period: 30s
+      start_period: 60s
   optimise:
     <<: *whip
     restart: "no"
     profiles: [client]
     command: ["whip", "optimise", "--target", "${WHIP_TARGET:-3}",
               "--max-evaluations", "${WHIP_EVALUATIONS:-39}", "--log-name",
-              "${WHIP_LOG_NAME:-compose-optimise.jsonl}", "--json"]
+              "${WHIP_LOG_NAME:-compose-optimise.jsonl}", "--record", "best", "--json"]

@@ -5,6 +5,9 @@ cd "$(dirname "$0")/.."
 VENV=$(pwd)/.venv
 export PATH="$VENV/bin:$PATH"
 export AMENT_PREFIX_PATH="$VENV" CMAKE_PREFIX_PATH="$VENV"
+# colcon's ament prefix-path extension would warn that the venv (not a colcon install) has
+# no local_setup.* files; CMake finds the venv's ROS packages through the paths above.
+export COLCON_EXTENSION_BLOCKLIST=colcon_core.prefix_path.ament
 cd ros2_ws
 colcon --log-base log build --event-handlers console_direct- --cmake-args \
     -DPython3_EXECUTABLE="$VENV/bin/python" -DBUILD_TESTING=OFF

@@ -8,6 +8,10 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 image=${1:-whip:latest}
+# One build at a time: a second waits for the first, then takes its layers from the cache
+# (.ci/run starts the suite's build early, in the background).
+exec 9> "${TMPDIR:-/tmp}/whip-docker-build.lock"
+flock 9
 base=${BASE_IMAGE:-debian:bookworm-slim}
 if ! docker image inspect "$base" > /dev/null 2>&1; then
     docker pull "$base" > /dev/null 2>&1 || bash scripts/docker-base.sh "$base"

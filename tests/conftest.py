@@ -58,3 +58,8 @@ def client(nodes):
     from whip_tools.ros_client import ros_node
     with ros_node('whip_test') as node:
         yield node
+
+
+def pytest_collection_modifyitems(items):
+    """Run the container test last: .ci/run builds its image in the background meanwhile."""
+    items.sort(key=lambda item: item.path.name == 'test_docker.py')

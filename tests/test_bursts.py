@@ -7,7 +7,10 @@ from action_msgs.srv import CancelGoal
 from rclpy.action import ActionClient
 from whip_common.lockstep import wait_until
 from whip_msgs.action import Optimise as OptimiseAction
+from whip_msgs.action import Strike as StrikeAction
+from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
+from whip_optimizer.goal_server import REQUEST_QOS as DEEP
 from whip_tools.launcher import NodeProcesses
 
 PERIOD = 1e-3
@@ -32,8 +35,11 @@ def answered(futures, timeout_s) -> int:
 
 
 def test_a_burst_of_goals_calls_and_cancels_gets_an_answer_each(nodes, client):
-    action = ActionClient(client, OptimiseAction, 'optimise')
-    service = client.create_client(Optimise, 'optimise')
+    # A client that sends bursts keeps as many answers as it sends (rclpy's default is 10:
+    # under load, answers beyond it are overwritten before the client takes them).
+    action = ActionClient(client, OptimiseAction, 'optimise', goal_service_qos_profile=DEEP,
+                          result_service_qos_profile=DEEP, cancel_service_qos_profile=DEEP)
+    service = client.create_client(Optimise, 'optimise', qos_profile=DEEP)
     try:
         assert action.wait_for_server(30.0) and service.wait_for_service(30.0)
         goal = OptimiseAction.Goal(target=6, max_evaluations=600, control_period=PERIOD)
@@ -66,26 +72,40 @@ def test_a_burst_of_goals_calls_and_cancels_gets_an_answer_each(nodes, client):
           f'goal run, in {burst_s:.1f} s')
 
 
+def sigint_all(nodes, logs, busy):
+    """SIGINT every node at once; each must exit 0 within two seconds."""
+    asked = time.monotonic()
+    for process in nodes.processes.values():
+        process.send_signal(signal.SIGINT)
+    for name, process in nodes.processes.items():
+        code = process.wait(max(2.0 - (time.monotonic() - asked), 0.01))
+        assert code == 0, (name, busy, code, (logs / f'{name}.log').read_text()[-2000:])
+
+
 def test_sigint_ends_every_node_within_two_seconds_idle_or_busy(isolated_ros_domain,
-                                                                 tmp_path):
+                                                                 tmp_path, monkeypatch):
     from whip_tools.ros_client import ros_node
+    # A domain of its own: the module's nodes (the fixture's) run on the module's domain,
+    # and a lifecycle manager there would bring them, not these, to active.
+    monkeypatch.setenv('ROS_DOMAIN_ID', str((int(isolated_ros_domain) + 40) % 101 + 1))
     for busy in (False, True):
         logs = tmp_path / f'busy-{busy}'
         with NodeProcesses({'whip_plant': {'control_period': PERIOD}}, log_dir=logs) as nodes, \
                 ros_node('whip_test_sigint') as client:
-            assert wait_until(lambda: ('whip_optimizer', '/') in
-                              client.get_node_names_and_namespaces(), 30.0)   # all serving
-            if busy:
-                search = subprocess.Popen(['whip', 'optimise', '--target', '6',
-                                           '--control-period', str(PERIOD)],
-                                          stderr=subprocess.PIPE, text=True)
-                time.sleep(4.0)                    # the search is running its episodes
-            asked = time.monotonic()
-            for process in nodes.processes.values():
-                process.send_signal(signal.SIGINT)
-            for name, process in nodes.processes.items():
-                code = process.wait(max(2.0 - (time.monotonic() - asked), 0.01))
-                assert code == 0, (name, busy, code, (logs / f'{name}.log').read_text()[-2000:])
-            if busy:
+            strike = ActionClient(client, StrikeAction, 'strike')   # the last one served
+            assert strike.wait_for_server(30.0)
+            if not busy:
+                sigint_all(nodes, logs, busy)
+                continue
+            progress = []
+            client.create_subscription(OptimiseProgress, 'optimise/progress', progress.append,
+                                       10)
+            search = subprocess.Popen(['whip', 'optimise', '--target', '6',
+                                       '--control-period', str(PERIOD)],
+                                      stderr=subprocess.PIPE, text=True)
+            try:
+                assert wait_until(lambda: len(progress) >= 2, 60.0)   # episodes running
+                sigint_all(nodes, logs, busy)
+            finally:
                 search.kill()
                 search.wait(10)

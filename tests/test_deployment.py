@@ -31,9 +31,11 @@ def test_dockerfile_passes_hadolint():
     assert run.returncode == 0, run.stdout + run.stderr
 
 
-def test_dockerfile_installs_the_pinned_pip_only_dependencies():
+def test_dockerfiles_install_the_pinned_dependencies():
     dockerfile = (ROOT / 'docker' / 'Dockerfile').read_text()
-    (pattern,) = re.findall(r"grep -E '\^\(([^)]*)\)=='", dockerfile)
+    assert 'COPY requirements.txt' in dockerfile and 'bash scripts/setup_venv.sh' in dockerfile
+    ros = (ROOT / 'docker' / 'Dockerfile.ros').read_text()     # rosdep, then pip for the rest
+    (pattern,) = re.findall(r"grep -E '\^\(([^)]*)\)=='", ros)
     assert set(pattern.split('|')) == set(KEYS['pip'])
 
 
@@ -175,4 +177,15 @@ def test_the_optimiser_serves_the_names_the_readme_uses():
     assert "GoalServer(node, OptimiseAction, 'optimise'" in code
     compose = yaml.safe_load((ROOT / 'docker' / 'compose.yaml').read_text())
     for service in ('plant', 'controller', 'optimiser'):
-        check_ros2(compose['services'][service]['command'])
+        check_whip_up(compose['services'][service]['command'])
+
+
+def check_whip_up(words):
+    """`whip up --nodes NODE [-p NODE:NAME:=VALUE]`: a node of the table, its parameters."""
+    assert words[:3] == ['whip', 'up', '--nodes'], words
+    node = words[3]
+    names, _ = node_parameters(f'/{node}')
+    for i, word in enumerate(words):
+        if word == '-p':
+            owner, assignment = words[i + 1].split(':', 1)
+            assert owner == node and assignment.split(':=')[0] in names, words[i + 1]

@@ -105,16 +105,22 @@ def writers(client, topic) -> list:
 
 
 def test_a_fuzz_of_every_topic_changes_no_result(nodes, episodes, in_process):
-    outcomes = []
+    outcomes, dropped, failed = [], 0, 0
     with Peer('fuzz', '--movement-id', str(MOVEMENT.movement_id), '--count', '4400',
               '--rate', '800', '--seconds', '120') as peer:
         while peer.process.poll() is None and len(outcomes) < 6:
             try:
-                outcomes.append(same(episodes.run(MOVEMENT, TARGET), in_process))
+                result = episodes.run(MOVEMENT, TARGET)
+                outcomes.append(same(result, in_process))
+                dropped += result.dropped_messages
             except EpisodeFailed as failure:
                 outcomes.append('hostile_peer' in str(failure) or str(failure))
+                failed += 1
         assert peer.finish() == 4400          # 1,100 a topic
     assert outcomes and all(o is True for o in outcomes), outcomes
+    print(f'fuzz: 4400 messages (1,100 a topic) during {len(outcomes)} episodes: '
+          f'{len(outcomes) - failed} identical to in-process ({dropped} commands dropped by '
+          f'the plant), {failed} failed naming hostile_peer')
     for name in ('whip_plant', 'impedance_controller', 'whip_optimizer'):
         assert name not in nodes.dead(), name
     assert same(episodes.run(MOVEMENT, TARGET), in_process)

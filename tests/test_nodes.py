@@ -159,8 +159,10 @@ def test_optimise_records_the_best_episode_as_a_readable_bag(client, output_dir,
     movement = Movement.from_params(answer.params)
     episode = EpisodeRunner(control_period=1e-3).run(movement, target_position(3))
     ticks = -(-episode.steps // 10)
-    assert counts['/joint_states'] == counts['/torque_command'] == ticks
     states = [m for topic, _, m in messages if topic == '/joint_states']
+    # A state the controller did not answer in time is sent again (under load), the same.
+    assert len({to_nanoseconds(m.header.stamp) for m in states}) == ticks
+    assert counts['/torque_command'] <= counts['/joint_states'] <= ticks + 10
     assert list(states[0].position) == list(movement.initial)
     assert counts['/whip_state'] == counts['/whip_markers'] > 0 and counts['/clock'] > 0
     # Log time is simulation time: the bag spans the strike (2.1 s), not the lockstep's wall
@@ -175,6 +177,36 @@ def test_optimise_records_the_best_episode_as_a_readable_bag(client, output_dir,
     escape = Optimise.Request(target=3, max_evaluations=1, record='best', bag_name='../out')
     refused = optimise(client, escape, timeout_s=30.0)
     assert not refused.success and 'not a path' in refused.message
+
+
+def test_an_in_process_recording_holds_the_messages_of_the_nodes_bag(best_of_two, tmp_path):
+    """`whip reproduce --record`'s bag of an episode is the nodes' bag of it, to the message."""
+    from whip_tools.episode_bag import EPISODE_TOPICS, record_episode
+    movement = Movement.from_params(best_of_two.params)
+    _, path = record_episode(EpisodeRunner(control_period=1e-3), movement, target_position(3),
+                             tmp_path / 'in-process')
+
+    def content(bag):
+        found = {}
+        for topic, _, message in decode_messages(bag, EPISODE_TOPICS):
+            if topic == '/clock':
+                found.setdefault(topic, []).append(to_nanoseconds(message.clock))
+            elif topic == '/whip_markers':
+                found.setdefault(topic, []).append(len(message.markers))
+            else:
+                stamp = to_nanoseconds(message.header.stamp)
+                body = ([(p.x, p.y, p.z) for p in message.nodes] if topic == '/whip_state' else
+                        [list(message.effort)] + ([list(message.position),
+                                                    list(message.velocity)]
+                                                   if topic == '/joint_states' else
+                                                   [message.movement_id]))
+                entries = found.setdefault(topic, [])
+                if not entries or entries[-1] != (stamp, body):    # a state sent again
+                    entries.append((stamp, body))
+        return found
+    recorded, nodes = content(path), content(best_of_two.bag_path)
+    for topic in EPISODE_TOPICS:
+        assert recorded[topic] == nodes[topic], topic
 
 
 def test_whip_report_renders_the_recorded_throw_to_video(best_of_two, tmp_path):

@@ -6,6 +6,7 @@ one with `whip ros run`, brings both lifecycle nodes to active, sets a parameter
 a service call and an action goal: each line is run here as written, and the results are
 checked against in-process searches.
 """
+import json
 import os
 from pathlib import Path
 import re
@@ -161,3 +162,36 @@ def test_bag_info_agrees_with_rosbags(tmp_path):
     missing = whip('bag', 'info', str(tmp_path / 'none'), check=False)
     assert missing.returncode == 1 and missing.stderr.startswith('whip bag info:')
 
+
+
+def test_whip_up_overrides_reach_the_nodes_and_a_bad_one_is_refused(isolated_ros_domain,
+                                                                     tmp_path):
+    from whip_common.targets import target_position
+    from whip_optimizer.episode import EpisodeRunner
+    from whip_optimizer.primitives import DEFAULT_PRIMITIVE, PRIMITIVES
+    params = [0.5] * 9
+    up = subprocess.Popen(['whip', 'up', '--nodes', 'whip_plant', 'impedance_controller',
+                           '-p', f'whip_plant:control_period:={PERIOD}'],
+                          stderr=subprocess.PIPE, text=True,
+                          env={**os.environ, 'WHIP_ROOT': str(tmp_path)})
+    try:
+        ready = threading.Timer(90.0, up.kill)       # a deadline for the line below
+        ready.start()
+        assert up.stderr.readline().startswith('running whip_plant, impedance_controller')
+        ready.cancel()
+        served = json.loads(whip('episode', '--backend', 'nodes', '--target', '3', '--json',
+                                 '--params', *map(str, params)).stdout)
+    finally:
+        up.send_signal(signal.SIGINT)
+        try:
+            up.wait(10)
+        except subprocess.TimeoutExpired:
+            up.kill()
+            up.wait()
+    movement = PRIMITIVES[DEFAULT_PRIMITIVE].movement(params)
+    local = EpisodeRunner(control_period=PERIOD).run(movement, target_position(3))
+    assert served['l_star'] == local.l_star and served['steps'] == local.steps
+    refused = whip('up', '--nodes', 'whip_plant', '-p', 'whip_plant:control_period:=0.00015',
+                   check=False, timeout=60)
+    assert refused.returncode != 0 and 'multiple' in refused.stderr
+    assert 'Traceback' not in refused.stderr

@@ -100,10 +100,16 @@ class BagError(ValueError):
 
 
 def check_bag(path) -> Path:
-    """Return the path of a complete bag; BagError saying what is wrong (and how to repair it)."""
+    """
+    Return the path of a complete bag.
+
+    FileNotFoundError if there is nothing at `path`, else BagError saying what is wrong
+    (and how to repair it).
+    """
     path = Path(path)
     if not path.exists():
-        raise BagError(f'{path}: no such bag (a bag is a directory with metadata.yaml)')
+        raise FileNotFoundError(f'{path}: no such bag (a bag is a directory with '
+                                'metadata.yaml)')
     if not path.is_dir():
         raise BagError(f'{path} is not a bag directory (a bag is a directory with '
                        'metadata.yaml and an .mcap file)')

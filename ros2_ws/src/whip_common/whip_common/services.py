@@ -33,7 +33,8 @@ def call(client, request, timeout_s: float, resend_every: float = None, gone=Non
     while waiting: a reason (the server's node died) ends the call with it at once.
     """
     if not client.wait_for_service(timeout_sec=min(timeout_s, 10.0)):
-        raise ServiceFailed(f'service {client.srv_name} is not available: is its node running?')
+        raise ServiceFailed(f'service {client.srv_name} is not available: its node is not '
+                            'running (start the system with `whip up`)')
     done = threading.Event()
     start = time.monotonic()
     deadline = start + timeout_s

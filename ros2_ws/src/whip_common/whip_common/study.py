@@ -36,6 +36,7 @@ CONTROL_PERIOD = 1e-4         # s: the study's controller runs every physics ste
 EPISODE_DURATION = 2.1        # s: simulate while t <= 2.1 (21,001 steps)
 SCORED_NODES = 15             # the last 15 nodes (11..25) count for a hit
 VIEWING_RATE = 60.0           # Hz of simulated time: whip_state, a motion capture of the whip
+CLOCK_RATE = 1000.0           # Hz of simulated time: /clock
 
 # Joint impedance: the symmetric part of the measured joint stiffness Kq (N m / rad), in
 # the order of JOINT_NAMES, and Bq = DAMPING_RATIO Kq.

@@ -122,7 +122,11 @@ def main(args=None):
     running search), Python sees a signal only when the main thread leaves the wait.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    node = make_node(OptimiserNode)
+    try:
+        node = make_node(OptimiserNode)
+    except KeyboardInterrupt:           # Ctrl-C while starting: nothing to stop yet
+        rclpy.try_shutdown()
+        return 0
     if node is None:
         rclpy.try_shutdown()
         return 2

@@ -82,7 +82,8 @@ class PlantNode(ServingNode):
                 'of an episode', value_range=(0.1, 600.0))
         declare(self, 'viewing_rate', study.VIEWING_RATE, 'whip_state and whip_markers rate '
                 'in simulation time (Hz); 0: off', value_range=(0.0, 10000.0))
-        declare(self, 'clock_rate', 1000.0, '/clock rate in simulation time (Hz); 0: off',
+        declare(self, 'clock_rate', study.CLOCK_RATE,
+                '/clock rate in simulation time (Hz); 0: off',
                 value_range=(0.0, 10000.0))
         declare(self, 'frame_id', 'world', 'frame of the shoulder (origin)')
         declare(self, 'poll_window', 0.0, 'wall time (s) to poll for a torque command before '

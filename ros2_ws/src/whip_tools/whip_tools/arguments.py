@@ -10,6 +10,7 @@ import json
 import math
 import os
 from pathlib import Path
+import sys
 
 from whip_common.limits import check_control_period, check_realtime_factor
 from whip_common.study import TARGETS, TIMESTEP
@@ -31,10 +32,17 @@ def target(text: str):
     try:
         if ',' in text:
             return target_position([float(v) for v in text.split(',')])
-        target_position(int(text))
-        return int(text)
+        number = int(text)
     except ValueError as error:
-        raise argparse.ArgumentTypeError(str(error)) from None
+        if ',' in text:
+            raise argparse.ArgumentTypeError(f'{text!r}: {error}') from None
+        raise argparse.ArgumentTypeError(f'{text!r} is neither a study target 1-6 nor x,y,z in '
+                                         'metres') from None
+    try:
+        target_position(number)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(f'{error} (or give x,y,z in metres)') from None
+    return number
 
 
 def study_target(text: str) -> int:
@@ -223,17 +231,62 @@ def search_spec(args):
         raise UsageError(error) from None
 
 
-def report_search(args, result) -> None:
+def stop_reason(result, budget: int, cancelled: bool = False) -> str:
+    """Why a search ended: 'hit', 'cancelled', 'budget' (all evaluations spent) or 'ended'."""
+    if result.hit:
+        return 'hit'
+    if cancelled:
+        return 'cancelled'
+    return 'budget' if result.evaluations >= budget else 'ended'
+
+
+STOPPED = {'hit': 'stopped at the first hit', 'cancelled': 'cancelled',
+           'budget': 'stopped: its budget spent', 'ended': "stopped by the optimiser's own rule"}
+
+
+def add_save_option(parser) -> None:
+    """--save FILE: keep the best movement (the movement JSON format)."""
+    parser.add_argument('--save', metavar='FILE', help="write the search's best movement to "
+                        'this movement file (the format of --movement; docs/beyond/README.md)')
+
+
+def check_save(args) -> None:
+    """Refuse a --save whose directory is missing, before any work is done."""
+    if getattr(args, 'save', None):
+        folder = Path(args.save).resolve().parent
+        if not folder.is_dir() or Path(args.save).is_dir():
+            raise UsageError(f'--save {args.save}: no such directory {folder}'
+                             if not folder.is_dir() else f'--save {args.save} is a directory')
+
+
+def save_best(args, result) -> None:
+    """Write the best movement of `result` to --save, if given."""
+    if not getattr(args, 'save', None) or not result.evaluations:
+        return
+    from whip_analysis.beyond import write_movement
+    primitive = PRIMITIVES[getattr(args, 'primitive', DEFAULT_PRIMITIVE)]
+    try:
+        write_movement(args.save, primitive.movement(list(result.params)),
+                       f'target {args.target}: best of {result.evaluations} evaluations, L* '
+                       f'{result.l_star:.4f} m ({"hit" if result.hit else "miss"})')
+    except OSError as error:
+        raise UsageError(f'--save {args.save}: {error.strerror}') from None
+    print(f'best movement: {args.save}', file=sys.stderr)
+
+
+def report_search(args, result, cancelled: bool = False) -> None:
     """Return a search's outcome: one JSON line with --json, else two readable lines."""
+    stopped = stop_reason(result, args.max_evaluations, cancelled)
     summary = {'target': args.target, 'evaluations': result.evaluations,
                'params': list(result.params), 'l_star': result.l_star, 'hit': result.hit,
-               'wall_s': result.wall_s, 'replayed': getattr(result, 'replayed', 0)}
+               'wall_s': result.wall_s, 'replayed': getattr(result, 'replayed', 0),
+               'stopped': stopped}
     if args.json:
         print(json.dumps(summary))
         return
-    print(f'target {args.target}: {result.evaluations} evaluations, '
-          f'L* = {result.l_star:.4f} m ({"hit" if result.hit else "miss"}), '
-          f'{result.wall_s:.1f} s')
+    print(f'target {args.target}: {result.evaluations} evaluations of at most '
+          f'{args.max_evaluations}, {STOPPED[stopped]}; L* = {result.l_star:.4f} m '
+          f'({"hit" if result.hit else "miss"}), {result.wall_s:.1f} s')
     primitive = PRIMITIVES[getattr(args, 'primitive', DEFAULT_PRIMITIVE)]
     print('params (' + ' '.join(primitive.names) + '):')
     print('  ' + ' '.join(f'{v:.3f}' for v in result.params))

@@ -5,10 +5,12 @@ Each command is a module of whip_tools.commands (HELP, DESCRIPTION, add_argument
 as ros2cli's verbs are; this module holds the table of commands and the error contract.
 Run `whip --help` or `whip COMMAND --help` for the options. Every expected failure (a bad
 argument, a missing or damaged file, an unreachable or inactive node, a failed episode)
-ends with one line on stderr, `whip COMMAND: ...`, and exit status 2 (usage) or 1 (runtime);
-arguments are checked before anything is written.
+ends with one line on stderr, `whip COMMAND: ...`, and exit status 2 (usage: a bad argument
+or a file named that does not exist) or 1 (runtime: a damaged file, a node that is not
+there, a failed episode); arguments are checked before anything is written.
 """
 import argparse
+import difflib
 import importlib
 import sys
 
@@ -48,10 +50,37 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_long_options(parser: argparse.ArgumentParser, argv) -> None:
+    """
+    Refuse a --option the command does not have, naming the command and the nearest option.
+
+    argparse would first complain of a required option missing (`--targt 3`: "--target is
+    required"), or of the unknown one with the top-level usage.
+    """
+    for word in argv:
+        if word == '--':
+            return
+        verbs = next((a.choices for a in parser._actions
+                      if isinstance(a, argparse._SubParsersAction)), {})
+        if word in verbs:
+            parser = verbs[word]
+        elif word.startswith('--'):
+            name = word.split('=', 1)[0]
+            options = [o for a in parser._actions for o in a.option_strings
+                       if o.startswith('--')]
+            if not any(o.startswith(name) for o in options):       # argparse's abbreviations
+                near = difflib.get_close_matches(name, options, n=1)
+                parser.error(f'unknown option {name}' +
+                             (f'; did you mean {near[0]}?' if near else ''))
+
+
 def main(argv=None) -> int:
     """Run one command; expected failures end in one line on stderr, never a traceback."""
     from whip_common.services import ServiceFailed
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    check_long_options(parser, argv)
+    args = parser.parse_args(argv)
     words = ['whip', args.command] + ([args.verb] if getattr(args, 'verb', None) else [])
     command = ' '.join(words)
     try:
@@ -59,7 +88,7 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f'{command}: interrupted', file=sys.stderr)
         return 130
-    except UsageError as error:
+    except (UsageError, FileNotFoundError) as error:
         print(f'{command}: {error}', file=sys.stderr)
         return 2
     except (ValueError, OSError, RuntimeError, ServiceFailed) as error:

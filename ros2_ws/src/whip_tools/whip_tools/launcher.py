@@ -52,14 +52,23 @@ def system_nodes() -> tuple:
 # (a launch file, another host) before starting new ones; another `whip up` on this
 # machine and domain is found at once by its lock.
 DISCOVERY_WAIT = 1.5
+ANSWER_WITHIN = 2.0        # s a node found there has to answer, or it is a dead one
 
 NODES = system_nodes()
 LOCKSTEP_PAIR = tuple(node for node in NODES if node.lockstep)
 
 
 def running_duplicates(namespace: str = '', nodes=NODES, wait_s: float = DISCOVERY_WAIT):
-    """Names of the system's nodes that already run on this ROS domain (in `namespace`)."""
+    """
+    Names of the system's nodes that already run on this ROS domain (in `namespace`).
+
+    A node in the graph counts only if it answers its parameter service: a killed node
+    stays in the graph until its participant's lease ends (20 s), and a node restarted in
+    that time (a container's restart policy) must not be refused.
+    """
+    from rcl_interfaces.srv import GetParameters
     from whip_common.lockstep import wait_until
+    from whip_common.services import call, resolve, ServiceFailed
 
     from .ros_client import ros_node
     wanted = {(n.name, namespace or '/') for n in nodes}
@@ -70,8 +79,19 @@ def running_duplicates(namespace: str = '', nodes=NODES, wait_s: float = DISCOVE
             found.update(wanted & set(client.get_node_names_and_namespaces()))
             return found == wanted
 
+        def answers(name):
+            probe = client.create_client(GetParameters,
+                                         f'{resolve(name, namespace)}/get_parameters')
+            try:
+                call(probe, GetParameters.Request(names=[]), ANSWER_WITHIN)
+                return True
+            except ServiceFailed:
+                return False
+            finally:
+                client.destroy_client(probe)
+
         wait_until(look, wait_s, poll_s=0.1)
-    return sorted(name for name, _ in found)
+        return sorted(name for name, _ in found if answers(name))
 
 
 def refuse_duplicates(namespace: str = '', nodes=NODES):

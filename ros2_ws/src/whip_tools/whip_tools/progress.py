@@ -53,7 +53,7 @@ class SearchProgress(_ProgressLine):
         """Show one finished evaluation."""
         self.best = min(self.best, evaluation.l_star)
         line = (f'{_bar(evaluation.number / max(self.budget, 1))} evaluation '
-                f'{evaluation.number:4d}/{self.budget}  L* = {evaluation.l_star:.4f} m  '
+                f'{evaluation.number}, at most {self.budget}  L* = {evaluation.l_star:.4f} m  '
                 f'best = {self.best:.4f} m  {time.monotonic() - self.start:6.1f} s')
         self.show(line, now=self.budget <= self.SHORT or evaluation.l_star == 0.0)
 

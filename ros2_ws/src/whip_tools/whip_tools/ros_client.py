@@ -27,6 +27,7 @@ PEERS_HEARD_WITHIN = 5.0
 # announcement can lapse for over a second while a peer dies); a dead one sends none. A
 # stall longer than the grace is not covered: once, the result came > 1.6 s late
 RESULT_GRACE_S = 0.3
+SAY_WAITING_AFTER = 2.0     # s of a wait before a command says what it waits for
 GOAL_STATUS = {GoalStatus.STATUS_SUCCEEDED: 'succeeded', GoalStatus.STATUS_CANCELED: 'canceled',
                GoalStatus.STATUS_ABORTED: 'aborted'}
 
@@ -50,6 +51,18 @@ def ros_node(name: str = 'whip_cli'):
         spinner.join(timeout=5.0)
         node.destroy_node()
         rclpy.shutdown(context=context)
+
+
+@contextmanager
+def saying_what_it_waits_for(what: str, report):
+    """`report('waiting for WHAT ...')` if the block lasts SAY_WAITING_AFTER s."""
+    timer = threading.Timer(SAY_WAITING_AFTER, report, (f'waiting for {what} ...',))
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
 
 
 def optimise(node, request: Optimise.Request, on_progress=None, timeout_s: float = 24 * 3600.0):
@@ -103,9 +116,12 @@ class ActionGoal:
 
     def run(self, timeout_s: float = 24 * 3600.0):
         """Send the goal, wait for the result; ServiceFailed if refused or unreachable."""
-        if not self._client.wait_for_server(timeout_sec=self._server_timeout_s):
-            raise ServiceFailed(f'action {self._name} is not available: is {OPTIMISER} '
-                                'running?')
+        if not self._client.wait_for_server(timeout_sec=SAY_WAITING_AFTER):
+            self._report(f'waiting for the action {self._name} of {OPTIMISER} (start the '
+                         'system with `whip up`) ...')
+            if not self._client.wait_for_server(timeout_sec=self._server_timeout_s):
+                raise ServiceFailed(f'action {self._name} is not available: {OPTIMISER} is '
+                                    'not running (start the system with `whip up`)')
         self._watch.wait_alive(SYSTEM_NODES, PEERS_HEARD_WITHIN)
         self._handle = self._send_goal()
         if not self._handle.accepted:

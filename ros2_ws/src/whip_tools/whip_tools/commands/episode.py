@@ -1,5 +1,6 @@
 """whip episode: score one movement against a target, in-process or through the nodes."""
 import json
+import sys
 
 from whip_common.targets import target_position
 
@@ -51,12 +52,15 @@ def main(args) -> int:
                              "plant's whip_* parameters (whip up --whip FILE)")
         from whip_optimizer.node_episodes import NodeEpisodes
 
-        from ..ros_client import ros_node
+        from ..ros_client import ros_node, saying_what_it_waits_for
         with ros_node() as node:
             episodes = NodeEpisodes(node, control_period=args.control_period or 0.0,
                                     realtime_factor=args.realtime or -1.0,
                                     command_delay_ticks=_or(args.command_delay, -1))
-            episodes.check_active()
+            with saying_what_it_waits_for(
+                    'the plant and controller nodes (start the system with `whip up`)',
+                    lambda line: print(f'whip episode: {line}', file=sys.stderr, flush=True)):
+                episodes.check_active()
             result = episodes.run(movement, xyz)
     else:
         if args.realtime:

@@ -84,7 +84,7 @@ def main(args) -> int:
     if interrupted:
         print(f'whip optimise: {answer.message or "canceled"}', file=sys.stderr)
         if answer.evaluations:
-            arguments.report_search(args, answer)
+            arguments.report_search(args, answer, cancelled=True)
         return 130
     if not answer.success:
         print(f'whip optimise: {answer.message}', file=sys.stderr)

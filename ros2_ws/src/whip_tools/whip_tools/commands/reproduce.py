@@ -1,4 +1,5 @@
 """whip reproduce: a search in-process (DIRECT-L by default), or the rest of an interrupted one."""
+from pathlib import Path
 import sys
 
 from .. import arguments
@@ -32,6 +33,23 @@ def add_arguments(parser) -> None:
                         help='episode processes for a CMA-ES generation (default 1; the '
                         'result is the same with any number)')
     arguments.add_whip_option(parser)
+    arguments.add_save_option(parser)
+    parser.add_argument('--record', metavar='BAG', help='run the best movement once more, '
+                        "in-process, into a new bag at BAG: the nodes' topics (joint_states, "
+                        'torque_command, clock, whip_state, whip_markers), in simulation time')
+
+
+def _record(args, spec, whip, result) -> None:
+    """Run the best movement once more, in-process, into the bag --record names."""
+    from whip_common.targets import target_position
+    from whip_optimizer.episode import EpisodeRunner
+    from whip_optimizer.primitives import PRIMITIVES
+
+    from ..episode_bag import record_episode
+    movement = PRIMITIVES[spec.primitive].movement(list(result.params))
+    episode, path = record_episode(EpisodeRunner(whip=whip), movement,
+                                   target_position(args.target), args.record)
+    print(f'bag of the best episode: {path} (L* {episode.l_star:.4f} m)', file=sys.stderr)
 
 
 def main(args) -> int:
@@ -39,6 +57,10 @@ def main(args) -> int:
     from whip_optimizer.target_search import SearchFinished, TargetSearch
     from whip_optimizer.workers import in_process_episodes
     arguments.check_log(args, 'search')
+    arguments.check_save(args)
+    if args.record and Path(args.record).exists():
+        raise arguments.UsageError(f'--record {args.record} exists already; choose another '
+                                   'path')
     spec = arguments.search_spec(args)
     whip = arguments.whip_of(args)
     workers = args.workers if spec.optimiser == 'cma-es' else 1
@@ -54,5 +76,8 @@ def main(args) -> int:
         result = finished.result
     finally:
         progress.close()
+    arguments.save_best(args, result)
+    if args.record and result.evaluations:
+        _record(args, spec, whip, result)
     arguments.report_search(args, result)
     return 0

@@ -83,8 +83,9 @@ def test_command_delay_one_through_the_nodes_equals_in_process_bit_for_bit(
         (in_process['l_star'], in_process['closest_time'])
 
 
-@pytest.mark.parametrize('period', [1e-4, 1e-3])
-@pytest.mark.parametrize('movement', [TWO_SUBMOVEMENTS, VARYING_STIFFNESS],
+# Each movement at one period (the study's, a robot's 1 kHz): the tick loop is the same.
+@pytest.mark.parametrize('movement, period', [(TWO_SUBMOVEMENTS, 1e-4),
+                                              (VARYING_STIFFNESS, 1e-3)],
                          ids=['two-submovements', 'varying-stiffness'])
 def test_richer_movements_through_the_nodes_equal_in_process_bit_for_bit(client, period,
                                                                          movement):

@@ -179,6 +179,9 @@ def supervise(nodes: 'NodeProcesses', respawn: bool = False, report=print) -> in
     and the supervision ends (1) when none is left.
     """
     signal.signal(signal.SIGTERM, _stop_on_signal)
+    # Ctrl-C stops them even when started in the background of a script, where the shell
+    # leaves SIGINT ignored (and Python then keeps it so).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     reported = set()
     try:
         while True:
@@ -291,6 +294,8 @@ class NodeProcesses:
 
         def prepare_child():
             die_with_parent()           # even when the launcher is SIGKILLed
+            # A node's stop is its Ctrl-C: never an ignored SIGINT inherited from a script.
+            signal.signal(signal.SIGINT, signal.SIG_DFL)
             # Before exec, so that every thread of the node (DDS's too) inherits them.
             set_scheduling(priority, -1 if cpu is None else cpu, all_threads=False)
         self.processes[name] = subprocess.Popen(

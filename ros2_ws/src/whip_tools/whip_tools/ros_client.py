@@ -117,8 +117,8 @@ class ActionGoal:
     def run(self, timeout_s: float = 24 * 3600.0):
         """Send the goal, wait for the result; ServiceFailed if refused or unreachable."""
         if not self._client.wait_for_server(timeout_sec=SAY_WAITING_AFTER):
-            self._report(f'waiting for the action {self._name} of {OPTIMISER} (start the '
-                         'system with `whip up`) ...')
+            self._report(f'waiting for the action {self._name} of {OPTIMISER} (`whip up` '
+                         'starts it) ...')
             if not self._client.wait_for_server(timeout_sec=self._server_timeout_s):
                 raise ServiceFailed(f'action {self._name} is not available: {OPTIMISER} is '
                                     'not running (start the system with `whip up`)')

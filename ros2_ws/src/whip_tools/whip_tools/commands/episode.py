@@ -58,7 +58,7 @@ def main(args) -> int:
                                     realtime_factor=args.realtime or -1.0,
                                     command_delay_ticks=_or(args.command_delay, -1))
             with saying_what_it_waits_for(
-                    'the plant and controller nodes (start the system with `whip up`)',
+                    'the plant and controller nodes (`whip up` starts them)',
                     lambda line: print(f'whip episode: {line}', file=sys.stderr, flush=True)):
                 episodes.check_active()
             result = episodes.run(movement, xyz)

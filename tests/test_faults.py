@@ -186,15 +186,29 @@ def alive(pid: int) -> bool:
     return state != 'Z'
 
 
-def whip_up(domain, *options):
+def whip_up(domain, *options, preexec_fn=None):
     """`whip up` on its own domain; returns (process, the seconds it took to say running)."""
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
     start = time.monotonic()
     up = subprocess.Popen(['whip', 'up', '--control-period', str(PERIOD), *options], env=env,
-                          stderr=subprocess.PIPE, text=True)
+                          stderr=subprocess.PIPE, text=True, preexec_fn=preexec_fn)
     line = up.stderr.readline()                   # "running ..." once all are active
     assert line.startswith('running'), line + up.stderr.read()
     return up, time.monotonic() - start
+
+
+def test_whip_up_in_a_scripts_background_stops_on_sigint(isolated_ros_domain):
+    """`whip up &` in a script: the shell leaves SIGINT ignored; `kill -INT` still stops all."""
+    domain = (int(isolated_ros_domain) + 20) % 101 + 1
+    up, _ = whip_up(domain, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        nodes = list(children(up.pid))
+        up.send_signal(signal.SIGINT)
+        assert up.wait(timeout=10) == 0
+        assert not any(alive(pid) for pid in nodes)      # each stopped by its own Ctrl-C
+    finally:
+        up.kill()
+        up.wait()
 
 
 def test_whip_up_refuses_duplicates_and_its_nodes_die_with_it(isolated_ros_domain):

@@ -64,6 +64,8 @@ def check_long_options(parser: argparse.ArgumentParser, argv) -> None:
                       if isinstance(a, argparse._SubParsersAction)), {})
         if word in verbs:
             parser = verbs[word]
+            if any(a.nargs == argparse.REMAINDER for a in parser._actions):
+                return                     # the rest is passed on (`whip ros run ... --ros-args`)
         elif word.startswith('--'):
             name = word.split('=', 1)[0]
             options = [o for a in parser._actions for o in a.option_strings

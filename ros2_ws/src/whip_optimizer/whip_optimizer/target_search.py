@@ -6,19 +6,21 @@ TargetSearch with keywords and calls `run`:
 
     TargetSearch(target=3, episodes=EpisodeRunner(), budget=39, log_path=path).run()
 
-`episodes` runs a movement against a target, `episodes.run(movement, xyz)` returning an
-EpisodeResult, and names its `backend` and `control_period`; if it has
-`run_batch(movements, xyz)` (a worker pool) a CMA-ES generation is evaluated at once.
+`episodes` is an Episodes (below): `episodes.run(movement, xyz)` returns an EpisodeResult,
+and it names its `backend` and `control_period`; a BatchEpisodes (a worker pool) also has
+`run_batch(movements, xyz)`, and a CMA-ES generation is evaluated at once.
 """
 from dataclasses import dataclass, replace
 import os
 from pathlib import Path
 import time
+from typing import Protocol, runtime_checkable
 
 from whip_common.episodes import difference
 from whip_common.output import runs_directory
 from whip_common.targets import target_position
 
+from .episode_result import EpisodeResult
 from .evaluation_log import EvaluationLog, LogError, read_log, resumable_records, search_settings
 from .primitives import DEFAULT_PRIMITIVE
 from .primitives import primitive as primitive_named
@@ -84,6 +86,30 @@ class SearchFinished(Exception):
         super().__init__(f'{log_path} holds a finished search: {result.evaluations} '
                          f'evaluations, {"hit" if result.hit else "no hit"}')
         self.result = result
+
+
+@runtime_checkable
+class Episodes(Protocol):
+    """
+    What a search runs its episodes on.
+
+    EpisodeRunner (in-process), NodeEpisodes (the nodes), PooledEpisodes (either, with
+    batches over workers).
+    """
+
+    backend: str
+    control_period: float
+
+    def run(self, movement, xyz) -> EpisodeResult:
+        """Run one episode of `movement` against the target at `xyz`."""
+
+
+@runtime_checkable
+class BatchEpisodes(Episodes, Protocol):
+    """Episodes that also run several independent movements at once (a worker pool)."""
+
+    def run_batch(self, movements, xyz) -> list:
+        """Run the episodes of `movements`, in order: the results of one at a time."""
 
 
 class MixedProvenance(RuntimeError):
@@ -215,7 +241,7 @@ class TargetSearch:
             raise SearchFinished(self.log_path, best_of(
                 [_evaluation(r) for r in self.evaluations.logged], 0.0))
         self._on_evaluation = on_evaluation
-        batch = self.evaluate_batch if hasattr(self.episodes, 'run_batch') else None
+        batch = self.evaluate_batch if isinstance(self.episodes, BatchEpisodes) else None
         self.evaluations.start()
         try:
             result = optimise(self.evaluate, self.spec.optimiser, self.spec.seed,

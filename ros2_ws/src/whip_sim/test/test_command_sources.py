@@ -76,7 +76,8 @@ class FakeForwardController(FakeController):
 def realtime(latency, delay=0, max_misses=20, transport_type=FakeController):
     clock = VirtualClock()
     transport = transport_type(clock, latency)
-    source = RealtimeCommands(transport, SCHEDULE, MOVEMENT_ID, PERIOD, start_timeout=1.0,
+    source = RealtimeCommands(transport, SCHEDULE, MOVEMENT_ID, period_wall=PERIOD,
+                              start_timeout=1.0,
                               command_timeout=1.0, delay_ticks=delay,
                               max_consecutive_misses=max_misses, controller='/fake_controller',
                               spin_s=2e-4, clock=clock, sleep=clock.sleep)

@@ -124,7 +124,7 @@ class LockstepCommands:
     the controller's subscription matched is lost).
     """
 
-    def __init__(self, transport, schedule, movement_id: int, start_timeout: float,
+    def __init__(self, transport, schedule, movement_id: int, *, start_timeout: float,
                  command_timeout: float, poll_s: float = 0.0, delay_ticks: int = 0,
                  controller: str = 'the impedance controller'):
         """
@@ -236,7 +236,7 @@ class RealtimeCommands:
     hundreds of microseconds on a VM).
     """
 
-    def __init__(self, transport, schedule, movement_id: int, period_wall: float,
+    def __init__(self, transport, schedule, movement_id: int, *, period_wall: float,
                  start_timeout: float, command_timeout: float, delay_ticks: int = 0,
                  max_consecutive_misses: int = 20, controller: str = 'the controller',
                  spin_s: float = 0.0, poll_s: float = 0.0, clock=time.perf_counter,

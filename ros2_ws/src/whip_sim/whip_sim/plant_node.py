@@ -233,15 +233,18 @@ class PlantNode(ServingNode):
         transport.start_episode(schedule, settings, realtime=factor > 0)
         if factor > 0:
             source = RealtimeCommands(
-                transport, schedule, movement.movement_id, schedule.period / factor,
-                settings['start_timeout'], settings['command_timeout'], delay,
-                settings['max_consecutive_misses'], transport.controller_name(),
-                settings['realtime_spin'], settings['poll_window'])
+                transport, schedule, movement.movement_id, period_wall=schedule.period / factor,
+                start_timeout=settings['start_timeout'],
+                command_timeout=settings['command_timeout'], delay_ticks=delay,
+                max_consecutive_misses=settings['max_consecutive_misses'],
+                controller=transport.controller_name(), spin_s=settings['realtime_spin'],
+                poll_s=settings['poll_window'])
         else:
-            source = LockstepCommands(transport, schedule, movement.movement_id,
-                                      settings['start_timeout'], settings['command_timeout'],
-                                      settings['poll_window'], delay,
-                                      transport.controller_name())
+            source = LockstepCommands(
+                transport, schedule, movement.movement_id,
+                start_timeout=settings['start_timeout'],
+                command_timeout=settings['command_timeout'], poll_s=settings['poll_window'],
+                delay_ticks=delay, controller=transport.controller_name())
         try:
             approach, ticks = run_ticks(plant, schedule, source, transport.after_step)
         finally:

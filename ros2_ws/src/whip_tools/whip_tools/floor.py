@@ -65,9 +65,10 @@ def run_plant(node, args) -> dict:
     transport = BareTransport(node)
     wait_until(lambda: transport.commands.subscription.get_publisher_count() > 0, 10.0)
     schedule = TickSchedule.for_episode(args.duration, args.period, 1e-4)
-    source = RealtimeCommands(transport, schedule, MOVEMENT_ID, args.period, 10.0, 1.0,
-                              args.delay, max_consecutive_misses=10**9,
-                              spin_s=args.spin, poll_s=args.poll)
+    source = RealtimeCommands(transport, schedule, MOVEMENT_ID, period_wall=args.period,
+                              start_timeout=10.0, command_timeout=1.0, delay_ticks=args.delay,
+                              max_consecutive_misses=10**9, spin_s=args.spin,
+                              poll_s=args.poll)
     q, dq = [0.0] * N_JOINTS, [0.0] * N_JOINTS
     physics = args.burn_us * 1e-6
     for tick in range(schedule.count):

@@ -73,7 +73,7 @@ def test_a_killed_target_3_search_resumes_to_table_1_row_3_in_39_evaluations(tmp
     assert [line['evaluation'] for line in lines] == list(range(1, 40))
     assert lines[-1]['hit'] and lines[-1]['params'] == summary['params']
     assert json.loads(log.read_text().splitlines()[0])['settings']['backend'] == 'inprocess'
-    assert 'evaluation 39, at most 39' in stderr      # progress, every one of a short search
+    assert 'evaluation 39, at most 600' in stderr     # progress: the hit is shown at once
     assert summary['stopped'] == 'hit'
     again = reproduce('--log', str(log), '--resume')     # a finished search stays finished
     stdout, stderr = again.communicate(timeout=120)

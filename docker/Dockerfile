@@ -45,7 +45,7 @@ RUN apt-get update \
     && useradd --create-home --shell /bin/bash --uid 1000 whip \
     && mkdir -p /home/whip/runs && chown whip:whip /home/whip/runs
 WORKDIR /home/whip
-ENV WHIP_IMAGE=1
+ENV WHIP_IMAGE=1 WHIP_ROOT=/home/whip
 ENTRYPOINT ["/opt/whip/docker/entrypoint.sh"]
 CMD ["whip", "--help"]
 # The venv (~1.3 GB) first, the workspace (a few MB, what a source change rebuilds) last.

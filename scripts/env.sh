@@ -5,7 +5,8 @@ export AMENT_PREFIX_PATH="$_whip_root/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_P
 if [ -f "$_whip_root/ros2_ws/install/setup.sh" ]; then
     COLCON_CURRENT_PREFIX="$_whip_root/ros2_ws/install" . "$_whip_root/ros2_ws/install/setup.sh"
 fi
-export WHIP_ROOT="$_whip_root"
+# runs/ (logs, bags) under WHIP_ROOT: a caller's is kept (the image's /home/whip, a test's)
+export WHIP_ROOT="${WHIP_ROOT:-$_whip_root}"
 # MuJoCo's offscreen renderer (whip report --video) without a display: OSMesa.
 export MUJOCO_GL="${MUJOCO_GL:-osmesa}" PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-osmesa}"
 unset _whip_root

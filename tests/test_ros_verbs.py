@@ -160,16 +160,18 @@ def test_bag_info_agrees_with_rosbags(tmp_path):
         assert f'Messages:          {reader.message_count}' in info
         assert f'Duration:          {(reader.end_time - reader.start_time) / 1e9:.9f}s' in info
     missing = whip('bag', 'info', str(tmp_path / 'none'), check=False)
-    assert missing.returncode == 1 and missing.stderr.startswith('whip bag info:')
+    assert missing.returncode == 2 and missing.stderr.startswith('whip bag info:')
 
 
 
 def test_whip_up_overrides_reach_the_nodes_and_a_bad_one_is_refused(isolated_ros_domain,
-                                                                     tmp_path):
+                                                                     tmp_path, monkeypatch):
     from whip_common.targets import target_position
     from whip_optimizer.episode import EpisodeRunner
     from whip_optimizer.primitives import DEFAULT_PRIMITIVE, PRIMITIVES
     params = [0.5] * 9
+    # A domain of its own: the module's nodes (the `nodes` fixture's) run on the module's.
+    monkeypatch.setenv('ROS_DOMAIN_ID', str((int(isolated_ros_domain) + 30) % 101 + 1))
     up = subprocess.Popen(['whip', 'up', '--nodes', 'whip_plant', 'impedance_controller',
                            '-p', f'whip_plant:control_period:={PERIOD}'],
                           stderr=subprocess.PIPE, text=True,

@@ -47,8 +47,10 @@ def nodes(isolated_ros_domain, tmp_path_factory, output_dir, request):
     for name, values in getattr(request.module, 'node_parameters', lambda _: {})(
             output_dir).items():
         parameters.setdefault(name, {}).update(values)
+    logs = tmp_path_factory.mktemp('node-logs')
+    request.module.NODE_LOGS = logs             # a failing test's report names them
     with NodeProcesses(parameters, nodes=getattr(request.module, 'STARTED_NODES', NODES),
-                       log_dir=tmp_path_factory.mktemp('node-logs')) as processes:
+                       log_dir=logs) as processes:
         yield processes
 
 
@@ -63,3 +65,17 @@ def client(nodes):
 def pytest_collection_modifyitems(items):
     """Run the container test last: .ci/run builds its image in the background meanwhile."""
     items.sort(key=lambda item: item.path.name == 'test_docker.py')
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Name where the nodes' logs are in the report of a failed test of a module with nodes."""
+    outcome = yield
+    report = outcome.get_result()
+    logs = getattr(item.module, 'NODE_LOGS', None)
+    if report.failed and logs is not None:
+        tails = [f"the nodes' output, one log per node: {logs}"]
+        for log in sorted(logs.glob('*.log')):          # their ends, for a CI run's output
+            tails += [f'--- {log.name}, its last lines:',
+                      *log.read_text(errors='replace').splitlines()[-12:]]
+        report.sections.append(('node logs', '\n'.join(tails)))

@@ -38,6 +38,8 @@ CASES = [
     (['episode', '--target', '3', '--frob'], 2, 'unknown option --frob'),
     (['reproduce', '--targt', '3'], 2, 'did you mean --target?'),
     (['reproduce', '--target', '3', '--save', '/nonexistent/best.json'], 2, 'no such directory'),
+    (['reproduce', '--target', '3', '--record', '/nonexistent/bag'], 2, 'no such directory'),
+    (['reproduce', '--target', '3', '--record', '{root}/killed'], 2, 'exists already'),
     (['replay', '{root}/not-a-bag'], 1, 'not a bag'),
     (['replay', '{root}/killed'], 1, 'whip bag repair'),
     (['report', '{root}/killed'], 1, 'whip bag repair'),

@@ -61,6 +61,9 @@ def main(args) -> int:
     if args.record and Path(args.record).exists():
         raise arguments.UsageError(f'--record {args.record} exists already; choose another '
                                    'path')
+    if args.record and not Path(args.record).resolve().parent.is_dir():
+        raise arguments.UsageError(f'--record {args.record}: no such directory '
+                                   f'{Path(args.record).resolve().parent}')
     spec = arguments.search_spec(args)
     whip = arguments.whip_of(args)
     workers = args.workers if spec.optimiser == 'cma-es' else 1

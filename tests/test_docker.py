@@ -18,6 +18,7 @@ import threading
 import time
 
 import pytest
+from whip_common.lockstep import wait_until
 from whip_optimizer.target_search import TargetSearch
 from whip_optimizer.workers import in_process_episodes
 
@@ -44,12 +45,14 @@ def compose_command() -> list:
     return ['docker', 'compose'] if v2.returncode == 0 else ['docker-compose']
 
 
+ENGINE_PROBLEM = engine_problem()
+# Where no engine answers, the module is skipped with the reason (pytest -rs prints it).
+pytestmark = pytest.mark.skipif(ENGINE_PROBLEM is not None,
+                                reason=f'no container engine: {ENGINE_PROBLEM}')
+
+
 @pytest.fixture(scope='module')
 def image():
-    problem = engine_problem()
-    if problem:
-        print(f'container test skipped: {problem}')
-        pytest.skip(problem)
     started = time.monotonic()
     build = subprocess.run(['bash', str(ROOT / 'scripts' / 'docker-build.sh'), IMAGE],
                            capture_output=True, text=True, timeout=2400)
@@ -74,10 +77,8 @@ def system(image, isolated_ros_domain, tmp_path_factory):
     try:
         up = run('up', '-d')
         assert up.returncode == 0, up.stderr
-        deadline = time.monotonic() + 180.0
-        while health(run) != ['healthy'] * 3:
-            assert time.monotonic() < deadline, health(run)
-            time.sleep(1.0)
+        assert wait_until(lambda: health(run) == ['healthy'] * 3, 180.0, poll_s=1.0), \
+            health(run)
         yield run, runs
     finally:
         down = run('down', timeout=120)
@@ -162,10 +163,9 @@ def test_a_killed_plant_container_is_reported_restarted_and_the_result_unchanged
     budget = 5
     search, lines, reader = host_search(budget, 'killed-plant.jsonl')
     try:
-        deadline = time.monotonic() + 300.0
-        while not any('evaluation 2,' in line for _, line in lines):
-            assert time.monotonic() < deadline and search.poll() is None, lines
-            time.sleep(0.1)
+        assert wait_until(lambda: search.poll() is not None or
+                          any('evaluation 2,' in line for _, line in lines), 300.0), lines
+        assert search.poll() is None, lines                    # mid-search
         plant = container(run, 'plant')
         pid = int(subprocess.run(['docker', 'inspect', '--format', '{{.State.Pid}}', plant],
                                  capture_output=True, text=True, timeout=30).stdout)

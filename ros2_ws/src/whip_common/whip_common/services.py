@@ -10,6 +10,7 @@ import time
 
 from lifecycle_msgs.msg import State, Transition
 from lifecycle_msgs.srv import ChangeState, GetState
+from rcl_interfaces.srv import GetParameters
 from rclpy.expand_topic_name import expand_topic_name
 
 
@@ -70,6 +71,20 @@ def lifecycle_state(node, managed: str, timeout_s: float = 5.0) -> str:
     client = node.create_client(GetState, f'{managed}/get_state')
     try:
         return call(client, GetState.Request(), timeout_s, RESEND_EVERY).current_state.label
+    finally:
+        node.destroy_client(client)
+
+
+def ask_parameters(node, name: str, timeout_s: float, resend_every: float = None) -> None:
+    """
+    Ask the node `name` for its parameters (none by name); ServiceFailed unless it answers.
+
+    A node the graph shows may be a killed one whose participant lingers (20 s); one that
+    answers serves.
+    """
+    client = node.create_client(GetParameters, f'{name}/get_parameters')
+    try:
+        call(client, GetParameters.Request(names=[]), timeout_s, resend_every)
     finally:
         node.destroy_client(client)
 

@@ -100,6 +100,15 @@ class TickSchedule:
             return False
         return tick % every == 0 or (ticks_run is not None and tick == ticks_run - 1)
 
+    def last_view_due(self, last: int, every: int) -> bool:
+        """Whether the episode's last tick needs a view of its own (view_due did not show it)."""
+        return bool(every) and last % every != 0
+
+    def clock_due(self, tick: int, every: int) -> bool:
+        """Whether /clock (every `every` ticks) goes out after tick `tick`, for the next one."""
+        following = tick + 1
+        return bool(every) and following % every == 0 and following < self.count
+
     def check_due(self, tick: int) -> bool:
         """Whether to look for a hit after this tick (every ~EVALUATE_EVERY steps)."""
         return tick % self.check_every == self.check_every - 1

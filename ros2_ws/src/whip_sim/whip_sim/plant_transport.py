@@ -166,10 +166,8 @@ class PlantTransport:
     def after_step(self, tick: int) -> None:
         """After a tick's physics: /clock for the next tick, the view, at their rates."""
         schedule = self._schedule
-        following = tick + 1
-        if self._clock_every and following % self._clock_every == 0 and \
-                following < schedule.count:
-            self._later('clock', self._publish_clock, schedule.stamp_ns(following))
+        if schedule.clock_due(tick, self._clock_every):
+            self._later('clock', self._publish_clock, schedule.stamp_ns(tick + 1))
         if schedule.view_due(tick, self._view_every):
             self._later('view', self._publish_view, schedule.end_stamp_ns(tick),
                         self._view.capture())
@@ -185,8 +183,7 @@ class PlantTransport:
             work()
         self._pending.clear()
         last = ticks - 1
-        if self._schedule.view_due(last, self._view_every, ticks) and \
-                not self._schedule.view_due(last, self._view_every):
+        if self._schedule.last_view_due(last, self._view_every):
             self._publish_view(self._schedule.end_stamp_ns(last), self._view.capture())
 
     def destroy(self) -> None:

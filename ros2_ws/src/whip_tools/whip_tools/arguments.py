@@ -250,13 +250,23 @@ def add_save_option(parser) -> None:
                         'this movement file (the format of --movement; docs/beyond/README.md)')
 
 
-def check_save(args) -> None:
-    """Refuse a --save whose directory is missing, before any work is done."""
-    if getattr(args, 'save', None):
-        folder = Path(args.save).resolve().parent
-        if not folder.is_dir() or Path(args.save).is_dir():
-            raise UsageError(f'--save {args.save}: no such directory {folder}'
-                             if not folder.is_dir() else f'--save {args.save} is a directory')
+def check_output(option: str, path, replace: bool) -> None:
+    """
+    Refuse an output path (--save, --record) before any work is done.
+
+    Its directory must exist; a path that exists is refused unless `replace` (a file is
+    written over, never a directory).
+    """
+    if not path:
+        return
+    target = Path(path)
+    folder = target.resolve().parent
+    if not folder.is_dir():
+        raise UsageError(f'{option} {path}: no such directory {folder}')
+    if not replace and target.exists():
+        raise UsageError(f'{option} {path} exists already; choose another path')
+    if target.is_dir():
+        raise UsageError(f'{option} {path} is a directory')
 
 
 def save_best(args, result) -> None:

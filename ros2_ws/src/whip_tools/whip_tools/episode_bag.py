@@ -56,18 +56,15 @@ class EpisodeBag:
         set_stamp(self._command.header.stamp, stamp)
         self._command.effort = self._effort
         self._write('/torque_command', stamp, self._command)
-        following = tick + 1
-        if self._clock_every and following % self._clock_every == 0 and \
-                following < self._schedule.count:
-            self._write_clock(self._schedule.stamp_ns(following))
+        if self._schedule.clock_due(tick, self._clock_every):
+            self._write_clock(self._schedule.stamp_ns(tick + 1))
         if self._schedule.view_due(tick, self._view_every):
             self._write_view(tick)
 
     def close(self) -> None:
         """Show the last instant (as the plant ends an episode) and close the bag."""
         last = self._tick
-        if last is not None and self._schedule.view_due(last, self._view_every, last + 1) \
-                and not self._schedule.view_due(last, self._view_every):
+        if last is not None and self._schedule.last_view_due(last, self._view_every):
             self._write_view(last)
         self._writer.close()
 

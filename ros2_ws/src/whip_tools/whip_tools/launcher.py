@@ -66,9 +66,8 @@ def running_duplicates(namespace: str = '', nodes=NODES, wait_s: float = DISCOVE
     stays in the graph until its participant's lease ends (20 s), and a node restarted in
     that time (a container's restart policy) must not be refused.
     """
-    from rcl_interfaces.srv import GetParameters
     from whip_common.lockstep import wait_until
-    from whip_common.services import call, resolve, ServiceFailed
+    from whip_common.services import ask_parameters, resolve, ServiceFailed
 
     from .ros_client import ros_node
     wanted = {(n.name, namespace or '/') for n in nodes}
@@ -80,15 +79,11 @@ def running_duplicates(namespace: str = '', nodes=NODES, wait_s: float = DISCOVE
             return found == wanted
 
         def answers(name):
-            probe = client.create_client(GetParameters,
-                                         f'{resolve(name, namespace)}/get_parameters')
             try:
-                call(probe, GetParameters.Request(names=[]), ANSWER_WITHIN)
+                ask_parameters(client, resolve(name, namespace), ANSWER_WITHIN)
                 return True
             except ServiceFailed:
                 return False
-            finally:
-                client.destroy_client(probe)
 
         wait_until(look, wait_s, poll_s=0.1)
         return sorted(name for name, _ in found if answers(name))

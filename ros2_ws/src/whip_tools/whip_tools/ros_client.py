@@ -5,14 +5,13 @@ import threading
 import time
 
 from action_msgs.msg import GoalStatus
-from rcl_interfaces.srv import GetParameters
 import rclpy
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 from whip_common.liveliness import PeerWatch
 from whip_common.lockstep import wait_until
-from whip_common.services import call, RESEND_EVERY, ServiceFailed
+from whip_common.services import ask_parameters, call, RESEND_EVERY, ServiceFailed
 from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
@@ -116,12 +115,12 @@ class ActionGoal:
 
     def run(self, timeout_s: float = 24 * 3600.0):
         """Send the goal, wait for the result; ServiceFailed if refused or unreachable."""
-        if not self._client.wait_for_server(timeout_sec=SAY_WAITING_AFTER):
-            self._report(f'waiting for the action {self._name} of {OPTIMISER} (`whip up` '
-                         'starts it) ...')
-            if not self._client.wait_for_server(timeout_sec=self._server_timeout_s):
-                raise ServiceFailed(f'action {self._name} is not available: {OPTIMISER} is '
-                                    'not running (start the system with `whip up`)')
+        with saying_what_it_waits_for(f'the action {self._name} of {OPTIMISER} (`whip up` '
+                                      'starts it)', self._report):
+            served = self._client.wait_for_server(timeout_sec=self._server_timeout_s)
+        if not served:
+            raise ServiceFailed(f'action {self._name} is not available: {OPTIMISER} is not '
+                                'running (start the system with `whip up`)')
         self._watch.wait_alive(SYSTEM_NODES, PEERS_HEARD_WITHIN)
         self._handle = self._send_goal()
         if not self._handle.accepted:
@@ -137,11 +136,7 @@ class ActionGoal:
         dead one still counts as matched until its participant lease ends; so its parameter
         service is asked first, again every RESEND_EVERY until it answers.
         """
-        probe = self._node.create_client(GetParameters, f'{OPTIMISER}/get_parameters')
-        try:
-            call(probe, GetParameters.Request(names=[]), self._server_timeout_s, RESEND_EVERY)
-        finally:
-            self._node.destroy_client(probe)
+        ask_parameters(self._node, OPTIMISER, self._server_timeout_s, RESEND_EVERY)
         answer = self._send(lambda: self._client.send_goal_async(
             self._goal, feedback_callback=self._feedback))
         if not answer.wait(self._server_timeout_s):

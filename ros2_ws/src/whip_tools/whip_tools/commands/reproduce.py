@@ -1,5 +1,4 @@
 """whip reproduce: a search in-process (DIRECT-L by default), or the rest of an interrupted one."""
-from pathlib import Path
 import sys
 
 from .. import arguments
@@ -57,13 +56,8 @@ def main(args) -> int:
     from whip_optimizer.target_search import SearchFinished, TargetSearch
     from whip_optimizer.workers import in_process_episodes
     arguments.check_log(args, 'search')
-    arguments.check_save(args)
-    if args.record and Path(args.record).exists():
-        raise arguments.UsageError(f'--record {args.record} exists already; choose another '
-                                   'path')
-    if args.record and not Path(args.record).resolve().parent.is_dir():
-        raise arguments.UsageError(f'--record {args.record}: no such directory '
-                                   f'{Path(args.record).resolve().parent}')
+    arguments.check_output('--save', args.save, replace=True)
+    arguments.check_output('--record', args.record, replace=False)
     spec = arguments.search_spec(args)
     whip = arguments.whip_of(args)
     workers = args.workers if spec.optimiser == 'cma-es' else 1

@@ -123,3 +123,21 @@ def test_a_strike_resumed_after_its_first_throw_ends_as_an_uninterrupted_one(tmp
     assert again.replayed == whole.throws and again.params == whole.params
     with pytest.raises(ValueError, match='exists'):
         strike('cut.jsonl')
+
+
+def test_a_miss_the_throws_confirm_goes_on_about_the_best_throw_not_with_a_new_plan(tmp_path):
+    atlas = Atlas({'primitive': 'single', 'control_period': PERIOD})
+    atlas.add(TABLE1[3], 0, summarise(Simulator(control_period=PERIOD, duration=SHORT).sweep(
+        Movement.from_params(TABLE1[3])).positions, False))
+    records = []
+    # The plant is the model, and a plan of 10 episodes stops short of a point 0.3 m off.
+    strike = Strike(target=(1.2, 1.3, 1.2), plant=SimulatedPlant(whip_of({}), PERIOD, SHORT),
+                    atlas=atlas, max_throws=3, log_path=tmp_path / 'log.jsonl',
+                    planner=PlannerSettings(budget=10))
+    result = strike.run(on_episode=records.append,
+                        on_throw=lambda record, best: records.append(record))
+    throws = [i for i, r in enumerate(records) if r['kind'] == 'throw']
+    assert len(throws) == result.throws == 3 and not result.hit
+    after_first = records[throws[0] + 1:]
+    assert {r.get('purpose') for r in after_first if r['kind'] == 'simulated'} == {'identify'}
+    assert records[throws[1]]['params'] != records[throws[0]]['params']

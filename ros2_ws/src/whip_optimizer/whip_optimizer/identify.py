@@ -83,6 +83,11 @@ def identify(throws, control_period: float, duration: float = EPISODE_DURATION,
     return Identified(factors_of(fit.x), rms, episodes[0])
 
 
+def same_whip(a: dict, b: dict, tolerance: float = X_TOLERANCE) -> bool:
+    """Return whether whips a and b (factors) differ by less than the fit's tolerance."""
+    return set(a) == set(b) and all(abs(np.log(a[n] / b[n])) <= tolerance for n in a)
+
+
 def _difference(frames, seen) -> np.ndarray:
     """Node positions simulated minus seen, frame by frame at the seen stamps."""
     simulated = dict(zip(frames.stamps_ns, frames.nodes))

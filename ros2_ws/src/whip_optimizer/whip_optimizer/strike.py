@@ -7,7 +7,10 @@ A strike at any target: planned in simulation, then adapted throw by throw on a 
    time, and the motion capture's frames of the whole throw (whip_state).
 3. Identify the whip from the throws' frames (identify.py), plan again on the identified
    whip from the last movement thrown (and the atlas's passes), and throw that; again
-   until a hit or `max_throws`.
+   until a hit or `max_throws`. Where the throws confirm the whip the last plan was made
+   on (the fit moves no field by more than its tolerance), or a plan repeats a movement
+   thrown, planning again would redo a search already made: the throws left are BOBYQA's
+   about the best throw.
 The planner never reads the plant's whip: it sees only what a robot with a motion
 capture sees. Without frames (a plant with whip_state off) the throws after the first
 are BOBYQA's about the best throw, as `whip adapt` does.
@@ -29,7 +32,7 @@ from whip_common.movement import Movement
 from whip_common.targets import target_position
 
 from .evaluation_log import EvaluationLog, LogError, read_log
-from .identify import identify
+from .identify import identify, same_whip
 from .planner import Planner, PlannerSettings
 from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from .search import optimise, SearchStopped
@@ -154,7 +157,13 @@ class Strike:
                 if len(frames.stamps_ns) < 2:
                     self._search_without_frames(whip)
                     break
-                whip = self._identify(whip)
+                identified = self._identify(whip)
+                if same_whip(identified, whip):
+                    # The throws confirm the whip the last plan was made on: planning
+                    # on it again would only go on with the search already made.
+                    self._search_without_frames(whip)
+                    break
+                whip = identified
                 movement = self._plan(whip, [self._thrown[-1][0]])
                 if list(movement) in [params for params, _, _ in self._thrown]:
                     self._search_without_frames(whip)

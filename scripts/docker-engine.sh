@@ -4,7 +4,9 @@
 #                                     # starts dockerd; prints its pid file if it started one
 #   scripts/docker-engine.sh stop     # stops the dockerd that `start` started
 # dockerd runs without iptables or a bridge (containers use the host's network) and with
-# the overlay2 storage driver, or vfs where overlay2 cannot mount (vfs copies each layer).
+# the overlay2 storage driver, or vfs where overlay2 cannot mount (vfs copies each layer),
+# at a low CPU priority (nice 10, inherited by builds and containers): an image built beside
+# other work, as .ci/run builds it beside the test suite, takes the CPU that work leaves.
 set -euo pipefail
 pidfile=/run/whip-dockerd.pid
 log=/tmp/whip-dockerd.log
@@ -19,7 +21,7 @@ wait_ready() {
 }
 
 start_with() {            # start_with DRIVER: dockerd with that storage driver, ready or not
-    dockerd --iptables=false --ip6tables=false --bridge=none --storage-driver="$1" \
+    nice -n 10 dockerd --iptables=false --ip6tables=false --bridge=none --storage-driver="$1" \
         --data-root "/var/lib/docker-$1" > "$log" 2>&1 &
     local pid=$!
     if wait_ready "$pid"; then

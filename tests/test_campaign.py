@@ -58,15 +58,22 @@ def test_a_campaign_on_two_near_targets_is_what_its_log_says(whole):
 
 
 def test_an_interrupted_campaign_resumes_to_the_uninterrupted_result(whole, tmp_path):
-    result, _ = whole
-    log = tmp_path / 'cut.jsonl'
+    result, whole_log = whole
     calls = []
-    cut = campaign(log).run(should_stop=lambda: calls.append(1) or len(calls) > 25)
-    assert cut.stopped and cut.evaluations < result.evaluations
+    stopped = campaign(tmp_path / 'stopped.jsonl').run(
+        should_stop=lambda: calls.append(1) or len(calls) > 3)
+    assert stopped.stopped and 0 < stopped.evaluations < 4
+    assert stopped.evaluations == len(read_log(tmp_path / 'stopped.jsonl')[1])
+    # Killed after 25 evaluations: the log ends there (its first line is the settings).
+    log = tmp_path / 'cut.jsonl'
+    log.write_text(''.join(whole_log.read_text().splitlines(keepends=True)[:26]))
     resumed = campaign(log, resume=True).run()
-    assert resumed.replayed == cut.evaluations
+    assert resumed.replayed == 25
     assert resumed.as_dict()['per_target'] == result.as_dict()['per_target']
     assert resumed.evaluations == result.evaluations
+    def untimed(path):
+        return [{k: v for k, v in r.items() if k != 'wall_s'} for r in read_log(path)[1]]
+    assert untimed(log) == untimed(whole_log)
 
 
 def test_the_order_puts_each_far_target_after_its_near_partner_and_the_seed_permutes():

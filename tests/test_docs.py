@@ -26,3 +26,36 @@ def test_the_parameter_tables_are_what_the_nodes_declare(isolated_ros_domain):
     block = text.split(MARKER)[1].strip('\n')
     assert block == parameter_tables().strip('\n'), \
         'docs/interfaces.md: run python -m whip_tools.interfaces_doc'
+
+
+def readme_whip_commands() -> list:
+    """Return every `whip ...` command README's code blocks show, as argument lists."""
+    import shlex
+    blocks = re.findall(r'```[a-z]*\n(.*?)```', (ROOT / 'README.md').read_text(), re.S)
+    commands = []
+    for line in '\n'.join(blocks).splitlines():
+        line = re.sub(r'\s+#.*$', '', line).rstrip(' &')
+        for command in line.split('; '):
+            if not command.startswith('whip '):
+                continue
+            words = shlex.split(command)[1:]
+            if '|' in words:               # `whip bench episode | nodes`: each alternative
+                first = words.index('|') - 1
+                commands += [words[:first] + [w] for w in words[first:] if w != '|']
+            else:
+                commands.append(words)
+    return commands
+
+
+def test_every_whip_command_readme_shows_is_one_the_cli_takes():
+    from whip_tools.cli import build_parser, check_long_options
+    commands = readme_whip_commands()
+    assert len(commands) >= 20 and ['campaign', '--targets', '1', '2', '3', '4', '5', '6',
+                                    '--json'] in commands
+    parser = build_parser()
+    for words in commands:
+        try:
+            check_long_options(parser, words)
+            parser.parse_args(words)
+        except SystemExit:
+            raise AssertionError(f'README: whip {" ".join(words)} is refused') from None

@@ -3,7 +3,7 @@ More than one host: plant and controller in one network namespace, the optimiser
 
 The namespaces are joined by a veth pair; DDS runs over UDP across the link (no shared
 memory). Results must equal the in-process ones bit for bit. The per-tick cost across the
-link is printed beside the same run on one host (all in one namespace, default transports).
+link is printed (`whip bench nodes` measures one host's).
 """
 import json
 import os
@@ -115,15 +115,10 @@ def test_plant_and_controller_on_one_host_optimiser_on_another(
     # The lockstep itself across the link: the controller beside the optimiser.
     lockstep_across = run_system({'whip_plant': robot, 'impedance_controller': planner,
                                   'whip_optimizer': planner}, planner, env_of, tmp_path)
-    one_host_env = dict(os.environ, ROS_DOMAIN_ID=isolated_ros_domain,
-                        ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', WHIP_ROOT=str(tmp_path))
-    one_host = run_system({'whip_plant': robot, 'impedance_controller': robot,
-                           'whip_optimizer': robot}, robot, {robot: one_host_env}, tmp_path)
     runner = EpisodeRunner(control_period=PERIOD)
     local = runner.run(Movement.from_params(TABLE1[6]), target_position(6)).as_dict()
     ticks = -(-local['steps'] // round(PERIOD / 1e-4))
-    runs = {'one host (shared memory)': one_host,
-            'optimiser across the link, lockstep on the robot host (UDP)': across,
+    runs = {'optimiser across the link, lockstep on the robot host (UDP)': across,
             'lockstep across the link: plant | controller + optimiser (UDP)': lockstep_across}
     for label, run in runs.items():
         print(f'\n{label}: {run["episode_seconds"]:.3f} s for {ticks} lockstep ticks at '

@@ -14,6 +14,7 @@ import shlex
 import signal
 import subprocess
 import threading
+import time
 
 from whip_optimizer.target_search import TargetSearch
 from whip_optimizer.workers import in_process_episodes
@@ -120,18 +121,21 @@ def test_the_verbs_see_the_running_system(nodes, tmp_path):
 def test_topic_hz_measures_a_rate_and_bad_requests_get_one_line(client):
     from std_msgs.msg import String
     publisher = client.create_publisher(String, '/verbs_rate', 10)
-    stop = threading.Event()
+    stop, sent = threading.Event(), []
 
     def publish():
-        while not stop.wait(0.05):              # 20 Hz
+        while not stop.wait(0.05):              # 20 Hz, or what a loaded machine allows
             publisher.publish(String(data='x'))
+            sent.append(time.monotonic())
     threading.Thread(target=publish, daemon=True).start()
     try:
         run = whip('ros', 'topic', 'hz', '/verbs_rate', '--count', '60', timeout=60)
     finally:
         stop.set()
     rates = [float(r) for r in re.findall(r'average rate: ([0-9.]+)', run.stdout)]
-    assert rates and all(15 < r < 25 for r in rates), run.stdout
+    # The rate the publisher kept over the last 60 messages hz can have seen.
+    kept = 59 / (sent[-1] - sent[-60])
+    assert rates and 0.8 * kept < rates[-1] < 1.25 * kept, (kept, run.stdout)
     bad = whip('ros', 'service', 'call', '/optimise', 'whip_msgs/srv/Optimise',
                '{target: 3, budget: 5}', check=False)
     assert bad.returncode == 2 and bad.stderr.count('\n') == 1

@@ -19,7 +19,8 @@ def small_study(monkeypatch):
                         ('BUDGET', 3), ('EARLY_BUDGET', 2), ('CAMPAIGN_BUDGET', 3),
                         ('ADAPTATION_BUDGET', 2),
                         ('DIRECT_L_BUDGET', 4), ('JOINT_MODELS', 2), ('ROBUST_MODELS', 2),
-                        ('ROBUST_BUDGET', 2), ('ONE_AT_A_TIME', (0.8, 1.2))):
+                        ('ROBUST_BUDGET', 2), ('ONE_AT_A_TIME', (1.2,)),
+                        ('RICHER_PRIMITIVES', ('double',))):
         monkeypatch.setattr(beyond, name, value)
     # The strike study: target 3 on the model, from a reference of 4 movements.
     for name, value in (('STUDY_TARGETS', (3,)), ('JUDGED_INSIDE', 0), ('JUDGED_EDGE', 0),
@@ -70,11 +71,22 @@ def test_beyond_searches_reports_and_then_reuses_its_logs(small_study, tmp_path)
     reachable = [label for t, label, _ in adaptation_cases() if t == 3]
     assert sorted(p.name for p in (out / 'logs').glob('adapt-rep-t3-*.jsonl')) == sorted(
         f'adapt-rep-t3-{label.replace(" ", "-")}.jsonl' for label in reachable)
-    # A second run finds every log complete and searches nothing.
+    # Written again from the logs alone: the same report, and not a log changed.
+    logs = {p: p.read_bytes() for p in sorted((out / 'logs').rglob('*')) if p.is_file()}
     said.clear()
-    beyond_report.write_report(out, tmp_path / 'paper-logs', workers=2, report=said.append)
+    beyond_report.write_report(out, tmp_path / 'paper-logs', report=said.append,
+                               report_only=True)
     assert not any('searches on' in line for line in said), said
-    assert readme.read_text().split('Regenerated in')[0] == text.split('Regenerated in')[0]
+    assert readme.read_text() == text
+    assert {p: p.read_bytes() for p in sorted((out / 'logs').rglob('*'))
+            if p.is_file()} == logs
+    # A strike case not finished is counted apart, not run.
+    for log in (out / 'logs' / 'strike').glob('model-*.jsonl'):
+        log.unlink()
+    text = beyond_report.write_report(out, tmp_path / 'paper-logs', report=said.append,
+                                      report_only=True).read_text()
+    assert '**The study is not finished**: 0 of 1 cases are' in text
+    assert not list((out / 'logs' / 'strike').glob('model-*.jsonl'))
 
 
 def test_the_verdicts_follow_the_rows_they_judge():

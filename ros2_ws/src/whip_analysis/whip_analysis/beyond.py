@@ -107,13 +107,13 @@ def adaptation_job(_runner, job):
 
     With a repertoire (its file's JSON object, or None) its candidates come first.
     """
-    from whip_optimizer.campaign import Campaign
+    from whip_optimizer.adaptation import adaptation
     from whip_optimizer.repertoire import Repertoire
     target, movement, factors, budget, log_path, repertoire = job
-    repertoires = {target: Repertoire.from_dict(repertoire)} if repertoire else {}
-    Campaign(targets=[target], episodes=_perturbed.runner(factors), budget=budget,
-             log_path=log_path, resume=True, known={target: Movement.from_json(movement)},
-             repertoires=repertoires).run()
+    adaptation(target=target, strike=Movement.from_json(movement),
+               episodes=_perturbed.runner(factors), budget=budget, log_path=log_path,
+               resume=True,
+               repertoire=Repertoire.from_dict(repertoire) if repertoire else None).run()
     return log_path
 
 

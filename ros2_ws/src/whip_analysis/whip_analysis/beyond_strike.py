@@ -89,13 +89,29 @@ def cases(targets, whips, cells) -> list:
 
 
 def run_cases(directory: Path, case_list, atlas_path, settings: PlannerSettings,
-              task_map) -> list:
-    """Run (or read) every case's strike; [(target, whip label, result)] in order."""
+              task_map, report_only: bool = False) -> list:
+    """
+    Run (or read) every case's strike; [(target, whip label, result)] in order.
+
+    With `report_only` nothing runs: a case whose log is not finished has result None.
+    """
     directory.mkdir(parents=True, exist_ok=True)
     jobs = [(list(t.xyz), factors, str(atlas_path), str(directory / f'{label}-{t.name}.jsonl'),
              asdict(settings), strike_cases.MAX_THROWS) for t, label, factors in case_list]
-    results = task_map(strike_job, jobs)
+    if report_only:
+        results = [finished_result(Path(job[3]), strike_cases.MAX_THROWS) for job in jobs]
+    else:
+        results = task_map(strike_job, jobs)
     return [(t, label, r) for (t, label, _), r in zip(case_list, results)]
+
+
+def finished_result(log_path: Path, max_throws: int):
+    """Return the result (JSON object) of a finished strike's log, else None."""
+    from whip_optimizer.strike import read_strike
+    if not log_path.exists():
+        return None
+    result = read_strike(log_path)
+    return result.as_dict() if result.hit or result.throws >= max_throws else None
 
 
 def tune(log_dir: Path, name: str, atlas_path, settings: PlannerSettings, task_map,
@@ -142,13 +158,13 @@ def _median(values):
     return statistics.median(values) if values else None
 
 
-def judged(log_dir: Path, atlas_path, task_map) -> tuple:
+def judged(log_dir: Path, atlas_path, task_map, report_only: bool = False) -> tuple:
     """Run (or read) the judged cases; (results, cells, targets, whips)."""
     cells = reference(log_dir, task_map)
     targets = strike_cases.judged_targets(cells)
     whips = strike_cases.judged_whips()
     results = run_cases(log_dir / STRIKE_DIR, cases(targets, whips, cells), atlas_path,
-                        PlannerSettings(), task_map)
+                        PlannerSettings(), task_map, report_only)
     return results, cells, targets, whips
 
 
@@ -167,9 +183,11 @@ def tuning_runs(log_dir: Path) -> list:
     return runs
 
 
-def strike_section(log_dir: Path, atlas_path, task_map) -> list:
+def strike_section(log_dir: Path, atlas_path, task_map, report_only: bool = False) -> list:
     """Return the report's section on `whip strike` (see the protocol)."""
-    results, cells, targets, whips = judged(log_dir, atlas_path, task_map)
+    results, cells, targets, whips = judged(log_dir, atlas_path, task_map, report_only)
+    pending = [(t, label) for t, label, r in results if r is None]
+    results = [(t, label, r) for t, label, r in results if r is not None]
     summary = summarise(results)
     study = [(t, label, r) for t, label, r in results if t.kind == 'study']
     lines = ['## Strike any point (`whip strike`)', '',
@@ -180,6 +198,12 @@ def strike_section(log_dir: Path, atlas_path, task_map) -> list:
              f"{strike_cases.WHIP_SPREAD:.0%} of the model's, at most "
              f'{strike_cases.MAX_THROWS} throws; the workspace has {len(cells)} of its '
              f'{_sector_cells()} direction cells. Logs: logs/strike/.', '']
+    if pending:
+        lines += [f'**The study is not finished**: {len(results)} of '
+                  f'{len(results) + len(pending)} cases are, and the figures below are '
+                  f'theirs alone ({sum(label == MODEL for _, label in pending)} cases on the '
+                  f'model and {sum(label != MODEL for _, label in pending)} on whips not the '
+                  'model to come; `whip beyond` resumes it).', '']
     lines += _summary_lines(summary, study)
     lines += _case_table(results)
     lines += _tuning_lines(log_dir)
@@ -209,10 +233,18 @@ def _summary_lines(summary, study) -> list:
                      for n in WITHIN) +
         f' | {_fmt(summary["whip_median_episodes"])} | '
         f'{_fmt(summary["whip_median_planning_s"])} |', '',
-        f'The six study targets on the model: '
-        f'{sum(r["simulated_episodes"] for r in model_study)} simulated episodes in all, '
-        f'{sum(r["hit"] and r["throws"] == 1 for r in model_study)} of 6 hit at the first '
-        f'throw. Longest planning of a case: {summary["largest_planning_s"]:.0f} s.', '']
+        _study_targets_line(model_study) +
+        f' Longest planning of a case: {summary["largest_planning_s"]:.0f} s.', '']
+
+
+def _study_targets_line(model_study) -> str:
+    """Return what the study targets on the model took: episodes in all, first-throw hits."""
+    done = len(model_study)
+    which = 'The six study targets on the model' if done == 6 else \
+        f'The {done} of the six study targets finished on the model'
+    return (f'{which}: {sum(r["simulated_episodes"] for r in model_study)} simulated episodes '
+            f'in all, {sum(r["hit"] and r["throws"] == 1 for r in model_study)} of {done} '
+            'hit at the first throw.')
 
 
 def _case_table(results) -> list:

@@ -2,6 +2,14 @@
 import math
 import statistics
 
+OPTIMISER_LABELS = {'direct-l': 'DIRECT-L', 'cma-es': 'CMA-ES', 'crs2-lm': 'CRS2-LM',
+                    'bobyqa': 'BOBYQA'}
+
+
+def numbers(values, digits: int = 3) -> str:
+    """Return numbers as a table cell: '0.123 -1.000'."""
+    return ' '.join(f'{v:.{digits}f}' for v in values)
+
 
 def first_hit_median(first_hits, budget: int) -> str:
     """
@@ -13,7 +21,7 @@ def first_hit_median(first_hits, budget: int) -> str:
     if not first_hits:
         return '-'
     median = statistics.median(h if h else math.inf for h in first_hits)
-    return f'> {budget}' if math.isinf(median) else f'{median:.0f}'
+    return f'> {budget}' if math.isinf(median) else f'{median:g}'
 
 
 def hits_of(first_hits) -> str:

@@ -1,6 +1,5 @@
 """`whip paper`: regenerate every number of the study's analyses, beside the paper's."""
 from pathlib import Path
-import time
 
 import numpy as np
 from whip_common.study import (
@@ -14,6 +13,8 @@ from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from whip_optimizer.workers import EpisodePool
 
 from .analysis import fit_plane
+from .cells import numbers
+from .job_log import logged_results
 from .paper import (
     hand_path,
     impedance_contributions,
@@ -32,10 +33,6 @@ TARGETS = (1, 2, 3, 4, 5, 6)
 PARAMETER_TOLERANCE = 1e-3     # rad or s: a Table 1 row matches within this
 PSD_TOLERANCE = 0.002          # m: a Table 2 PSD matches within this
 NORMAL_TOLERANCE_DEG = 5.0     # a Table 2 plane normal matches within this angle
-
-
-def _fmt(values, digits=3):
-    return ' '.join(f'{v:.{digits}f}' for v in values)
 
 
 def run_searches(log_dir: Path, pool, report):
@@ -68,7 +65,7 @@ def table1_section(searches):
         evals_ok = paper_evals is None or evals == paper_evals
         verdict = 'matches' if diff <= PARAMETER_TOLERANCE and same_l and evals_ok else 'differs'
         verdicts.append(verdict)
-        lines.append(f'| {t} | {evals} ({paper_evals or "not stated"}) | {_fmt(params)} | '
+        lines.append(f'| {t} | {evals} ({paper_evals or "not stated"}) | {numbers(params)} | '
                      f'{diff:.4f} | {l_star:.4f} / {TABLE1_L_STAR[t]:.3f} | {verdict} |')
     largest = largest_difference(searches)
     lines += ['', f'{verdicts.count("matches")} of {len(verdicts)} rows match (parameters '
@@ -126,8 +123,8 @@ def table2_section(traces):
         paper_psd, paper_normal, _ = PAPER_TABLE2[t]
         problems = table2_problems(t, psd, normal, angle)
         verdict = 'matches' if not problems else 'differs: ' + ', '.join(problems)
-        lines.append(f'| {t} | {psd:.3f} / {paper_psd:.3f} | {_fmt(normal)} | '
-                     f'{_fmt(paper_normal)} | {angle:.1f} deg | {verdict} |')
+        lines.append(f'| {t} | {psd:.3f} / {paper_psd:.3f} | {numbers(normal)} | '
+                     f'{numbers(paper_normal)} | {angle:.1f} deg | {verdict} |')
     lines += ['', f'Verdict: {table2_verdict(rows)} A plane normal has no '
               'sign, so normals are compared by the angle between the lines; where only one '
               "component's sign differs while every magnitude agrees to 5e-3, the paper's "
@@ -163,7 +160,7 @@ def figure8_section(traces, out_dir):
     for t in traces:
         j, k = int(np.argmax(joint[t])) + 1, int(np.argmax(task[t])) + 1
         verdict = 'matches' if j == 1 and k == 1 else 'differs'
-        lines.append(f'| {t} | {_fmt(joint[t], 2)} | v{j} | {_fmt(task[t], 2)} | v{k} '
+        lines.append(f'| {t} | {numbers(joint[t], 2)} | v{j} | {numbers(task[t], 2)} | v{k} '
                      f'| {verdict} |')
     lines += ['', 'Paper: for every target the most compliant direction (v1, smallest '
               'eigenvalue) contributes most, in joint space (weights of q0 - q) and in task '
@@ -173,32 +170,16 @@ def figure8_section(traces, out_dir):
 
 
 def figure7_section(best_params, deviations, out_dir):
-    fig, axes = plt.subplots(3, 3, figsize=(11, 9))
-    fig.suptitle('optimum (dot) and the range that still hits (bar) inside the search range '
-                 '(grey)', fontsize=10)
+    _plot_sensitivity(best_params, deviations, out_dir / 'figure7-sensitivity.png')
     lines = ['## Figure 7: sensitivity of a hit to each parameter', '',
              '![sensitivity](figure7-sensitivity.png)', '',
              'Smallest deviation down / up (other parameters at the optimum) that turns the hit '
              'into a miss, to 1e-3 (rad or s); "none" = no miss before the search bound.', '',
              '| target | ' + ' | '.join(PARAMETER_NAMES) + ' |', '|---' * 10 + '|']
-    for t, params in best_params.items():
-        cells = []
-        for i in range(9):
-            down, up = deviations[(t, i, False)], deviations[(t, i, True)]
-            cells.append(f'{_deviation(down)} / {_deviation(up)}')
-            ax = axes.flat[i]
-            ax.bar(t, UPPER_BOUNDS[i] - LOWER_BOUNDS[i], bottom=LOWER_BOUNDS[i], color='0.85')
-            low = params[i] - (down if down is not None else params[i] - LOWER_BOUNDS[i])
-            high = params[i] + (up if up is not None else UPPER_BOUNDS[i] - params[i])
-            ax.errorbar(t, params[i], yerr=[[params[i] - low], [high - params[i]]], fmt='k.',
-                        capsize=3)
-            unit = 's' if i == 8 else 'rad'
-            ax.set_title(f'{PARAMETER_NAMES[i]} ({unit})', fontsize=9)
-            ax.set(xlabel='target', ylabel=f'value ({unit})', xticks=list(best_params))
-        lines.append(f'| {t} | ' + ' | '.join(cells) + ' |')
-    fig.tight_layout()
-    fig.savefig(out_dir / 'figure7-sensitivity.png', dpi=110)
-    plt.close(fig)
+    for t in best_params:
+        lines.append(f'| {t} | ' + ' | '.join(
+            f'{_deviation(deviations[(t, i, False)])} / {_deviation(deviations[(t, i, True)])}'
+            for i in range(9)) + ' |')
     d_windows = {t: (deviations[(t, 8, False)], deviations[(t, 8, True)]) for t in best_params}
     narrowest = min(range(9), key=lambda i: np.median([
         min(x for x in (deviations[(t, i, False)], deviations[(t, i, True)], 9.0) if x is not None)
@@ -224,6 +205,28 @@ def figure7_section(best_params, deviations, out_dir):
     return lines
 
 
+def _plot_sensitivity(best_params, deviations, path) -> None:
+    """Plot each parameter's optimum and the range that still hits, per target."""
+    fig, axes = plt.subplots(3, 3, figsize=(11, 9))
+    fig.suptitle('optimum (dot) and the range that still hits (bar) inside the search range '
+                 '(grey)', fontsize=10)
+    for t, params in best_params.items():
+        for i in range(9):
+            down, up = deviations[(t, i, False)], deviations[(t, i, True)]
+            ax = axes.flat[i]
+            ax.bar(t, UPPER_BOUNDS[i] - LOWER_BOUNDS[i], bottom=LOWER_BOUNDS[i], color='0.85')
+            low = params[i] - (down if down is not None else params[i] - LOWER_BOUNDS[i])
+            high = params[i] + (up if up is not None else UPPER_BOUNDS[i] - params[i])
+            ax.errorbar(t, params[i], yerr=[[params[i] - low], [high - params[i]]], fmt='k.',
+                        capsize=3)
+            unit = 's' if i == 8 else 'rad'
+            ax.set_title(f'{PARAMETER_NAMES[i]} ({unit})', fontsize=9)
+            ax.set(xlabel='target', ylabel=f'value ({unit})', xticks=list(best_params))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def _deviation(value) -> str:
     """Return a deviation to a miss as the table and the text both print it (rounded once)."""
     return 'none' if value is None else f'{value:.3f}'
@@ -232,7 +235,6 @@ def _deviation(value) -> str:
 def write_report(out_dir, workers: int = 2, sensitivity: bool = True, report=print) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
     with EpisodePool(workers) as pool:
         searches = run_searches(out_dir / 'logs', pool, report)
         for t in TARGETS:
@@ -260,10 +262,10 @@ def write_report(out_dir, workers: int = 2, sensitivity: bool = True, report=pri
             best = {t: list(TABLE1[t]) for t in TARGETS if searches[t][3]}
             jobs = sensitivity_jobs(best)
             report(f'sensitivity: {len(jobs)} one-sided searches on {pool.workers} workers ...')
-            results = pool.starmap_runner(sensitivity_job, jobs)
+            results = logged_results(out_dir / 'logs' / 'sensitivity.jsonl',
+                                     pool.starmap_runner, sensitivity_job, jobs)
             deviations = {(t, i, up): d for (t, _, i, up), d in zip(jobs, results)}
             lines += figure7_section(best, deviations, out_dir)
-    lines += [f'Regenerated in {time.perf_counter() - start:.0f} s on {workers} workers.', '']
     path = out_dir / 'README.md'
     path.write_text('\n'.join(lines))
     report(f'wrote {path}')

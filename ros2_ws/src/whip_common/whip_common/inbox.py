@@ -44,12 +44,14 @@ class Drops:
 
 def all_finite(values) -> bool:
     """Tell whether every value is a finite number."""
-    return all(math.isfinite(v) for v in values)
+    # A NaN or an infinity makes the sum one: one C loop is the check, every tick. A sum
+    # that overflows from finite values is checked value by value.
+    return math.isfinite(sum(values)) or all(math.isfinite(v) for v in values)
 
 
 def joint_state_problem(names, positions, velocities, expected):
     """Return (kind, detail) of why a joint state cannot be used, or None if it can."""
-    if len(names) != len(expected) or set(names) != set(expected):
+    if names != expected and (len(names) != len(expected) or set(names) != set(expected)):
         return 'joint names', f'{list(names)[:8]} are not {list(expected)}'
     if len(positions) != len(names) or len(velocities) != len(names):
         return 'lengths', (f'{len(positions)} positions and {len(velocities)} velocities for '
@@ -61,7 +63,7 @@ def joint_state_problem(names, positions, velocities, expected):
 
 def effort_problem(effort, count: int, names=None, expected=None):
     """Return (kind, detail) of why a torque command cannot be used, or None if it can."""
-    if names is not None and list(names) != list(expected):
+    if names is not None and names != expected and list(names) != list(expected):
         return 'joint names', f'{list(names)[:8]} are not {list(expected)}'
     if len(effort) != count:
         return 'lengths', f'{len(effort)} efforts, not {count}'

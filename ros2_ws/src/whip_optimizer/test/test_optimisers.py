@@ -118,3 +118,18 @@ def test_an_interrupted_cma_es_search_resumes_to_the_uninterrupted_result(tmp_pa
                            resume=True)
     assert resumed.replayed == 5 and resumed.evaluations == whole.evaluations
     assert (resumed.params, resumed.l_star) == (whole.params, whole.l_star)
+
+
+@pytest.mark.parametrize('room', [0.0, 0.3, 0.9, 1.5])      # in steps from the bound
+def test_bobyqa_throws_its_start_first_even_within_a_step_of_a_bound(room):
+    step = 0.02
+    start = [(lo + hi) / 2 for lo, hi in zip(LOWER_BOUNDS, UPPER_BOUNDS)]
+    start[0] = LOWER_BOUNDS[0] + room * step * (UPPER_BOUNDS[0] - LOWER_BOUNDS[0])
+    start[7] = UPPER_BOUNDS[7] - room * step * (UPPER_BOUNDS[7] - LOWER_BOUNDS[7])
+    asked = []
+
+    def evaluate(params):
+        asked.append(params)
+        return 1.0 + sum((a - b) ** 2 for a, b in zip(params, start)), False
+    optimise(evaluate, 'bobyqa', start=start, step=step, max_evaluations=3)
+    assert asked[0] == pytest.approx(start, abs=1e-15)

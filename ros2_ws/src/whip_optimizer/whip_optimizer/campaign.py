@@ -1,22 +1,24 @@
 """
 A campaign: several targets learned in one run, the hard ones from the easy ones' strikes.
 
-The six targets lie at two radii in three directions. The near ones are cheap from
-nothing (DIRECT-L, the study's search: 39-78 evaluations); the far ones, at the full reach
-of arm and whip, are not (DIRECT-L: 170, 249 and a miss after 600). But a far target's hit
-lies a few hundredths of each parameter's range from its near partner's strike, and BOBYQA
+The six targets lie at two radii in three directions. The near ones are cheap from nothing
+(DIRECT-L, the study's search: 39-78 evaluations); the far ones, at the full reach of arm
+and whip, are not (DIRECT-L: 170, 249 and a miss after 600). But a far target's hit lies a
+few hundredths of each parameter's range from its near partner's strike, and BOBYQA
 (NLopt's trust-region method on a quadratic model of L*), started at that strike, finds it
 in about a hundred throws. So a campaign searches each near target from nothing and each
 far target from its near partner's strike: BOBYQA's first throw is the strike (to an ulp:
-NLopt's BOBYQA works in x / dx and back), and a search that ends without a hit is followed
-by one with the next step, then from the next nearest strike, and last by DIRECT-L from
-nothing. The outcome is sensitive to the
-initial step (a share of each parameter's range): from DIRECT-L's strikes of targets 1-3,
-step 0.04 hits targets 4 and 5 in 93 and 89 throws and misses 6 (L* 0.052 after 150);
-0.06 hits all three in 78, 104 and 143 (0.05, 0.07 and 0.08 miss target 6). The steps
-below are those pilot runs' best. Measured too: a near strike found by BOBYQA (which stops
-at the first throw inside the hit region, at its edge) is a poor start for the far partner
-(2 of 2 such transfers failed), which is why near targets are not searched from each other.
+NLopt's BOBYQA works in x / dx and back; a coordinate within one step of a bound gets a
+shorter step, search.initial_steps, as BOBYQA would move it), and a search that ends
+without a hit is followed by one with the next step, then from the next nearest strike,
+and last by DIRECT-L from nothing. The outcome is sensitive to the initial step (a share
+of each parameter's range): from DIRECT-L's strikes of targets 1-3, step 0.04 hits targets
+4 and 5 in 93 and 89 throws and misses 6 (L* 0.052 after 150); 0.06 hits all three in 78,
+104 and 143 (0.05, 0.07 and 0.08 miss target 6). The steps below are those pilot runs'
+best. Measured too: a near strike found by BOBYQA (which stops at the first throw inside
+the hit region, at its edge) is a poor start for the far partner (2 of 2 such transfers
+failed), which is why near targets are not searched from each other. These pilot runs were
+made on the six study targets and not logged (docs/beyond, section 3, says so).
 
 The order: each near target, then its far partner; the seed permutes the near targets.
 With every near target asked for, each far one starts from its partner whatever the
@@ -130,11 +132,9 @@ class Campaign:
     Several targets in one run over any episode runner (see the module's docstring).
 
     `known` strikes ({target: Movement}, found before, e.g. on the model) start the
-    campaign: with them, no target is searched from nothing first. An adaptation to a whip
-    that is not the model is a one-target campaign from the model's strike; with a
-    `repertoires` entry ({target: Repertoire} built from that strike) the strike is thrown
-    first, then up to REPERTOIRE_TRIES of the repertoire's candidates, then BOBYQA about
-    the best throw, before the searches from the strike.
+    campaign: with them, no target is searched from nothing first. `repertoires`
+    ({target: Repertoire} built from a known strike) make a target's first throws the
+    strike and the repertoire's candidates (adaptation.py).
     """
 
     def __init__(self, *, targets, episodes, seed: int = 1, budget: int = None,
@@ -166,7 +166,7 @@ class Campaign:
         self.known = {int(t): self.primitive.vector(m) for t, m in known.items()}
         self.repertoires = {int(t): r for t, r in (repertoires or {}).items()}
         for target, repertoire in self.repertoires.items():
-            _check_repertoire(target, repertoire, self.known.get(target), self.primitive.name)
+            repertoire.check_for(target, self.known.get(target), self.primitive.name)
         settings = {'campaign': CAMPAIGN_FORMAT, 'targets': self.order, 'seed': seed,
                     'max_evaluations': self.budget, 'backend': episodes.backend,
                     'control_period': float(episodes.control_period),
@@ -276,19 +276,6 @@ class Campaign:
         if self._on_evaluation:
             self._on_evaluation(target, Evaluation(self._count, params, l_star, hit, wall_s))
         return answer
-
-
-def _check_repertoire(target, repertoire, strike, family) -> None:
-    """Raise ValueError unless the repertoire was built for this target, strike and primitive."""
-    if strike is None:
-        raise ValueError(f'a repertoire for target {target} needs its known strike')
-    if repertoire.target != target or repertoire.primitive != family:
-        raise ValueError(f'the repertoire is for target {repertoire.target} '
-                         f'({repertoire.primitive}), not target {target} ({family})')
-    if len(repertoire.strike) != len(strike) or \
-            any(abs(a - b) > 1e-9 for a, b in zip(repertoire.strike, strike)):
-        raise ValueError(f'the repertoire for target {target} was built from another strike '
-                         'than the movement given')
 
 
 def read_campaign(log_path) -> CampaignResult:

@@ -65,6 +65,18 @@ class Repertoire:
             return (sum(w for w, hit in zip(weights, hits) if hit), sum(hits), -j)
         return max(left, key=score)
 
+    def check_for(self, target: int, strike, family: str) -> None:
+        """Raise ValueError unless built for this target, strike (vector) and primitive."""
+        if strike is None:
+            raise ValueError(f'a repertoire for target {target} needs its known strike')
+        if self.target != target or self.primitive != family:
+            raise ValueError(f'the repertoire is for target {self.target} ({self.primitive}), '
+                             f'not target {target} ({family})')
+        if len(self.strike) != len(strike) or \
+                any(abs(a - b) > 1e-9 for a, b in zip(self.strike, strike)):
+            raise ValueError(f'the repertoire for target {target} was built from another '
+                             'strike than the movement given')
+
     @property
     def sha256(self) -> str:
         """Return a digest of the repertoire's content (a campaign log's settings name it)."""

@@ -173,16 +173,32 @@ def _nlopt(algorithm, evaluate, lower, upper, ledger, start=None, step=None) -> 
     opt.set_maxeval(ledger.budget)
     opt.set_stopval(ledger.stop_value)
     opt.set_min_objective(objective)
-    if step is not None:
-        opt.set_initial_step([step * (hi - lo) for lo, hi in zip(lower, upper)])
     x0 = start_point(lower, upper) if start is None else \
         [min(max(float(v), lo), hi) for v, lo, hi in zip(start, lower, upper)]
+    if step is not None:
+        opt.set_initial_step(initial_steps(x0, lower, upper, step))
     try:
         opt.optimize(x0)
     except (nlopt.RoundoffLimited, nlopt.ForcedStop):
         pass   # DIRECT-L may end on round-off; the best point so far stands
     if failure:
         raise failure[0]
+
+
+def initial_steps(x0, lower, upper, step: float) -> list:
+    """
+    Return a local search's initial step per parameter: `step` of its range, or less.
+
+    BOBYQA moves a start that lies within one step of a bound (and not on it) to one step
+    from that bound, so its first throw would not be the start: such a coordinate's step is
+    cut to half its distance to the bound.
+    """
+    steps = []
+    for x, lo, hi in zip(x0, lower, upper):
+        room = min(x - lo, hi - x)
+        full = step * (hi - lo)
+        steps.append(min(full, 0.5 * room) if 0.0 < room <= full else full)
+    return steps
 
 
 def _cma_es(evaluate, evaluate_batch, lower, upper, seed, ledger, start, step) -> None:

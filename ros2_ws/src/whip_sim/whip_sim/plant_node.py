@@ -90,6 +90,16 @@ class PlantNode(ServingNode):
                 'sleeping on it: trades CPU for latency (lockstep and real time; waking a '
                 'sleeping process costs hundreds of microseconds on a VM)',
                 value_range=(0.0, 0.01))
+        self._declare_realtime_and_whip()
+        declare_setup(self)
+        self.add_on_set_parameters_callback(self._check_parameters)
+        check_declared(self, self._check_parameters)
+        self.plant = None
+        self._collector = FrozenCollector()
+        self._dropped = 0              # commands the last episode dropped
+        self._alive = announce(self)          # peers see this process die within a second
+
+    def _declare_realtime_and_whip(self) -> None:
         declare(self, 'realtime_factor', 0.0, 'run episodes on the wall clock at this factor '
                 'of real time, applying the newest torque (a late one is a deadline miss and '
                 'the previous torque is held, as a drive does), at least '
@@ -112,13 +122,6 @@ class PlantNode(ServingNode):
             declare(self, f'whip_{name}', getattr(nominal, name), f"the plant's whip: {name} "
                     f"({unit}); the controller keeps the study's; applies at configure",
                     value_range=(1e-6, 1000.0))
-        declare_setup(self)
-        self.add_on_set_parameters_callback(self._check_parameters)
-        check_declared(self, self._check_parameters)
-        self.plant = None
-        self._collector = FrozenCollector()
-        self._dropped = 0              # commands the last episode dropped
-        self._alive = announce(self)          # peers see this process die within a second
 
     # -- lifecycle ------------------------------------------------------------------------
     def on_configure(self, state) -> TransitionCallbackReturn:
@@ -181,13 +184,18 @@ class PlantNode(ServingNode):
             response.success, response.message = False, f'episode failed: {error!r}'
             self.get_logger().error(response.message)
             return response
-        result = response.result
+        self._fill_result(response.result, approach, stats, schedule, ticks, delay)
+        response.result.wall_s = time.perf_counter() - start
+        response.success, response.message = True, 'hit' if approach.hit else 'miss'
+        return response
+
+    def _fill_result(self, result, approach, stats, schedule, ticks, delay) -> None:
+        """Write an episode's outcome, provenance and (real time) timing into its result."""
         result.closest_distance, result.hit = approach.distance, approach.hit
         result.closest_node, result.closest_time = approach.node, approach.time
         result.unstable, result.steps = approach.unstable, approach.steps
         result.end_time = seconds(schedule.end_stamp_ns(ticks - 1))
         result.dropped_messages = self._dropped
-        result.wall_s = time.perf_counter() - start
         provenance = self.plant.provenance(schedule.duration, schedule.period, delay)
         for key, value in provenance.items():
             setattr(result, key, value)
@@ -200,8 +208,6 @@ class PlantNode(ServingNode):
             result.real_time_factor = stats.real_time_factor
             result.physics_us = stats.outside_s / max(stats.ticks, 1) * 1e6
             result.publish_us = stats.publish_s / max(stats.ticks, 1) * 1e6
-        response.success, response.message = True, 'hit' if approach.hit else 'miss'
-        return response
 
     def _episode_request(self, request, settings):
         """(movement, target, schedule, real-time factor, delay) of a request; ValueError."""

@@ -56,8 +56,10 @@ def nodes_vs_inprocess(repeats: int = 3, target: int = 6, report=print) -> dict:
     With plant and controller free to run on any CPU, and pinned to one CPU.
 
     Starts its own plant and controller nodes; the in-process runs alternate with the
-    distributed ones so that both see the same machine load. Also prints the per-tick
-    messaging overhead, to compare with the bare DDS round trip.
+    distributed ones so that both see the same machine load. Also prints the system's
+    messaging per tick beside its floor, measured in turn with them: a bare round trip of
+    the system's own messages (whip_tools.floor --lockstep: JointState out, TorqueCommand
+    back, the same QoS, take loop and wait strategy, no physics and no control law).
     """
     import os
     ratios = {}
@@ -80,7 +82,7 @@ def _nodes_vs_inprocess(repeats, target, report, cpu) -> dict:
             local = EpisodeRunner(control_period=period)
             remote = NodeEpisodes(node, control_period=period)
             remote.run(movement, xyz)                      # warm up (discovery, caches)
-            samples = []
+            samples, messaging, floors = [], [], []
             for i in range(repeats):
                 start = time.perf_counter()
                 far = remote.run(movement, xyz)
@@ -89,14 +91,47 @@ def _nodes_vs_inprocess(repeats, target, report, cpu) -> dict:
                 _check(far.l_star == near.l_star, 'distributed and in-process L* differ')
                 samples.append(distributed / near.wall_s)
                 ticks = -(-near.steps // round(period / 1e-4))
-                overhead = (distributed - near.wall_s) / ticks * 1e6
+                messaging.append((distributed - near.wall_s) / ticks * 1e6)
+                floors.append(_floor_lockstep(period, cpu)['per_tick_us'])
                 report(f'  {placement}, period {period * 1e3:.1f} ms, run {i + 1}: nodes '
                        f'{distributed:.3f} s, in-process {near.wall_s:.3f} s, ratio '
-                       f'{samples[-1]:.2f}, {overhead:.0f} us messaging per tick')
+                       f'{samples[-1]:.2f}, {messaging[-1]:.0f} us messaging per tick, '
+                       f'floor {floors[-1]:.0f} us')
             ratios[period] = statistics.median(samples)
             report(f'distributed / in-process at {period * 1e3:.1f} ms ({placement}): median '
-                   f'ratio {ratios[period]:.2f} over {repeats} runs')
+                   f'ratio {ratios[period]:.2f} over {repeats} runs; messaging per tick '
+                   f"{_spread_us(messaging)} against the floor's {_spread_us(floors)} "
+                   f'({statistics.median(messaging) / statistics.median(floors):.2f}x)')
     return ratios
+
+
+def _spread_us(values) -> str:
+    """'median us [min-max]'."""
+    return f'{statistics.median(values):.0f} us [{min(values):.0f}-{max(values):.0f}]'
+
+
+def _floor_lockstep(period: float, cpu) -> dict:
+    """Return the lockstep floor's episode (whip_tools.floor --lockstep) at `period`."""
+    common = ['--period', str(period)] + ([] if cpu is None else ['--cpu', str(cpu)])
+    return _run_floor(common, ['--lockstep', *common])
+
+
+def _run_floor(controller_args, plant_args) -> dict:
+    """Run the floor's controller and plant processes; return the plant's JSON line."""
+    import json
+    import signal
+    import subprocess
+    import sys
+    command = [sys.executable, '-m', 'whip_tools.floor']
+    controller = subprocess.Popen(command + ['controller', *controller_args])
+    try:
+        run = subprocess.run(command + ['plant', *plant_args], capture_output=True, text=True,
+                             timeout=120)
+        _check(run.returncode == 0, f'the floor plant failed: {run.stderr.strip()[-300:]}')
+        return json.loads(run.stdout.strip().splitlines()[-1])
+    finally:
+        controller.send_signal(signal.SIGINT)   # SIGTERM ends rclpy's threads uncleanly
+        controller.wait(timeout=10)
 
 
 def workers_speedup(episodes: int = 16, report=print) -> dict:
@@ -289,11 +324,7 @@ def _answer_times(diagnostics) -> dict:
 
 def _floor_realtime(setup, delay, system) -> dict:
     """Return the floor for as many ticks as the system ran, with its measured physics time."""
-    import json
     import os
-    import signal
-    import subprocess
-    import sys
 
     from .launcher import REALTIME_PRIORITY
     cpus = sorted(os.sched_getaffinity(0))
@@ -302,18 +333,47 @@ def _floor_realtime(setup, delay, system) -> dict:
     if setup != 'plain':
         plant_args += ['--priority', str(REALTIME_PRIORITY), '--cpu', str(cpus[-1])]
         controller_args += ['--priority', str(REALTIME_PRIORITY), '--cpu', str(cpus[0])]
-    command = [sys.executable, '-m', 'whip_tools.floor']
-    controller = subprocess.Popen(command + ['controller', *controller_args])
-    try:
-        duration = system['ticks'] * REALTIME_PERIOD
-        run = subprocess.run(command + ['plant', *plant_args, '--duration', f'{duration:.4f}',
-                                        '--burn-us', f'{system["physics_us"]:.1f}'],
-                             capture_output=True, text=True, timeout=120)
-        _check(run.returncode == 0, f'the floor plant failed: {run.stderr.strip()[-300:]}')
-        return json.loads(run.stdout.strip().splitlines()[-1])
-    finally:
-        controller.send_signal(signal.SIGINT)   # SIGTERM ends rclpy's threads uncleanly
-        controller.wait(timeout=10)
+    duration = system['ticks'] * REALTIME_PERIOD
+    return _run_floor(controller_args, plant_args + ['--duration', f'{duration:.4f}',
+                                                     '--burn-us', f'{system["physics_us"]:.1f}'])
+
+
+def checks_cost(calls: int = 20000, report=print) -> dict:
+    """
+    Return the per-message checks' cost a lockstep tick (us), each measured over `calls`.
+
+    A tick's checks: the controller's of the joint state (names, lengths, finiteness), the
+    plant's of the torque command (length, finiteness) and its writer count (the
+    command subscription's matched publishers, asked each tick; the joint states' are
+    asked every WRITERS_EVERY ticks), on the system's own messages and a live node.
+    """
+    import timeit
+
+    from sensor_msgs.msg import JointState
+    from whip_common.inbox import effort_problem, joint_state_problem
+    from whip_common.study import JOINT_NAMES
+    from whip_msgs.msg import TorqueCommand
+
+    from .ros_client import ros_node
+    names = list(JOINT_NAMES)
+    state = JointState(name=names, position=[0.1] * 4, velocity=[0.2] * 4, effort=[0.0] * 4)
+    command = TorqueCommand(name=names, effort=[0.3] * 4)
+
+    def per_call(function) -> float:
+        return min(timeit.repeat(function, number=calls, repeat=3)) / calls * 1e6
+    costs = {
+        'joint state (controller)': per_call(lambda: joint_state_problem(
+            state.name, state.position, state.velocity, names)),
+        'torque command (plant)': per_call(lambda: effort_problem(command.effort, 4)),
+    }
+    with ros_node('whip_bench_checks') as node:
+        subscription = node.create_subscription(TorqueCommand, 'torque_command',
+                                                lambda message: None, 10)
+        costs['command writers (plant)'] = per_call(subscription.get_publisher_count)
+    costs['a tick, all of them'] = sum(costs.values())
+    for name, cost in costs.items():
+        report(f'  {name:<28} {cost:6.2f} us')
+    return costs
 
 
 def atlas_throughput(workers: int = 2, movements: int = 16, report=print) -> dict:

@@ -1,5 +1,5 @@
 """
-The floor of the real-time loop: what bare rclpy achieves with the same messages and deadline.
+The floors of the loops: what bare rclpy achieves with the system's messages, no physics.
 
 Two processes, as plant and controller are: `python -m whip_tools.floor controller` answers
 each sensor_msgs/JointState on `joint_states` with a whip_msgs/TorqueCommand carrying its
@@ -7,7 +7,11 @@ stamp (no control law); `python -m whip_tools.floor plant` runs the plant's own 
 command source (whip_sim.command_sources.RealtimeCommands, the same deadline and miss
 accounting) over a bare transport, burning the plant's measured physics time as CPU each
 tick instead of simulating, and prints one JSON line with what it measured. `whip bench
-realtime` runs it beside the system in the same sitting.
+realtime` runs it beside the system in the same sitting. With `--lockstep` the plant runs
+the plant's lockstep command source instead (whip_sim.command_sources.LockstepCommands:
+each tick's state published, its command awaited, with the same QoS, take loop and wait
+strategy) and no physics: the bare round trip that `whip bench nodes` prints beside the
+system's messaging per tick.
 """
 import argparse
 import json
@@ -22,7 +26,7 @@ from whip_common.realtime import FrozenCollector, lock_memory, set_scheduling
 from whip_common.study import JOINT_NAMES, N_JOINTS
 from whip_common.timing import TickSchedule, to_nanoseconds
 from whip_msgs.msg import TorqueCommand
-from whip_sim.command_sources import Command, RealtimeCommands
+from whip_sim.command_sources import Command, LockstepCommands, RealtimeCommands
 
 MOVEMENT_ID = 1
 
@@ -51,6 +55,9 @@ class BareTransport:
 
     def idle(self, until):
         """Nothing to do between ticks."""
+
+    def check_writers(self, tick):
+        """Nothing to check: the floor has one writer per topic."""
 
 
 def burn(seconds: float) -> None:
@@ -85,6 +92,23 @@ def run_plant(node, args) -> dict:
             'real_time_factor': (schedule.count - 1) * args.period / wall}
 
 
+def run_lockstep_plant(node, args) -> dict:
+    """Return the lockstep floor's episode: per tick, a state out and its command back."""
+    transport = BareTransport(node)
+    wait_until(lambda: transport.commands.subscription.get_publisher_count() > 0, 10.0)
+    schedule = TickSchedule.for_episode(args.duration, args.period, 1e-4)
+    source = LockstepCommands(transport, schedule, MOVEMENT_ID, start_timeout=10.0,
+                              command_timeout=1.0, poll_s=args.poll, delay_ticks=args.delay)
+    q, dq = [0.0] * N_JOINTS, [0.0] * N_JOINTS
+    source(0, q, dq)                   # the first answer waits for discovery: not timed
+    start = time.perf_counter()
+    for tick in range(1, schedule.count):
+        source(tick, q, dq)
+    wall = time.perf_counter() - start
+    return {'ticks': schedule.count - 1, 'wall_s': wall,
+            'per_tick_us': wall / max(schedule.count - 1, 1) * 1e6}
+
+
 def run_controller(node, stop, poll_s: float = 0.0) -> None:
     """Answer every joint state at once with a torque command of its stamp."""
     states = DirectSubscription(node, JointState, 'joint_states')
@@ -111,6 +135,8 @@ def main(argv=None) -> int:
                         help='s to poll for a message before sleeping on it (both sides)')
     parser.add_argument('--priority', type=int, default=0)
     parser.add_argument('--cpu', type=int, default=-1)
+    parser.add_argument('--lockstep', action='store_true',
+                        help='plant: the lockstep command source, no physics')
     args = parser.parse_args(argv)
     # Before the middleware's threads exist, so that they inherit it.
     set_scheduling(args.priority, args.cpu, all_threads=False)
@@ -123,7 +149,8 @@ def main(argv=None) -> int:
     collector.pause()
     try:
         if args.role == 'plant':
-            print(json.dumps(run_plant(node, args)), flush=True)
+            run = run_lockstep_plant if args.lockstep else run_plant
+            print(json.dumps(run(node, args)), flush=True)
         else:
             run_controller(node, lambda: not rclpy.ok(), args.poll)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -10,15 +10,8 @@ from whip_common.lockstep import wait_until
 REPLAY_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def replay(node, bag, rate: float = 1.0, topics=None, loop: bool = False,
-           wait_for_subscribers_s: float = 5.0, report=None) -> int:
-    """
-    Publish the bag's messages (of `topics`, default all) at `rate` x recorded speed.
-
-    /clock is replayed from the bag like any topic. Returns the messages published.
-    """
-    if not rate > 0:
-        raise ValueError('rate must be positive')
+def _messages(bag, topics) -> list:
+    """Return the bag's messages on `topics` (all if None); ValueError if there are none."""
     if topics:
         present = {topic for topic, _ in bag_topics(bag)}
         missing = sorted(set(topics) - present)
@@ -28,6 +21,19 @@ def replay(node, bag, rate: float = 1.0, topics=None, loop: bool = False,
     messages = list(read_messages(bag, topics))
     if not messages:
         raise ValueError(f'{bag} has no messages on {topics or "any topic"}')
+    return messages
+
+
+def replay(node, bag, rate: float = 1.0, topics=None, loop: bool = False,
+           wait_for_subscribers_s: float = 5.0, report=None) -> int:
+    """
+    Publish the bag's messages (of `topics`, default all) at `rate` x recorded speed.
+
+    /clock is replayed from the bag like any topic. Returns the messages published.
+    """
+    if not rate > 0:
+        raise ValueError('rate must be positive')
+    messages = _messages(bag, topics)
     publishers = {}
     for topic, msgtype, _, _ in messages:
         if topic not in publishers:

@@ -42,21 +42,20 @@ def add_arguments(parser) -> None:
 
 def main(args) -> int:
     """Adapt and print the outcome."""
-    from whip_optimizer.campaign import Campaign
+    from whip_optimizer.adaptation import adaptation as adapting
     arguments.check_log(args, 'adaptation')
     movement = arguments.movement_of(args)
     whip = arguments.whip_of(args)
-    repertoires = {}
+    repertoire = None
     if args.repertoire:
         from whip_optimizer.repertoire import Repertoire
-        repertoires[args.target] = Repertoire.read(args.repertoire)
+        repertoire = Repertoire.read(args.repertoire)
     progress = SearchProgress(args.max_evaluations)
     try:
         with _episodes(args, whip) as episodes:
-            adaptation = Campaign(targets=[args.target], episodes=episodes,
+            adaptation = adapting(target=args.target, strike=movement, episodes=episodes,
                                   budget=args.max_evaluations, log_path=args.log,
-                                  resume=args.resume, known={args.target: movement},
-                                  repertoires=repertoires)
+                                  resume=args.resume, repertoire=repertoire)
             result = adaptation.run(on_evaluation=lambda target, e: progress(e))
     finally:
         progress.close()

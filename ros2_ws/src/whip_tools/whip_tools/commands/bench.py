@@ -11,6 +11,8 @@ BENCHMARKS = {
                 'longest miss run, latency percentiles, per-tick costs, over the Table 1 '
                 'movements at 1 kHz, with command delay 0 and 1',
     'cma': 'a CMA-ES search serial and with its generations over 2 workers',
+    'checks': "the per-message checks' cost a tick (shape, names, finiteness, writers) on the "
+              "system's own messages, beside the tick's messaging",
     'atlas': "an atlas build's simulated episodes per second per core, in this process and "
              'as Ray tasks, beside a bare mj_step loop',
 }
@@ -37,6 +39,8 @@ def main(args) -> int:
         bench.cma_es_speedup()
     elif args.what == 'atlas':
         bench.atlas_throughput()
+    elif args.what == 'checks':
+        bench.checks_cost()
     else:
         bench.nodes_vs_inprocess(repeats=args.repeats)
     return 0

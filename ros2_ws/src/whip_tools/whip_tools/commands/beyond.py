@@ -15,7 +15,9 @@ DESCRIPTION = ('Run the searches whose logs are missing from OUT/logs (all of th
                'judged on targets and whips nobody tuned on (docs/beyond/strike-protocol.md). '
                'Jobs run as Ray tasks (a local Ray, or --address). With --tune NAME, only '
                "the strike's tuning set runs, with the --set settings, into "
-               'OUT/logs/strike-tuning/NAME/, and its summary is printed.')
+               'OUT/logs/strike-tuning/NAME/, and its summary is printed. With --report-only, '
+               'the report is written from the logs as they stand, with the strike cases not '
+               'yet finished counted apart (a long study looked at while it runs).')
 
 
 def add_arguments(parser) -> None:
@@ -32,6 +34,8 @@ def add_arguments(parser) -> None:
                         'into OUT/logs/strike-tuning/NAME/')
     parser.add_argument('--note', default='', help='what else the tuning run changes (kept '
                         'with its settings)')
+    parser.add_argument('--report-only', action='store_true', help='write the report from '
+                        'the logs as they stand, in this process, running no strike case')
     parser.add_argument('--set', metavar='KEY=VALUE', action='append', default=[],
                         type=_setting, help='a planner setting of the tuning run: ' +
                         ', '.join(_planner_fields()))
@@ -74,5 +78,6 @@ def main(args) -> int:
         raise arguments.UsageError('--set is for a tuning run (--tune NAME)')
     from whip_analysis.beyond_report import write_report
     write_report(args.out, args.paper_logs, workers=args.workers, address=args.address,
-                 atlas=atlas, report=lambda line: print(line, file=sys.stderr))
+                 atlas=atlas, report=lambda line: print(line, file=sys.stderr),
+                 report_only=args.report_only)
     return 0

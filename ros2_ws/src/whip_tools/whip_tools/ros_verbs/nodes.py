@@ -2,15 +2,39 @@
 import time
 
 HELP = 'every node with its lifecycle state, topics, services and actions (ros2 node info)'
-DESCRIPTION = ('Waits --wait s for discovery, then prints each node as `ros2 node info` does '
-               '(subscribers, publishers, service servers, action servers, with their types), '
-               'with the lifecycle state of a managed node.')
+DESCRIPTION = ('Waits for discovery (until the graph has stood still for a second, at '
+               'most --wait s), then prints each node as `ros2 node info` does (subscribers, '
+               'publishers, service servers, action servers, with their types), with the '
+               'lifecycle state of a managed node.')
+SETTLED_S = 1.0                  # a graph unchanged this long is taken as discovered
 ACTION_SERVICE = '/_action/send_goal'
 
 
 def add_arguments(parser) -> None:
     """--wait."""
-    parser.add_argument('--wait', type=float, default=2.0, help='s of discovery (default 2)')
+    parser.add_argument('--wait', type=float, default=5.0,
+                        help='s of discovery at most (default 5)')
+
+
+def discovered_graph(node, wait_s: float) -> None:
+    """
+    Return once the graph has stood still for SETTLED_S, or at wait_s.
+
+    Still: the same nodes, topics and services, another node than this one, and each node
+    with its services (a node's name is discovered before its endpoints).
+    """
+    deadline = time.monotonic() + wait_s
+    seen, since = None, time.monotonic()
+    while time.monotonic() < deadline:
+        names = sorted(node.get_node_names_and_namespaces())
+        graph = (names, sorted(node.get_topic_names_and_types()),
+                 sorted(node.get_service_names_and_types()))
+        if graph != seen:
+            seen, since = graph, time.monotonic()
+        elif len(names) > 1 and time.monotonic() - since >= SETTLED_S and all(
+                node.get_service_names_and_types_by_node(n, ns) for n, ns in names):
+            return
+        time.sleep(0.05)
 
 
 def main(args) -> int:
@@ -19,7 +43,7 @@ def main(args) -> int:
 
     from ..ros_client import ros_node
     with ros_node('whip_ros_nodes') as node:
-        time.sleep(args.wait)
+        discovered_graph(node, args.wait)
         me = node.get_name()
         found = sorted((ns, n) for n, ns in node.get_node_names_and_namespaces() if n != me)
         if not found:

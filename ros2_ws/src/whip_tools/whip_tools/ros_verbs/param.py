@@ -23,8 +23,6 @@ def add_arguments(parser) -> None:
 
 def main(args) -> int:
     """Run the action on the node's parameter services."""
-    from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
-    from rclpy.parameter import Parameter, parameter_value_to_python
     from whip_common.services import call, ServiceFailed
 
     from ..ros_client import ros_node
@@ -41,34 +39,48 @@ def main(args) -> int:
             except ServiceFailed:
                 raise RuntimeError(f'{name} answers no {service}: is it running? (start the '
                                    'system with whip up)') from None
-        if args.action in ('list', 'dump'):
-            names = sorted(ask(ListParameters, 'list_parameters',
-                               ListParameters.Request()).result.names)
-            if args.action == 'list':
-                print(f'{name}:')
-                for parameter in names:
-                    print(f'  {parameter}')
-                return 0
-            values = ask(GetParameters, 'get_parameters', GetParameters.Request(names=names))
-            dump = {name: {'ros__parameters': {n: parameter_value_to_python(v)
-                                               for n, v in zip(names, values.values)}}}
-            print(yaml.safe_dump(dump, sort_keys=False).rstrip())
-            return 0
-        if args.action == 'get':
-            answer = ask(GetParameters, 'get_parameters', GetParameters.Request(names=[args.name]))
-            value = answer.values[0]
-            if value.type == 0:
-                raise RuntimeError(f'{name} has no parameter {args.name!r}')
-            print(f'{KINDS[value.type]} value is: {parameter_value_to_python(value)}')
-            return 0
-        try:
-            value = yaml.safe_load(args.value)
-        except yaml.YAMLError:
-            value = args.value
-        parameter = Parameter(args.name, value=value).to_parameter_msg()
-        result = ask(SetParameters, 'set_parameters',
-                     SetParameters.Request(parameters=[parameter])).results[0]
-        if not result.successful:
-            raise RuntimeError(f'setting parameter failed: {result.reason}')
-        print('Set parameter successful')
+        ACTIONS[args.action](ask, name, args)
     return 0
+
+
+def _list_or_dump(ask, name, args) -> None:
+    from rcl_interfaces.srv import GetParameters, ListParameters
+    from rclpy.parameter import parameter_value_to_python
+    names = sorted(ask(ListParameters, 'list_parameters', ListParameters.Request()).result.names)
+    if args.action == 'list':
+        print(f'{name}:')
+        for parameter in names:
+            print(f'  {parameter}')
+        return
+    values = ask(GetParameters, 'get_parameters', GetParameters.Request(names=names))
+    dump = {name: {'ros__parameters': {n: parameter_value_to_python(v)
+                                       for n, v in zip(names, values.values)}}}
+    print(yaml.safe_dump(dump, sort_keys=False).rstrip())
+
+
+def _get(ask, name, args) -> None:
+    from rcl_interfaces.srv import GetParameters
+    from rclpy.parameter import parameter_value_to_python
+    value = ask(GetParameters, 'get_parameters',
+                GetParameters.Request(names=[args.name])).values[0]
+    if value.type == 0:
+        raise RuntimeError(f'{name} has no parameter {args.name!r}')
+    print(f'{KINDS[value.type]} value is: {parameter_value_to_python(value)}')
+
+
+def _set(ask, name, args) -> None:
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    try:
+        value = yaml.safe_load(args.value)
+    except yaml.YAMLError:
+        value = args.value
+    parameter = Parameter(args.name, value=value).to_parameter_msg()
+    result = ask(SetParameters, 'set_parameters',
+                 SetParameters.Request(parameters=[parameter])).results[0]
+    if not result.successful:
+        raise RuntimeError(f'setting parameter failed: {result.reason}')
+    print('Set parameter successful')
+
+
+ACTIONS = {'list': _list_or_dump, 'dump': _list_or_dump, 'get': _get, 'set': _set}

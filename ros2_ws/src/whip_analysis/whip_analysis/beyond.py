@@ -28,6 +28,7 @@ BUDGET = 600                 # evaluations of every search (the study's DIRECT-L
 EARLY_BUDGET = 200           # every search is also read at this budget
 DIRECT_L_BUDGET = BUDGET
 RICHER_PRIMITIVES = ('double', 'impedance')
+MOVEMENT_FILE = 'target6-movement.json'   # the simplest target-6 hit, in the report's directory
 ADAPTATION_BUDGET = 50       # throws an adaptation to a perturbed whip may take
 CAMPAIGN_BUDGET = None       # a campaign's budget (None: the campaign's own, 600 a target)
 # Model error a real whip has: these WhipParams fields, scaled one at a time or jointly.

@@ -11,6 +11,8 @@ its whips) to OUT/repertoire-tN.json, for `whip adapt --repertoire`.
 from pathlib import Path
 import statistics
 
+from whip_common.movement import Movement
+from whip_common.study import TABLE1
 from whip_optimizer.campaign import read_campaign, REPERTOIRE_TRIES
 from whip_optimizer.evaluation_log import read_log
 from whip_optimizer.primitives import primitive_of
@@ -156,3 +158,16 @@ def adaptation_verdict(throws, budget: int) -> str:
             f'median {first_hit_median(throws, budget)} '
             f'({"met" if median <= 10 else "not met"}), {within_30:.0%} within 30 '
             f'({"met" if within_30 >= 0.9 else "not met"}).')
+
+
+def model_strikes(target6) -> dict:
+    """
+    {target: (name, Movement)}: the model's strikes adaptation starts from.
+
+    Table 1's for targets 1-5 and the stored target-6 hit (Table 1's target 6 misses).
+    """
+    strikes = {t: ('Table 1', Movement.from_params(TABLE1[t])) for t in beyond.TARGETS
+               if t != 6}
+    if target6 is not None:
+        strikes[6] = (beyond.MOVEMENT_FILE, target6[1])
+    return strikes

@@ -11,19 +11,23 @@ from whip_optimizer.search import STOCHASTIC
 from whip_optimizer.tasks import task_map, TaskPool
 
 from . import beyond
-from .beyond_adaptation import adaptation_section, build_repertoires, run_adaptations
+from .beyond_adaptation import (
+    adaptation_section,
+    build_repertoires,
+    model_strikes,
+    run_adaptations,
+)
 from .beyond_robustness import (
     new_strikes,
     robust_search_section,
     robustness_section,
     strikes_section,
 )
-from .beyond_strike import STRIKE_FORMAT_SECTION, strike_section
+from .beyond_strike import strike_section
 from .cells import first_hit_median, hits_of, numbers, OPTIMISER_LABELS
+from .file_formats import FORMAT_SECTION, STRIKE_FORMAT_SECTION
 from .job_log import logged_results
 from .plotting import plt
-
-MOVEMENT_FILE = 'target6-movement.json'
 
 
 def _spread(values, digits=0):
@@ -221,7 +225,7 @@ def _target6_verdict(study: Study, lines, hitting, out_dir: Path) -> tuple:
     size, first, run = min(hitting, key=lambda h: (h[0], h[1]))
     params = study.result(run).best_params
     movement = primitive(run.primitive).movement(params)
-    beyond.write_movement(out_dir / MOVEMENT_FILE, movement,
+    beyond.write_movement(out_dir / beyond.MOVEMENT_FILE, movement,
                           f'target 6, {run.primitive} primitive, found by '
                           f'{OPTIMISER_LABELS[run.optimiser]} (seed {run.seed}) at evaluation '
                           f'{first}; score it with whip episode --target 6 --movement FILE')
@@ -229,9 +233,10 @@ def _target6_verdict(study: Study, lines, hitting, out_dir: Path) -> tuple:
                else 'target 6 needs more than the single primitive within these budgets')
     lines += [f'Verdict: {verdict}. The simplest hit ({size} parameters) is {run.primitive}, '
               f'found by {OPTIMISER_LABELS[run.optimiser]} seed {run.seed} at evaluation '
-              f'{first}, stored in [{MOVEMENT_FILE}]({MOVEMENT_FILE}):', '',
+              f'{first}, stored in [{beyond.MOVEMENT_FILE}]({beyond.MOVEMENT_FILE}):', '',
               f'    {numbers(movement.numbers)}', '',
-              '```sh', f'whip episode --target 6 --movement docs/beyond/{MOVEMENT_FILE} --json',
+              '```sh',
+              f'whip episode --target 6 --movement docs/beyond/{beyond.MOVEMENT_FILE} --json',
               '```', '']
     return lines, (run, movement)
 
@@ -335,58 +340,6 @@ def campaign_verdict(runs) -> str:
             f'({"met" if every else "not met"}); the median total is {shown} '
             f'({"met" if median <= 600 else "not met"}; the mark '
             f'{"met" if median <= 300 else "not met"}).')
-
-
-def model_strikes(target6) -> dict:
-    """
-    {target: (name, Movement)}: the model's strikes adaptation starts from.
-
-    Table 1's for targets 1-5 and the stored target-6 hit (Table 1's target 6 misses).
-    """
-    strikes = {t: ('Table 1', Movement.from_params(TABLE1[t])) for t in beyond.TARGETS
-               if t != 6}
-    if target6 is not None:
-        strikes[6] = (MOVEMENT_FILE, target6[1])
-    return strikes
-
-
-FORMAT_SECTION = [
-    '## Movement files', '',
-    "A movement file (`whip episode --movement FILE`) is one JSON object: the study's "
-    '`initial` (q0i, 4 joint angles in rad, J1..J4), `final` (q0f) and `duration` (D, s) '
-    'alone are the 9-parameter movement; two optional fields extend it:', '',
-    '- `submovements`: a list of `{"target": [4 angles], "duration": s, "onset": s}`. Each '
-    "adds a minimum-jerk step from the previous target (the first's is `final`) to its own, "
-    "starting at its onset (from the movement's start): q0(t) = q0i + (q0f - q0i) s(t / D) "
-    '+ sum_k (g_k - g_(k-1)) s((t - T_k) / D_k), s the minimum-jerk shape.',
-    '- `stiffness_scale`: 2 or more values in [0.25, 4]; Kq(t) = s(t) Kq and Bq(t) = s(t) Bq '
-    "(the study's damping ratio kept), s linear between the values, spaced evenly from 0 to "
-    'the end of the last submovement, then held. The range keeps Kq positive definite and '
-    "within 4x the study's; the plant's instability guard ends any episode that still "
-    'diverges.', '',
-    "An optional `note` is ignored. A search's log holds the primitive's parameter vector: "
-    'the 9 numbers, then per later submovement target(4), duration, onset, then log2 of '
-    'each stiffness scale value (`whip reproduce --help` lists the primitives).', '',
-    '## Whip files', '',
-    'A whip file (`whip episode|reproduce|adapt --whip FILE`, `whip up --whip FILE`) is one '
-    'JSON object with any of `node_mass` (kg, per node), `link_length` (m, per link), '
-    '`stiffness` and `damping` (N m/rad and N m s/rad, of each hinge after the first), '
-    "absolute positive values; the fields it leaves out are the study's (0.012 kg, "
-    '0.072 m, 0.242, 0.092). The plant node takes the same values as its parameters '
-    '`whip_node_mass`, `whip_link_length`, `whip_stiffness`, `whip_damping` (applied at '
-    "configure). Only the plant sees it: the controller's gravity compensation and the "
-    "optimiser keep the study's model, as on a robot. An optional `note` is ignored.", '',
-    '```json', '{"link_length": 0.0756, "node_mass": 0.0108, "note": "5% longer, 10% lighter"}',
-    '```', '',
-    '## Repertoire files', '',
-    'A repertoire file (`whip adapt --repertoire FILE`; `whip beyond` writes '
-    '`repertoire-tN.json` per target) is one JSON object: `repertoire` (format 1), `target`, '
-    '`primitive`, `strike` (the parameter vector of the model strike it was built from: '
-    '`whip adapt` refuses another), `whips` (the simulated whips the strike misses: `label`, '
-    '`factors` of the study whip fields node_mass, link_length, stiffness, damping, and '
-    '`strike_l_star`, the strike L* on that whip), `candidates` (the strikes adapted to '
-    'them: `whip`, `params`) and `l_star` (per whip, per candidate: the L* the candidate '
-    'scores on that whip, 0 for a hit).', '']
 
 
 def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,

@@ -14,32 +14,6 @@ from whip_optimizer.planner import PlannerSettings
 
 from . import strike_cases
 
-STRIKE_FORMAT_SECTION = [
-    '## Atlas files', '',
-    'An atlas (`whip atlas build`, `whip strike --atlas FILE`; `make atlas` builds the one '
-    'installed with whip_optimizer) is a numpy `.npz` archive: `meta` (a JSON string: '
-    '`atlas` format 1, `primitive`, `control_period`, `model_sha256` of the model it was '
-    'simulated on, `seed`, `movements`, `space_filling`, `batch`, `complete`, `batches`, '
-    '`episodes`, `wall_s` of building, and the grid: `cell` 0.05 m, `extent` 2.5 m, '
-    '`passes_per_cell` 4, `pass_radius` 0.075 m, `sample_stride` 5 steps, '
-    '`direction_bin_deg` 10); `params` (N x 9, the movements), `origin` (0 space filling, 1 '
-    'the search at the edge), `reach` (m, the farthest a scored node got), `unstable`; '
-    '`cells` (flat indices (i G + j) G + k of the grid cells with a pass, G = 100, cell i '
-    'spanning x in [-2.5 + 0.05 i, -2.5 + 0.05 (i + 1)) m), `cell_movements` (M x 4, the '
-    "movements passing nearest the cell's centre, -1 for none) and `cell_distances` (M x 4, "
-    'uint16, tenths of a millimetre); `direction_reach` (36 x 18, m) and `direction_elite` '
-    '(the movement reaching it) per 10 deg bin of azimuth from -180 deg and elevation from -90 '
-    "deg. The format is whip_optimizer/atlas.py's docstring.", '',
-    '## Strike logs', '',
-    "A strike log (`whip strike --log FILE`, the `strike` action's `log_name`) is JSON lines: "
-    'the settings (`strike` format 1, `target`, `atlas` digest, `backend`, `control_period`, '
-    '`duration`, `max_throws`, `planner`), then one line per episode in order (`evaluation`), '
-    'each with its `kind`: `simulated` (the planner\'s, on its model: `model` "model", '
-    '"identified" or "fit", `whip` factors, `purpose` start, difference, step or identify, '
-    '`params`, `l_star`, `hit`, `distance`) or `throw` (on the plant: `throw`, `params`, '
-    '`l_star`, `hit`, `closest_node`, `closest_time`, `end_time`, `wall_s`, `planning_s` so '
-    'far, `planned_on` (the whip factors it was planned on), `frames` (the whip_state frames '
-    'seen: `stamps_ns`, `nodes`) and `provenance`).', '']
 STRIKE_DIR = 'strike'
 TUNING_DIR = 'strike-tuning'
 REFERENCE_FILE = 'reference.json'

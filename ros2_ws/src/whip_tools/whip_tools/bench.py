@@ -10,6 +10,8 @@ from whip_common.study import TABLE1
 from whip_common.targets import target_position
 from whip_optimizer.episode import EpisodeRunner
 
+from .floor import lockstep_floor, run_floor
+
 
 class BenchmarkError(RuntimeError):
     """Paths that must agree gave different results: the timing would compare apples and pears."""
@@ -92,7 +94,7 @@ def _nodes_vs_inprocess(repeats, target, report, cpu) -> dict:
                 samples.append(distributed / near.wall_s)
                 ticks = -(-near.steps // round(period / 1e-4))
                 messaging.append((distributed - near.wall_s) / ticks * 1e6)
-                floors.append(_floor_lockstep(period, cpu)['per_tick_us'])
+                floors.append(lockstep_floor(period, cpu)['per_tick_us'])
                 report(f'  {placement}, period {period * 1e3:.1f} ms, run {i + 1}: nodes '
                        f'{distributed:.3f} s, in-process {near.wall_s:.3f} s, ratio '
                        f'{samples[-1]:.2f}, {messaging[-1]:.0f} us messaging per tick, '
@@ -108,30 +110,6 @@ def _nodes_vs_inprocess(repeats, target, report, cpu) -> dict:
 def _spread_us(values) -> str:
     """'median us [min-max]'."""
     return f'{statistics.median(values):.0f} us [{min(values):.0f}-{max(values):.0f}]'
-
-
-def _floor_lockstep(period: float, cpu) -> dict:
-    """Return the lockstep floor's episode (whip_tools.floor --lockstep) at `period`."""
-    common = ['--period', str(period)] + ([] if cpu is None else ['--cpu', str(cpu)])
-    return _run_floor(common, ['--lockstep', *common])
-
-
-def _run_floor(controller_args, plant_args) -> dict:
-    """Run the floor's controller and plant processes; return the plant's JSON line."""
-    import json
-    import signal
-    import subprocess
-    import sys
-    command = [sys.executable, '-m', 'whip_tools.floor']
-    controller = subprocess.Popen(command + ['controller', *controller_args])
-    try:
-        run = subprocess.run(command + ['plant', *plant_args], capture_output=True, text=True,
-                             timeout=120)
-        _check(run.returncode == 0, f'the floor plant failed: {run.stderr.strip()[-300:]}')
-        return json.loads(run.stdout.strip().splitlines()[-1])
-    finally:
-        controller.send_signal(signal.SIGINT)   # SIGTERM ends rclpy's threads uncleanly
-        controller.wait(timeout=10)
 
 
 def workers_speedup(episodes: int = 16, report=print) -> dict:
@@ -334,8 +312,8 @@ def _floor_realtime(setup, delay, system) -> dict:
         plant_args += ['--priority', str(REALTIME_PRIORITY), '--cpu', str(cpus[-1])]
         controller_args += ['--priority', str(REALTIME_PRIORITY), '--cpu', str(cpus[0])]
     duration = system['ticks'] * REALTIME_PERIOD
-    return _run_floor(controller_args, plant_args + ['--duration', f'{duration:.4f}',
-                                                     '--burn-us', f'{system["physics_us"]:.1f}'])
+    plant_args += ['--duration', f'{duration:.4f}', '--burn-us', f'{system["physics_us"]:.1f}']
+    return run_floor(controller_args, plant_args)
 
 
 def checks_cost(calls: int = 20000, report=print) -> dict:

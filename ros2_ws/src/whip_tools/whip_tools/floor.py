@@ -122,6 +122,29 @@ def run_controller(node, stop, poll_s: float = 0.0) -> None:
             publisher.publish(command)
 
 
+def run_floor(controller_args, plant_args) -> dict:
+    """Run the floor's controller and plant as two processes; return the plant's JSON line."""
+    import signal
+    import subprocess
+    command = [sys.executable, '-m', 'whip_tools.floor']
+    controller = subprocess.Popen(command + ['controller', *controller_args])
+    try:
+        run = subprocess.run(command + ['plant', *plant_args], capture_output=True, text=True,
+                             timeout=120)
+        if run.returncode != 0:
+            raise RuntimeError(f'the floor plant failed: {run.stderr.strip()[-300:]}')
+        return json.loads(run.stdout.strip().splitlines()[-1])
+    finally:
+        controller.send_signal(signal.SIGINT)   # SIGTERM ends rclpy's threads uncleanly
+        controller.wait(timeout=10)
+
+
+def lockstep_floor(period: float, cpu=None) -> dict:
+    """Return the lockstep floor's episode at `period`, both processes on `cpu` if given."""
+    common = ['--period', str(period)] + ([] if cpu is None else ['--cpu', str(cpu)])
+    return run_floor(common, ['--lockstep', *common])
+
+
 def main(argv=None) -> int:
     """`plant` or `controller`, with the real-time setup asked for."""
     parser = argparse.ArgumentParser(prog='python -m whip_tools.floor')

@@ -175,7 +175,8 @@ def test_a_killed_plant_container_is_reported_restarted_and_the_result_unchanged
     finally:
         search.kill()
     reported = next((t for t, line in lines if 'whip_plant stopped' in line), None)
-    assert reported is not None and reported - killed_at < REPORTED_WITHIN, lines
+    said = ''.join(f'{t - killed_at:+.2f} s {line}' for t, line in lines)
+    assert reported is not None and reported - killed_at < REPORTED_WITHIN, said
     restarts = subprocess.run(['docker', 'inspect', '--format', '{{.RestartCount}}', plant],
                               capture_output=True, text=True, timeout=30).stdout.strip()
     assert int(restarts) >= 1

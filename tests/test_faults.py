@@ -236,8 +236,10 @@ def test_nodes_stopped_by_sigint_after_an_episode_exit_cleanly(isolated_ros_doma
     """Ctrl-C, a node's normal stop: exit status 0, no abort from a thread left waiting."""
     namespace = '/sigint'                        # beside the module's nodes
     parameters = node_parameters_for(realtime=realtime)
-    # The whole episode whatever the misses (a run of 21 happens on this VM under load).
-    parameters.setdefault('whip_plant', {})['max_consecutive_misses'] = 100000
+    # The whole episode whatever the misses (a run of 21 happens on this VM under load), and
+    # whatever a loaded machine's delays: a controller starved of CPU for 1 s failed it.
+    parameters.setdefault('whip_plant', {}).update(max_consecutive_misses=100000,
+                                                   command_timeout=10.0)
     with NodeProcesses(parameters, nodes=LOCKSTEP_PAIR,
                        namespace=namespace, log_dir=tmp_path) as processes, \
             ros_node('whip_sigint_test') as node:

@@ -80,12 +80,19 @@ def test_malformed_joint_states_leave_the_controller_answering(nodes, episodes, 
 def test_a_foreign_writer_fails_the_episode_naming_it(nodes, client, episodes, in_process,
                                                       mode, topic, written):
     with Peer(mode, '--movement-id', str(MOVEMENT.movement_id), '--seconds', '8') as peer:
-        # Once the graph shows the writer, the plant must see it at the first tick.
+        # Once the plant's graph shows the writer, it must see it at the first tick. The
+        # client's graph may show it first: an episode before the plant's does changes
+        # nothing (a writer not yet seen), and the next one fails.
         assert wait_until(lambda: 'hostile_peer' in writers(client, written), 10.0)
-        with pytest.raises(EpisodeFailed) as failure:
-            episodes.run(MOVEMENT, TARGET)
+        failure = None
+        for _ in range(3):
+            try:
+                assert same(episodes.run(MOVEMENT, TARGET), in_process)
+            except EpisodeFailed as error:
+                failure = error
+                break
         assert peer.finish() > 0
-    assert 'hostile_peer' in str(failure.value) and topic in str(failure.value)
+    assert failure is not None and 'hostile_peer' in str(failure) and topic in str(failure)
     assert same(episodes.run(MOVEMENT, TARGET), in_process)      # once the writer is gone
 
 

@@ -7,6 +7,7 @@ run again, and an interrupted one is resumed. The report is computed from the lo
 """
 from dataclasses import asdict
 import json
+import math
 from pathlib import Path
 import statistics
 
@@ -118,14 +119,19 @@ def summarise(results) -> dict:
     return {
         'model_cases': len(model), 'model_hits': sum(r['hit'] for r in model),
         'model_one_throw': sum(r['hit'] and r['throws'] == 1 for r in model),
-        'model_median_episodes': _median([r['simulated_episodes'] for r in model]),
+        'model_median_episodes': _median([_episodes_to_hit(r) for r in model]),
         'whip_cases': len(whips), 'whip_hits': sum(r['hit'] for r in whips),
         'whip_median_throws': _median([throws(r) for r in whips]),
         'whip_within': {n: sum(throws(r) <= n for r in whips) for n in WITHIN},
-        'whip_median_episodes': _median([r['simulated_episodes'] for r in whips]),
+        'whip_median_episodes': _median([_episodes_to_hit(r) for r in whips]),
         'whip_median_planning_s': _median([r['planning_s'] for r in whips]),
         'largest_planning_s': max([r['planning_s'] for r in model + whips], default=0.0),
     }
+
+
+def _episodes_to_hit(result) -> float:
+    """Return a case's simulated episodes to its hit; a miss counts as more than any."""
+    return result['simulated_episodes'] if result['hit'] else math.inf
 
 
 def _median(values):
@@ -260,4 +266,6 @@ def _throws(median, limit: int) -> str:
 
 
 def _fmt(value) -> str:
-    return '-' if value is None else f'{value:g}'
+    if value is None:
+        return '-'
+    return 'a miss' if math.isinf(value) else f'{round(value, 1):g}'

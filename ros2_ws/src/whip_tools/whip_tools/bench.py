@@ -61,7 +61,8 @@ def nodes_vs_inprocess(repeats: int = 3, target: int = 6, report=print) -> dict:
     distributed ones so that both see the same machine load. Also prints the system's
     messaging per tick beside its floor, measured in turn with them: a bare round trip of
     the system's own messages (whip_tools.floor --lockstep: JointState out, TorqueCommand
-    back, the same QoS, take loop and wait strategy, no physics and no control law).
+    back, the same QoS, take loop and wait strategy, the in-process tick's time burnt as
+    CPU instead of physics, no control law).
     """
     import os
     ratios = {}
@@ -94,7 +95,8 @@ def _nodes_vs_inprocess(repeats, target, report, cpu) -> dict:
                 samples.append(distributed / near.wall_s)
                 ticks = -(-near.steps // round(period / 1e-4))
                 messaging.append((distributed - near.wall_s) / ticks * 1e6)
-                floors.append(lockstep_floor(period, cpu)['per_tick_us'])
+                physics_us = near.wall_s / ticks * 1e6          # the in-process tick
+                floors.append(lockstep_floor(period, cpu, physics_us)['per_tick_us'])
                 report(f'  {placement}, period {period * 1e3:.1f} ms, run {i + 1}: nodes '
                        f'{distributed:.3f} s, in-process {near.wall_s:.3f} s, ratio '
                        f'{samples[-1]:.2f}, {messaging[-1]:.0f} us messaging per tick, '

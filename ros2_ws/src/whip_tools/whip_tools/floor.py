@@ -10,8 +10,8 @@ tick instead of simulating, and prints one JSON line with what it measured. `whi
 realtime` runs it beside the system in the same sitting. With `--lockstep` the plant runs
 the plant's lockstep command source instead (whip_sim.command_sources.LockstepCommands:
 each tick's state published, its command awaited, with the same QoS, take loop and wait
-strategy) and no physics: the bare round trip that `whip bench nodes` prints beside the
-system's messaging per tick.
+strategy), burning the system's physics time a tick instead of simulating: the bare round
+trip that `whip bench nodes` prints beside the system's messaging per tick.
 """
 import argparse
 import json
@@ -100,13 +100,16 @@ def run_lockstep_plant(node, args) -> dict:
     source = LockstepCommands(transport, schedule, MOVEMENT_ID, start_timeout=10.0,
                               command_timeout=1.0, poll_s=args.poll, delay_ticks=args.delay)
     q, dq = [0.0] * N_JOINTS, [0.0] * N_JOINTS
+    physics = args.burn_us * 1e-6
     source(0, q, dq)                   # the first answer waits for discovery: not timed
     start = time.perf_counter()
     for tick in range(1, schedule.count):
+        burn(physics)                  # the tick's physics, as the plant's: the peer idles
         source(tick, q, dq)
     wall = time.perf_counter() - start
-    return {'ticks': schedule.count - 1, 'wall_s': wall,
-            'per_tick_us': wall / max(schedule.count - 1, 1) * 1e6}
+    ticks = schedule.count - 1
+    return {'ticks': ticks, 'wall_s': wall,
+            'per_tick_us': (wall - physics * ticks) / max(ticks, 1) * 1e6}
 
 
 def run_controller(node, stop, poll_s: float = 0.0) -> None:
@@ -139,10 +142,15 @@ def run_floor(controller_args, plant_args) -> dict:
         controller.wait(timeout=10)
 
 
-def lockstep_floor(period: float, cpu=None) -> dict:
-    """Return the lockstep floor's episode at `period`, both processes on `cpu` if given."""
+def lockstep_floor(period: float, cpu=None, burn_us: float = 0.0) -> dict:
+    """
+    Return the lockstep floor's episode at `period`, both processes on `cpu` if given.
+
+    The plant burns `burn_us` of CPU a tick (the system's physics) before each state, so
+    that its peer waits as the system's controller does; `per_tick_us` is the rest.
+    """
     common = ['--period', str(period)] + ([] if cpu is None else ['--cpu', str(cpu)])
-    return run_floor(common, ['--lockstep', *common])
+    return run_floor(common, ['--lockstep', '--burn-us', f'{burn_us:.1f}', *common])
 
 
 def main(argv=None) -> int:
@@ -159,7 +167,7 @@ def main(argv=None) -> int:
     parser.add_argument('--priority', type=int, default=0)
     parser.add_argument('--cpu', type=int, default=-1)
     parser.add_argument('--lockstep', action='store_true',
-                        help='plant: the lockstep command source, no physics')
+                        help='plant: the lockstep command source (with --burn-us)')
     args = parser.parse_args(argv)
     # Before the middleware's threads exist, so that they inherit it.
     set_scheduling(args.priority, args.cpu, all_threads=False)

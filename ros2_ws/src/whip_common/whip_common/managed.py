@@ -65,6 +65,8 @@ class ServingNode(LifecycleNode):
             try:
                 loop()
             except Exception as error:          # a bug or a message no check caught
+                if not self.context.ok():       # a Ctrl-C mid-answer: the stop, no failure
+                    return
                 self.fail(f'{threading.current_thread().name} stopped: '
                           f'{type(error).__name__}: {error}')
         return guarded_loop

@@ -31,8 +31,8 @@ services:
               "whip_plant:control_period:=${WHIP_CONTROL_PERIOD:-0.0001}"]
     healthcheck:
       test: ["CMD", "/opt/whip/docker/healthcheck.sh", "/whip_plant"]
-      interval: 5s          # each check is a short ROS client: ~0.5 s of a core
-      timeout: 5s
+      interval: 10s         # each check is a short ROS client: ~0.5 s of a core idle
+      timeout: 20s          # a loaded machine starts a Python client slowly
       retries: 3
       start_period: 60s
   controller:
@@ -40,8 +40,8 @@ services:
     command: ["whip", "up", "--nodes", "impedance_controller"]
     healthcheck:
       test: ["CMD", "/opt/whip/docker/healthcheck.sh", "/impedance_controller"]
-      interval: 5s          # each check is a short ROS client: ~0.5 s of a core
-      timeout: 5s
+      interval: 10s         # each check is a short ROS client: ~0.5 s of a core idle
+      timeout: 20s          # a loaded machine starts a Python client slowly
       retries: 3
       start_period: 60s
   optimiser:
@@ -50,8 +50,8 @@ services:
               "whip_optimizer:restart_timeout:=30.0"]
     healthcheck:
       test: ["CMD", "/opt/whip/docker/healthcheck.sh", "/whip_optimizer"]
-      interval: 5s          # each check is a short ROS client: ~0.5 s of a core
-      timeout: 5s
+      interval: 10s         # each check is a short ROS client: ~0.5 s of a core idle
+      timeout: 20s          # a loaded machine starts a Python client slowly
       retries: 3
       start_period: 60s
   optimise:

@@ -4,6 +4,6 @@
 set -e
 . /opt/whip/scripts/env.sh
 case "$1" in
-    /whip_optimizer) whip ros param get /whip_optimizer output_dir --timeout 3 > /dev/null ;;
-    *) [ "$(whip ros lifecycle get "$1" --timeout 3)" = "active [3]" ] ;;
+    /whip_optimizer) whip ros param get /whip_optimizer output_dir --timeout 10 > /dev/null ;;
+    *) [ "$(whip ros lifecycle get "$1" --timeout 10)" = "active [3]" ] ;;
 esac

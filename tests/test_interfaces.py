@@ -67,8 +67,11 @@ def test_cancel_stops_within_an_episode_keeps_the_log_and_a_new_goal_runs(client
     runner.join(timeout=30.0)
     search.destroy()
     assert search.status == 'canceled' and not result.success
-    assert took < 5.0, f'cancel took {took:.1f} s (one episode is < 1 s here)'
     lines = log_lines(result.log_path)
+    # Within the episode under way: its end, then the answer (on a loaded machine an
+    # episode takes seconds, so the bound is the search's own longest, not a constant).
+    longest = max(e['wall_s'] for e in lines)
+    assert took < 2 * longest + 1.0, f'cancel took {took:.1f} s, episodes {longest:.1f} s'
     assert [e['evaluation'] for e in lines] == list(range(1, result.evaluations + 1))
     assert result.evaluations >= 3 and 'canceled' in result.message
     best = min(lines, key=lambda e: e['l_star'])

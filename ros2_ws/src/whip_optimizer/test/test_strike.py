@@ -106,7 +106,8 @@ def test_a_strike_resumed_after_its_first_throw_ends_as_an_uninterrupted_one(tmp
 
     def strike(log, **options):
         return Strike(target=(1.05, 0.92, 1.42), plant=SimulatedPlant(whip, PERIOD, SHORT),
-                      atlas=atlas, max_throws=3, log_path=tmp_path / log, **options)
+                      atlas=atlas, max_throws=3, log_path=tmp_path / log,
+                      planner=PlannerSettings(candidates=1), **options)      # one: quicker
     whole = strike('whole.jsonl').run()
     assert whole.hit and whole.throws >= 2 and whole.simulated_episodes > whole.throws
     thrown = []

@@ -121,6 +121,23 @@ def test_real_time_ticks_start_on_the_wall_clock_and_answers_in_time_are_no_miss
     assert stats.percentile_us(0.5) == pytest.approx(400, abs=5)
 
 
+def test_a_plant_behind_the_wall_clock_still_yields_the_cpu_every_tick():
+    """At SCHED_FIFO, a loop that never blocks starves the middleware's threads of its rank."""
+    clock = VirtualClock()
+    yields = []
+    source = RealtimeCommands(FakeController(clock, lambda tick: None), SCHEDULE, MOVEMENT_ID,
+                              period_wall=PERIOD, start_timeout=1.0, command_timeout=1.0,
+                              max_consecutive_misses=100, spin_s=2e-4, clock=clock,
+                              sleep=clock.sleep, yield_cpu=lambda: yields.append(clock.now))
+    transport = source._transport
+    transport.latency = lambda tick: 0.0 if tick == 0 else None      # only the handshake
+    for tick in range(SCHEDULE.count):
+        before = len(yields)
+        source(tick, [0.0] * 4, [0.0] * 4)
+        clock.now += 3 * PERIOD                  # physics slower than the period: behind
+        assert tick == 0 or len(yields) > before, f'tick {tick} never yielded'
+
+
 def test_a_late_answer_is_a_miss_and_the_previous_torque_acts_again():
     late = {5, 9, 10, 11}
     source, _ = realtime(lambda tick: 1.5 * PERIOD if tick in late else 0.2 * PERIOD)

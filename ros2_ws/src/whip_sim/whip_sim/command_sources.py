@@ -367,10 +367,15 @@ class RealtimeCommands:
         remaining = due - self._spin - self._clock()
         if remaining > 0:
             self._sleep(remaining)
-        while self._clock() < due:
+        while True:
+            # At least one yield a tick, even behind time: at SCHED_FIFO a loop that never
+            # blocks starves the middleware's threads of its priority (its answers, its
+            # liveliness), and once behind it would never catch up.
+            self._yield()
+            if self._clock() >= due:
+                return
             if self._published:
                 self._take_until(0.0, max(self._published))
-            self._yield()
 
     def _missed(self):
         run = self.stats.miss()

@@ -6,6 +6,7 @@ import statistics
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_optimizer.atlas import default_atlas_path
+from whip_optimizer.campaign import LOCAL_STEPS
 from whip_optimizer.primitives import primitive
 from whip_optimizer.search import STOCHASTIC
 from whip_optimizer.tasks import task_map, TaskPool
@@ -263,14 +264,21 @@ def campaign_section(study: Study) -> list:
     return lines
 
 
+def _steps_text(steps) -> str:
+    """'0.06, then 0.04 and 0.02': the initial steps of local searches tried in turn."""
+    first, *rest = steps
+    return f'{first}, then {" and ".join(map(str, rest))}' if rest else str(first)
+
+
 def _campaign_intro(budget: int) -> list:
     return [
         '## 3. Campaigns: all six targets in one run', '',
         '`whip campaign` searches each near target (1-3) from nothing (DIRECT-L) and '
         "each far one from its near partner's strike (BOBYQA, a local trust-region "
         'method; see `whip campaign --help`); the seed picks the order of the near '
-        'targets. How its settings were chosen: the local steps (0.06, then 0.04 and '
-        '0.02, from a partner in the same direction) and the rule that a near target is '
+        'targets. How its settings were chosen: the local steps '
+        f'({_steps_text(LOCAL_STEPS["same direction"])}, from a partner in the same '
+        'direction) and the rule that a near target is '
         'never searched from another near one came from pilot runs on these same six '
         "targets (campaign.py's docstring gives their figures; they were not logged), so "
         'this section measures the campaign on the targets it was tuned on; the strike '

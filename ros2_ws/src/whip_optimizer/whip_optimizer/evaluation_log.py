@@ -8,10 +8,6 @@ produced it, as they reported it (whip_common.episodes), so that a log never mix
 evaluations of different plants. Every line is strict JSON: an L* that is not finite is
 written as null, with the reason beside it. Lines are flushed one by one, so a killed
 search loses at most the line being written (and a torn last line is reported, not trusted).
-
-Format 2 logs (before provenance) recorded the optimiser host's MuJoCo version and model
-hash in their settings; an in-process one is resumed with that provenance written into its
-lines (in-process searches used the default episode settings and controller).
 """
 import json
 import math
@@ -19,12 +15,10 @@ import os
 from pathlib import Path
 
 import nlopt
-from whip_common.study import EPISODE_DURATION, SCORED_NODES
 
 LOG_FORMAT = 3
 OPTIMISER_NAMES = {'direct-l': 'NLopt GN_DIRECT_L', 'crs2-lm': 'NLopt GN_CRS2_LM',
                    'cma-es': 'pycma CMA-ES', 'bobyqa': 'NLopt LN_BOBYQA'}
-LEGACY_KEYS = ('mujoco', 'model_sha256')     # format 2: the optimiser host's own model
 
 
 def search_settings(target_xyz, backend: str, control_period: float, budget: int,
@@ -96,16 +90,11 @@ def resumable_records(path, settings: dict) -> list:
     Return the evaluations of a log to resume with `settings`; LogError if it cannot be.
 
     The log's settings must be these, but a smaller budget (the search is extended: a
-    budget only cuts a search short); a format 2 log of an in-process search is migrated
-    (its provenance written into every line). The log is rewritten for either.
+    budget only cuts a search short; the log is rewritten with the new budget).
     """
     path = Path(path)
     logged, records = read_log(path)
     logged = dict(logged or {})
-    legacy = logged.get('format') == 2
-    migrated = {k: logged.pop(k) for k in LEGACY_KEYS if legacy and k in logged}
-    if legacy:
-        logged['format'] = LOG_FORMAT
     extended = logged.get('max_evaluations', 0) < settings['max_evaluations'] and \
         not (records and records[-1]['hit'])
     compare = {**logged, 'max_evaluations': settings['max_evaluations']} if extended else logged
@@ -114,29 +103,13 @@ def resumable_records(path, settings: dict) -> list:
                          if compare.get(k) != settings.get(k))
         raise LogError(f'{path} was made with other settings ({", ".join(changed)} differ): '
                        'resume it with the settings it records, or start a new log')
-    if legacy:
-        if settings['backend'] != 'inprocess' or len(migrated) != len(LEGACY_KEYS):
-            raise LogError(f'{path} was written before logs recorded which plant made each '
-                           'evaluation, by the nodes: it cannot be resumed safely; start a '
-                           'new log')
-        provenance = _legacy_provenance(migrated, settings['control_period'])
-        records = [{**r, 'provenance': provenance} for r in records]
     kinds = {json.dumps(r.get('provenance'), sort_keys=True) for r in records}
     if len(kinds) > 1 or (records and records[0].get('provenance') is None):
         raise LogError(f'{path} mixes evaluations of different plants or controllers (or '
                        'does not record them): it cannot be resumed')
-    if legacy or extended:
+    if extended:
         _rewrite(path, settings, records)
     return records
-
-
-def _legacy_provenance(legacy: dict, control_period: float) -> dict:
-    """Return what produced a format 2 in-process log: the defaults of that time's runner."""
-    from whip_controller.impedance import ImpedanceController
-    return {'simulator': f'MuJoCo {legacy["mujoco"]}', 'model_sha256': legacy['model_sha256'],
-            'duration': EPISODE_DURATION, 'control_period': float(control_period),
-            'scored_nodes': SCORED_NODES, 'command_delay_ticks': 0,
-            'controller_sha256': ImpedanceController().gains_sha256}
 
 
 def _rewrite(path: Path, settings: dict, records: list) -> None:

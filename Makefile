@@ -20,7 +20,7 @@ $(BUILD_STAMP): $(DEPS_STAMP) $(SOURCES) scripts/build_workspace.sh
 build: $(BUILD_STAMP)
 
 test: setup
-	$(RUN) python -m pytest -n 2 --dist loadfile tests ros2_ws/src/*/test
+	$(RUN) python -m pytest tests ros2_ws/src/*/test
 
 demo: setup
 	$(RUN) whip demo --target 3

@@ -5,33 +5,20 @@ import pytest
 
 # Domain ids above 101 map to UDP ports that clash with Linux's ephemeral range.
 MAX_SAFE_DOMAIN_ID = 101
-WORKER_SPACING = 50        # domains between two xdist workers' (their tests derive +1..+41)
-
-
-def run_domain(caller: str = None) -> int:
-    """
-    Return the ROS domain of this pytest process's node tests.
-
-    The caller's ROS_DOMAIN_ID (CI's, a developer's shell's), else one picked in 1..101 for
-    the run. Under pytest-xdist (`make test` runs two workers) the second worker's is
-    WORKER_SPACING on, and so are the domains its tests derive from it (+1 to +41): the
-    workers never see each other's nodes.
-    """
-    seed = os.environ.get('PYTEST_XDIST_TESTRUNUID') or os.getpid()
-    base = int(caller) if caller else random.Random(seed).randint(1, MAX_SAFE_DOMAIN_ID)
-    worker = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:])
-    return (base - 1 + worker * WORKER_SPACING) % MAX_SAFE_DOMAIN_ID + 1
 
 
 @pytest.fixture(scope='module')
 def isolated_ros_domain():
     """
-    Give a test module the run's ROS domain, discovery limited to this machine.
+    Give a test module a ROS domain of its own, discovery limited to this machine.
 
-    See run_domain.
+    A ROS_DOMAIN_ID set by the caller (CI, a developer's shell) is kept; otherwise one is
+    picked in 1..101 from the process id.
     """
     saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
-    os.environ['ROS_DOMAIN_ID'] = str(run_domain(saved['ROS_DOMAIN_ID']))
+    if not saved['ROS_DOMAIN_ID']:
+        domain = random.Random(os.getpid()).randint(1, MAX_SAFE_DOMAIN_ID)
+        os.environ['ROS_DOMAIN_ID'] = str(domain)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     yield os.environ['ROS_DOMAIN_ID']
     for key, value in saved.items():

@@ -107,7 +107,10 @@ def test_a_node_killed_mid_episode_is_reported_by_name_and_the_system_serves_aga
                                                                         search.reports)
         assert victim in result.message, result.message         # the user's report
         assert search.outcome['ended'] - killed_at < REPORTED_WITHIN, result.message
-        assert all(victim in line for _, line in search.reports), search.reports
+        # Each death or return said names the victim (a loaded machine may also say that
+        # the goal waited for the action server: that is no report of a peer).
+        peers = [line for _, line in search.reports if 'waiting for' not in line]
+        assert all(victim in line for line in peers), search.reports
         evaluations(log)                                   # complete, numbered, none torn
     finally:
         nodes.start_node(victim)

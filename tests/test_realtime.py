@@ -61,7 +61,9 @@ def test_whip_episode_in_real_time_reports_deadlines_and_keeps_the_wall_clock(cl
     assert run.returncode == 0, run.stderr
     result = json.loads(run.stdout)
     assert all(key in result for key in KEYS), result
-    assert result['latency_p50_us'] > 0
+    # Latency is that of the answers in time: on a loaded machine there may be none (every
+    # tick after the handshake, 2,099 or more, missed).
+    assert result['latency_p50_us'] > 0 or result['deadline_misses'] >= 2099
     assert result['latency_p50_us'] <= result['latency_p99_us'] <= result['latency_max_us']
     assert result['steps'] == 21001 and not result['unstable']
     # The ticks keep the wall clock: never ahead of it (the factor is measured over them;

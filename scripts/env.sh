@@ -5,12 +5,6 @@ export AMENT_PREFIX_PATH="$_whip_root/.venv${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_P
 if [ -f "$_whip_root/ros2_ws/install/setup.sh" ]; then
     COLCON_CURRENT_PREFIX="$_whip_root/ros2_ws/install" . "$_whip_root/ros2_ws/install/setup.sh"
 fi
-# Fast DDS's participant settings of the system (a dead peer leaves the graph within 3 s)
-_whip_profile="$_whip_root/ros2_ws/install/whip_bringup/share/whip_bringup/config/fastdds.xml"
-if [ -z "${FASTRTPS_DEFAULT_PROFILES_FILE:-}" ] && [ -f "$_whip_profile" ]; then
-    export FASTRTPS_DEFAULT_PROFILES_FILE="$_whip_profile"
-fi
-unset _whip_profile
 # runs/ (logs, bags) under WHIP_ROOT: a caller's is kept (the image's /home/whip, a test's)
 export WHIP_ROOT="${WHIP_ROOT:-$_whip_root}"
 # MuJoCo's offscreen renderer (whip report --video) without a display: OSMesa.

@@ -5,8 +5,7 @@ Each node announces itself on `<node>/alive` with one message naming its incarna
 (process id and start time), kept for late subscribers (transient local), from a publisher
 whose liveliness is AUTOMATIC with a lease of LEASE_S: DDS asserts it for as long as the
 process runs, so a killed node's writer lapses after at most LEASE_S (the participant's own
-lease, which decides when the graph forgets it, is 3 s with whip_bringup's fastdds.xml, Fast
-DDS's 20 s without). A PeerWatch hears the
+lease, which decides when the graph forgets it, is 20 s by default). A PeerWatch hears the
 lapses as liveliness events and the incarnations as messages. A death is either:
 
 - a lapse that has lasted CONFIRM_S: a node that is alive can lapse for a moment and
@@ -64,7 +63,7 @@ class Lifelines:
     No ROS: PeerWatch feeds it; `now` is time.monotonic().
 
     Only the changes of an event are read, and only their signs: Fast DDS's counts drift
-    while a dead process's writer lingers in the graph (its participant's lease, 3 s). A
+    while a dead process's writer lingers in the graph (its participant's lease, 20 s). A
     watch made then starts at zero with a live writer matched, later ones go below zero,
     and that writer's removal comes as an alive writer lost or as a lapsed one, either way.
     """

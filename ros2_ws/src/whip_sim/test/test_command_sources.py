@@ -73,14 +73,14 @@ class FakeForwardController(FakeController):
         return command and Command(None, None, command.effort)
 
 
-def realtime(latency, delay=0, max_misses=20, transport_type=FakeController):
+def realtime(latency, delay=0, max_misses=20, transport_type=FakeController, **options):
     clock = VirtualClock()
     transport = transport_type(clock, latency)
     source = RealtimeCommands(transport, SCHEDULE, MOVEMENT_ID, period_wall=PERIOD,
                               start_timeout=1.0,
                               command_timeout=1.0, delay_ticks=delay,
                               max_consecutive_misses=max_misses, controller='/fake_controller',
-                              spin_s=2e-4, clock=clock, sleep=clock.sleep)
+                              spin_s=2e-4, clock=clock, sleep=clock.sleep, **options)
     return source, transport
 
 
@@ -123,14 +123,10 @@ def test_real_time_ticks_start_on_the_wall_clock_and_answers_in_time_are_no_miss
 
 def test_a_plant_behind_the_wall_clock_still_yields_the_cpu_every_tick():
     """At SCHED_FIFO, a loop that never blocks starves the middleware's threads of its rank."""
-    clock = VirtualClock()
     yields = []
-    source = RealtimeCommands(FakeController(clock, lambda tick: None), SCHEDULE, MOVEMENT_ID,
-                              period_wall=PERIOD, start_timeout=1.0, command_timeout=1.0,
-                              max_consecutive_misses=100, spin_s=2e-4, clock=clock,
-                              sleep=clock.sleep, yield_cpu=lambda: yields.append(clock.now))
-    transport = source._transport
-    transport.latency = lambda tick: 0.0 if tick == 0 else None      # only the handshake
+    source, transport = realtime(lambda tick: 0.0 if tick == 0 else None,   # the handshake only
+                                 max_misses=100, yield_cpu=lambda: yields.append(tick))
+    clock = transport.clock
     for tick in range(SCHEDULE.count):
         before = len(yields)
         source(tick, [0.0] * 4, [0.0] * 4)

@@ -3,7 +3,7 @@ import json
 import math
 
 import pytest
-from whip_analysis import beyond, beyond_report, strike_cases
+from whip_analysis import beyond, beyond_campaign, beyond_report, strike_cases
 from whip_analysis.beyond import read_run
 from whip_analysis.beyond_adaptation import adaptation_cases, adaptation_verdict
 from whip_common.targets import target_position
@@ -92,12 +92,12 @@ def test_beyond_searches_reports_and_then_reuses_its_logs(small_study, tmp_path)
 def test_the_verdicts_follow_the_rows_they_judge():
     from whip_analysis.paper_report import table2_verdict
     from whip_common.study import TABLE1  # noqa: F401  (the rows below are made up)
-    assert 'met' in beyond_report.campaign_verdict([(350, True), (420, True), (380, True)])
-    assert '(met; the mark not met)' in beyond_report.campaign_verdict([(350, True)] * 3)
-    assert '(met; the mark met)' in beyond_report.campaign_verdict([(250, True)] * 3)
-    assert '(not met; the mark not met)' in beyond_report.campaign_verdict(
+    assert 'met' in beyond_campaign.campaign_verdict([(350, True), (420, True), (380, True)])
+    assert '(met; the mark not met)' in beyond_campaign.campaign_verdict([(350, True)] * 3)
+    assert '(met; the mark met)' in beyond_campaign.campaign_verdict([(250, True)] * 3)
+    assert '(not met; the mark not met)' in beyond_campaign.campaign_verdict(
         [(700, True), (800, True), (350, True)])
-    assert '2/3 seeds (not met)' in beyond_report.campaign_verdict(
+    assert '2/3 seeds (not met)' in beyond_campaign.campaign_verdict(
         [(350, True), (420, False), (380, True)])
     assert 'median 8 (met), 100% within 30 (met)' in adaptation_verdict(
         [8, 5, 12], 50)

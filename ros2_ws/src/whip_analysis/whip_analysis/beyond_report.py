@@ -1,12 +1,10 @@
 """`whip beyond`: the paper's open questions on its own model, as docs/beyond/README.md."""
-import math
 from pathlib import Path
 import statistics
 
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_optimizer.atlas import default_atlas_path
-from whip_optimizer.campaign import LOCAL_STEPS
 from whip_optimizer.primitives import primitive
 from whip_optimizer.search import STOCHASTIC
 from whip_optimizer.tasks import task_map, TaskPool
@@ -18,6 +16,7 @@ from .beyond_adaptation import (
     model_strikes,
     run_adaptations,
 )
+from .beyond_campaign import campaign_section
 from .beyond_robustness import (
     new_strikes,
     robust_search_section,
@@ -97,6 +96,10 @@ class Study:
     def result(self, run: beyond.Run, budget=None) -> beyond.RunResult:
         return beyond.summarise(self.records(run)[:budget or run.budget])
 
+    def first_hits(self, target: int, optimiser: str, budget: int) -> list:
+        """Each seed's first hit within `budget` (0: none), single primitive."""
+        return [self.result(r, budget).first_hit for r in self.runs(target, optimiser)]
+
 
 def machine_time(study: Study):
     """How many episodes the study's searches took and their summed wall time."""
@@ -109,11 +112,6 @@ def machine_time(study: Study):
             f'{len(records)} episodes, {hours:.2f} h of episode wall time (summed over the '
             "workers; DIRECT-L's single-primitive runs are the paper reproduction's). The "
             'analyses after them take minutes.', '']
-
-
-def first_hits(study: Study, target: int, optimiser: str, budget: int) -> list:
-    """Each seed's first hit within `budget` (0: none), single primitive."""
-    return [study.result(r, budget).first_hit for r in study.runs(target, optimiser)]
 
 
 def optimiser_section(study: Study, out_dir: Path):
@@ -131,13 +129,13 @@ def optimiser_section(study: Study, out_dir: Path):
              f'CRS2-LM median at {early} / {full} |', '|---|---|---|---|---|---|']
     plotted = {}
     for t in beyond.TARGETS:
-        direct = first_hits(study, t, 'direct-l', full)
-        cells = [f'{first_hit_median(first_hits(study, t, "direct-l", early), early)} / '
+        direct = study.first_hits(t, 'direct-l', full)
+        cells = [f'{first_hit_median(study.first_hits(t, "direct-l", early), early)} / '
                  f'{first_hit_median(direct, full)}']
         plotted[(t, 'direct-l')] = [h for h in direct if h]
         for optimiser in STOCHASTIC:
-            at_early = first_hits(study, t, optimiser, early)
-            at_full = first_hits(study, t, optimiser, full)
+            at_early = study.first_hits(t, optimiser, early)
+            at_full = study.first_hits(t, optimiser, full)
             plotted[(t, optimiser)] = [h for h in at_full if h]
             cells += [f'{hits_of(at_early)} / {hits_of(at_full)}',
                       f'{first_hit_median(at_early, early)} / {first_hit_median(at_full, full)}']
@@ -240,114 +238,6 @@ def _target6_verdict(study: Study, lines, hitting, out_dir: Path) -> tuple:
               f'whip episode --target 6 --movement docs/beyond/{beyond.MOVEMENT_FILE} --json',
               '```', '']
     return lines, (run, movement)
-
-
-def campaign_section(study: Study) -> list:
-    """Campaigns against each target searched from nothing, at equal budgets, per seed."""
-    from whip_optimizer.campaign import MAX_TARGET_BUDGET
-    budget = beyond.BUDGET
-    lines = _campaign_intro(budget)
-    totals = {}
-    lines += _campaign_rows(study, totals)
-    lines += _optimiser_campaign_rows(study, budget, totals)
-    lines += ['', '| method | runs hitting all six | median total evaluations |',
-              '|---|---|---|']
-    for method, runs in totals.items():
-        hit_all = sum(1 for _, ok in runs if ok)
-        median = statistics.median(total if ok else math.inf for total, ok in runs)
-        text = f'{median:.0f}' if math.isfinite(median) else \
-            f'> {max(total for total, _ in runs)} (the median run misses a target)'
-        lines.append(f'| {OPTIMISER_LABELS.get(method, method)} | {hit_all}/{len(runs)} | '
-                     f'{text} |')
-    lines += ['', campaign_verdict(totals['campaign']) + f' The campaign caps each target '
-              f'at {MAX_TARGET_BUDGET}.' + _seeds_line(study), '']
-    return lines
-
-
-def _steps_text(steps) -> str:
-    """'0.06, then 0.04 and 0.02': the initial steps of local searches tried in turn."""
-    first, *rest = steps
-    return f'{first}, then {" and ".join(map(str, rest))}' if rest else str(first)
-
-
-def _campaign_intro(budget: int) -> list:
-    return [
-        '## 3. Campaigns: all six targets in one run', '',
-        '`whip campaign` searches each near target (1-3) from nothing (DIRECT-L) and '
-        "each far one from its near partner's strike (BOBYQA, a local trust-region "
-        'method; see `whip campaign --help`); the seed picks the order of the near '
-        'targets. How its settings were chosen: the local steps '
-        f'({_steps_text(LOCAL_STEPS["same direction"])}, from a partner in the same '
-        'direction) and the rule that a near target is '
-        'never searched from another near one came from pilot runs on these same six '
-        "targets (campaign.py's docstring gives their figures; they were not logged), so "
-        'this section measures the campaign on the targets it was tuned on; the strike '
-        'study below is judged on targets nobody tuned on. Beside it, each target '
-        'searched from nothing by each optimiser with '
-        f"the same {budget} evaluations per target (section 1's runs). A cell is the "
-        f'evaluations that target took (a miss: "> {budget}"); the total counts every '
-        'evaluation of the six, and a method hits all six only if no target missed.', '',
-        '| method | seed | order | ' + ' | '.join(f'T{t}' for t in beyond.TARGETS)
-        + ' | total | all hit |', '|---' * (len(beyond.TARGETS) + 5) + '|',
-    ]
-
-
-def _campaign_rows(study: Study, totals: dict) -> list:
-    """Return the campaigns' rows, one per seed; their totals go into totals['campaign']."""
-    from whip_optimizer.campaign import read_campaign
-    lines = []
-    for seed in beyond.SEEDS:
-        result = read_campaign(study.campaign_log(seed))
-        cells = [str(result.per_target[t].evaluations) if result.per_target[t].hit
-                 else f'> {result.per_target[t].evaluations}' for t in beyond.TARGETS]
-        totals.setdefault('campaign', []).append((result.evaluations, result.all_hit))
-        lines.append(f'| campaign | {seed} | {" ".join(map(str, result.per_target))} | '
-                     + ' | '.join(cells) + f' | {result.evaluations} | '
-                     f'{"yes" if result.all_hit else "no"} |')
-    return lines
-
-
-def _optimiser_campaign_rows(study: Study, budget: int, totals: dict) -> list:
-    """Return each optimiser's six searches from nothing, a row per seed, for comparison."""
-    lines = []
-    for optimiser in ('direct-l', *STOCHASTIC):
-        seeds = (1,) if optimiser == 'direct-l' else beyond.SEEDS
-        for k, seed in enumerate(seeds):
-            hits = [first_hits(study, t, optimiser, budget)[k] for t in beyond.TARGETS]
-            spent = [h or budget for h in hits]
-            all_hit = all(hits)
-            totals.setdefault(optimiser, []).append((sum(spent), all_hit))
-            cells = [str(h) if h else f'> {budget}' for h in hits]
-            shown_seed = '-' if optimiser == 'direct-l' else seed
-            lines.append(f'| {OPTIMISER_LABELS[optimiser]} | {shown_seed} | 1-6 | '
-                         + ' | '.join(cells) + f' | {"" if all_hit else "> "}{sum(spent)} | '
-                         f'{"yes" if all_hit else "no"} |')
-    return lines
-
-
-def _seeds_line(study) -> str:
-    """Say whether the seeds gave one result, target by target (computed from the logs)."""
-    from whip_optimizer.campaign import read_campaign
-    counts = {tuple((o.evaluations, o.hit) for _, o in sorted(read_campaign(
-        study.campaign_log(seed)).per_target.items())) for seed in beyond.SEEDS}
-    if len(counts) == 1 and len(beyond.SEEDS) > 1:
-        return (f' The {len(beyond.SEEDS)} seeds give one result target by target (each far '
-                "target starts from its partner's strike whatever the order): one "
-                'measurement, not five.')
-    return f' The {len(beyond.SEEDS)} seeds give {len(counts)} different results.'
-
-
-def campaign_verdict(runs) -> str:
-    """Return the campaign against its aims, from its rows: [(total evaluations, all hit)]."""
-    median = statistics.median(total if ok else math.inf for total, ok in runs)
-    every = all(ok for _, ok in runs)
-    shown = f'{median:.0f}' if math.isfinite(median) else 'beyond the budget (a median ' \
-        'run misses a target)'
-    return (f'Against the aims (all six hit in every seed; a median total of at most 600, 300 '
-            f'the mark): all six were hit in {sum(ok for _, ok in runs)}/{len(runs)} seeds '
-            f'({"met" if every else "not met"}); the median total is {shown} '
-            f'({"met" if median <= 600 else "not met"}; the mark '
-            f'{"met" if median <= 300 else "not met"}).')
 
 
 def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,

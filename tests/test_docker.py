@@ -127,8 +127,11 @@ def host_search(budget: int, log_name: str, *options):
 
 
 def finish(search, reader, timeout_s=600):
+    """Wait for the search; its stdout (a JSON line). Its stderr is the reader's alone."""
+    # communicate() would read stderr too, taking lines (and newlines) from the reader
     try:
-        stdout = search.communicate(timeout=timeout_s)[0]
+        search.wait(timeout_s)
+        stdout = search.stdout.read()
     finally:
         search.kill()
         search.wait()

@@ -2,11 +2,13 @@
 import time
 
 HELP = 'every node with its lifecycle state, topics, services and actions (ros2 node info)'
-DESCRIPTION = ('Waits for discovery (until the graph has stood still for a second, at '
+DESCRIPTION = ('Waits for discovery (until the graph has stood still for two seconds, at '
                'most --wait s), then prints each node as `ros2 node info` does (subscribers, '
                'publishers, service servers, action servers, with their types), with the '
                'lifecycle state of a managed node.')
-SETTLED_S = 1.0                  # a graph unchanged this long is taken as discovered
+# s: a graph unchanged this long is taken as discovered (under load, 1 s can pass between
+# one node's discovery and the next: one of three nodes listed, its endpoints half known)
+SETTLED_S = 2.0
 ACTION_SERVICE = '/_action/send_goal'
 
 

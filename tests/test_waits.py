@@ -6,7 +6,8 @@ import time
 import pytest
 
 CASES = [
-    (['optimise', '--target', '3', '--max-evaluations', '1'], 'the action optimise'),
+    (['optimise', '--target', '3', '--max-evaluations', '1', '--wait', '4'],
+     'the action optimise'),
     (['episode', '--backend', 'nodes', '--target', '3', '--params', *['0.5'] * 9],
      'the plant and controller nodes'),
 ]

@@ -36,6 +36,9 @@ def add_search_options(parser, default_period_help: str, record: str = 'none') -
 def add_arguments(parser) -> None:
     """Return the options of `whip optimise`."""
     add_search_options(parser, 'control period of the episodes (default: the plant parameter)')
+    parser.add_argument('--wait', type=arguments.positive_float, default=30.0, metavar='SECONDS',
+                        help="how long to wait for the optimiser's action before giving up "
+                        '(default 30)')
 
 
 def goal_of(args):
@@ -64,6 +67,7 @@ def main(args) -> int:
     try:
         with ros_node() as node:
             goal = OptimiseGoal(node, goal_of(args), on_feedback=progress,
+                                server_timeout_s=args.wait,
                                 report=lambda line: _report(progress, line))
             try:
                 answer = goal.run()

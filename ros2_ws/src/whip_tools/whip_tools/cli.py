@@ -12,6 +12,7 @@ there, a failed episode); arguments are checked before anything is written.
 import argparse
 import difflib
 import importlib
+import signal
 import sys
 
 from .arguments import UsageError
@@ -85,6 +86,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     words = ['whip', args.command] + ([args.verb] if getattr(args, 'verb', None) else [])
     command = ' '.join(words)
+    # Ctrl-C interrupts every command, even one started in a script's background, where
+    # the shell leaves SIGINT ignored (and Python then keeps it so).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         return args.func(args)
     except KeyboardInterrupt:

@@ -174,9 +174,6 @@ def supervise(nodes: 'NodeProcesses', respawn: bool = False, report=print) -> in
     and the supervision ends (1) when none is left.
     """
     signal.signal(signal.SIGTERM, _stop_on_signal)
-    # Ctrl-C stops them even when started in the background of a script, where the shell
-    # leaves SIGINT ignored (and Python then keeps it so).
-    signal.signal(signal.SIGINT, signal.default_int_handler)
     reported = set()
     try:
         while True:

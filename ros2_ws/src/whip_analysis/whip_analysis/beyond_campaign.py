@@ -19,7 +19,8 @@ def campaign_section(study) -> list:
     budget = beyond.BUDGET
     lines = _campaign_intro(budget)
     totals = {}
-    lines += _campaign_rows(study, totals)
+    campaigns = {seed: read_campaign(study.campaign_log(seed)) for seed in beyond.SEEDS}
+    lines += _campaign_rows(campaigns, totals)
     lines += _optimiser_campaign_rows(study, budget, totals)
     lines += ['', '| method | runs hitting all six | median total evaluations |',
               '|---|---|---|']
@@ -31,7 +32,7 @@ def campaign_section(study) -> list:
         lines.append(f'| {OPTIMISER_LABELS.get(method, method)} | {hit_all}/{len(runs)} | '
                      f'{text} |')
     lines += ['', campaign_verdict(totals['campaign']) + f' The campaign caps each target '
-              f'at {MAX_TARGET_BUDGET}.' + _seeds_line(study), '']
+              f'at {MAX_TARGET_BUDGET}.' + _seeds_line(campaigns), '']
     return lines
 
 
@@ -63,11 +64,10 @@ def _campaign_intro(budget: int) -> list:
     ]
 
 
-def _campaign_rows(study, totals: dict) -> list:
+def _campaign_rows(campaigns: dict, totals: dict) -> list:
     """Return the campaigns' rows, one per seed; their totals go into totals['campaign']."""
     lines = []
-    for seed in beyond.SEEDS:
-        result = read_campaign(study.campaign_log(seed))
+    for seed, result in campaigns.items():
         cells = [str(result.per_target[t].evaluations) if result.per_target[t].hit
                  else f'> {result.per_target[t].evaluations}' for t in beyond.TARGETS]
         totals.setdefault('campaign', []).append((result.evaluations, result.all_hit))
@@ -82,8 +82,9 @@ def _optimiser_campaign_rows(study, budget: int, totals: dict) -> list:
     lines = []
     for optimiser in ('direct-l', *STOCHASTIC):
         seeds = (1,) if optimiser == 'direct-l' else beyond.SEEDS
+        per_target = [study.first_hits(t, optimiser, budget) for t in beyond.TARGETS]
         for k, seed in enumerate(seeds):
-            hits = [study.first_hits(t, optimiser, budget)[k] for t in beyond.TARGETS]
+            hits = [target_hits[k] for target_hits in per_target]
             spent = [h or budget for h in hits]
             all_hit = all(hits)
             totals.setdefault(optimiser, []).append((sum(spent), all_hit))
@@ -95,15 +96,15 @@ def _optimiser_campaign_rows(study, budget: int, totals: dict) -> list:
     return lines
 
 
-def _seeds_line(study) -> str:
+def _seeds_line(campaigns: dict) -> str:
     """Say whether the seeds gave one result, target by target (computed from the logs)."""
-    counts = {tuple((o.evaluations, o.hit) for _, o in sorted(read_campaign(
-        study.campaign_log(seed)).per_target.items())) for seed in beyond.SEEDS}
-    if len(counts) == 1 and len(beyond.SEEDS) > 1:
-        return (f' The {len(beyond.SEEDS)} seeds give one result target by target (each far '
+    counts = {tuple((o.evaluations, o.hit) for _, o in sorted(result.per_target.items()))
+              for result in campaigns.values()}
+    if len(counts) == 1 and len(campaigns) > 1:
+        return (f' The {len(campaigns)} seeds give one result target by target (each far '
                 "target starts from its partner's strike whatever the order): one "
-                'measurement, not five.')
-    return f' The {len(beyond.SEEDS)} seeds give {len(counts)} different results.'
+                f'measurement, not {len(campaigns)}.')
+    return f' The {len(campaigns)} seeds give {len(counts)} different results.'
 
 
 def campaign_verdict(runs) -> str:

@@ -51,6 +51,8 @@ CASES = [
     (['episode', '--target', '3', '--control-period', '1e-5', *PARAMS], 2, 'must be in'),
     (['episode', '--target', '3', '--control-period', '10', *PARAMS], 2, 'must be in'),
     (['episode', '--target', '9', *PARAMS], 2, 'unknown target'),
+    (['strike', '--target', '3', '--backend', 'nodes', '--workers', '2'], 2, 'planning_workers'),
+    (['strike', '--target', '3', '--workers', '0'], 2, '--workers'),
     (['episode', '--target', '3', '--params', *['0.5'] * 8, '-1'], 2, 'positive'),
     (['episode', '--target', '3', '--params', '1', '2'], 2, 'expected 9'),
     (['reproduce', '--target', '3', '--max-evaluations', '0', '--log', '{root}/new.jsonl'], 2,

@@ -1,4 +1,7 @@
 """The strike's parts without ROS: atlas cells, its build, the planner, identification."""
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 from whip_common.movement import Movement
@@ -9,6 +12,7 @@ from whip_optimizer.identify import identify
 from whip_optimizer.planner import Planner, PlannerSettings
 from whip_optimizer.strike import read_strike, Strike
 from whip_optimizer.sweeps import SimulatedPlant, Simulator, whip_of
+from whip_optimizer.workers import SimulationPool
 
 PERIOD = 0.001          # s: 1 kHz keeps these episodes short
 SHORT = 1.2             # s of episode: the strikes of Table 1 pass their targets before
@@ -111,10 +115,12 @@ def test_a_strike_resumed_after_its_first_throw_ends_as_an_uninterrupted_one(tmp
     whole = strike('whole.jsonl').run()
     assert whole.hit and whole.throws >= 2 and whole.simulated_episodes > whole.throws
     thrown = []
-    cut = strike('cut.jsonl').run(on_throw=lambda record, best: thrown.append(record),
-                                  should_stop=lambda: bool(thrown))
+    # Planned on two processes: stopped, then resumed, it gives the serial strike's log.
+    cut = strike('cut.jsonl', workers=2).run(
+        on_throw=lambda record, best: thrown.append(record), should_stop=lambda: bool(thrown))
     assert cut.stopped and cut.throws == 1
-    resumed = strike('cut.jsonl', resume=True).run()
+    resumed = strike('cut.jsonl', resume=True, workers=2).run()
+    assert _untimed(tmp_path / 'cut.jsonl') == _untimed(tmp_path / 'whole.jsonl')
     assert resumed.replayed == 1 and resumed.throws == whole.throws
     assert (resumed.params, resumed.l_star, resumed.hit) == (whole.params, whole.l_star,
                                                              whole.hit)
@@ -142,3 +148,19 @@ def test_a_miss_the_throws_confirm_goes_on_about_the_best_throw_not_with_a_new_p
     after_first = records[throws[0] + 1:]
     assert {r.get('purpose') for r in after_first if r['kind'] == 'simulated'} == {'identify'}
     assert records[throws[1]]['params'] != records[throws[0]]['params']
+
+
+def test_a_stop_leaves_a_planning_pool_at_once_and_it_serves_the_next_batch():
+    results = []
+    with SimulationPool(2) as pool:
+        for value in pool.imap(abs, [(-1,), (-2,), (-3,), (-4,), (-5,)],
+                               should_stop=lambda: len(results) >= 2):
+            results.append(value)
+        assert results == [1, 2]            # none yielded after the stop
+        assert list(pool.imap(abs, [(-6,), (-7,)])) == [6, 7]
+
+
+def _untimed(log_path) -> list:
+    """Return a log's records without what the clock decides (wall and planning times)."""
+    records = [json.loads(line) for line in Path(log_path).read_text().splitlines()]
+    return [{k: v for k, v in r.items() if k not in ('wall_s', 'planning_s')} for r in records]

@@ -43,12 +43,13 @@ class Identified:
 
 
 def identify(throws, control_period: float, duration: float = EPISODE_DURATION,
-             start: dict = None, on_episode=None) -> Identified:
+             start: dict = None, on_episode=None, pool=None) -> Identified:
     """
     Fit the whip to throws [(Movement, Frames seen)] (the latest THROWS_USED with frames).
 
     `start` (factors) begins the fit (default: the model); `on_episode(factors, movement)`
-    hears of each simulated episode.
+    hears of each simulated episode; with `pool` (workers.SimulationPool) the throws of
+    a residual are simulated side by side.
     """
     throws = [(m, f) for m, f in throws if len(f.stamps_ns) > 1][-THROWS_USED:]
     if not throws:
@@ -65,14 +66,14 @@ def identify(throws, control_period: float, duration: float = EPISODE_DURATION,
 
     def residuals(x):
         factors = factors_of(x)
-        simulator = Simulator(whip_of(factors), control_period, duration)
-        parts = []
-        for movement, seen in throws:
+        simulator = Simulator(whip_of(factors), control_period, duration, pool)
+        for movement, _ in throws:
             if on_episode:
                 on_episode(factors, movement)
-            parts.append(_difference(simulator.frames(movement, at_ns=seen.stamps_ns), seen))
-            episodes[0] += 1
-        return np.concatenate(parts)
+        simulated = simulator.frames_of([(m, seen.stamps_ns) for m, seen in throws])
+        episodes[0] += len(simulated)
+        return np.concatenate([_difference(frames, seen)
+                               for frames, (_, seen) in zip(simulated, throws)])
 
     fit = least_squares(residuals, x0, bounds=(np.log(FACTOR_BOUNDS[0]),
                                                np.log(FACTOR_BOUNDS[1])),

@@ -28,9 +28,11 @@ from .campaign_server import campaign_server
 from .goal_server import SearchSlot
 from .node_episodes import NodeEpisodes
 from .optimise_server import OptimiseServer
+from .strike import MAX_WORKERS
 from .strike_server import strike_server
 
-SETTINGS = ('episode_timeout', 'output_dir', 'worker_namespaces', 'restart_timeout')
+SETTINGS = ('episode_timeout', 'output_dir', 'worker_namespaces', 'restart_timeout',
+            'planning_workers')
 WAKE_EVERY = 0.2          # s: how soon an idle node sees Ctrl-C
 
 
@@ -53,6 +55,10 @@ class OptimiserNode(Node):
                 'pairs of the nodes backend: episodes go to the first, a CMA-ES generation is '
                 'spread over all ([""]: the pair beside this node); applies from the next '
                 'search')
+        declare(self, 'planning_workers', 1, "processes a strike plans on (a gradient's "
+                'simulated episodes, the throws a whip is fitted to, side by side; the plans '
+                'are the same with any number); applies from the next strike',
+                value_range=(1, MAX_WORKERS))
         self.add_on_set_parameters_callback(_check_parameters)
         check_declared(self, _check_parameters)
         self.callback_group = ReentrantCallbackGroup()

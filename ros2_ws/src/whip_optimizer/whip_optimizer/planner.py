@@ -29,6 +29,7 @@ import numpy as np
 from whip_common.movement import Movement
 
 from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
+from .search import SearchStopped
 from .sweeps import HIT_DISTANCE
 
 AIM = 0.04                 # m: a plan is done when the model's nearest pass is this near
@@ -175,34 +176,47 @@ class Planner:
     def _gradient(self, theta, sweep, nearest):
         """G = n . d(point)/d(scaled params) at the nearest pass; None if it cannot be had."""
         normal = (self._xyz - np.asarray(nearest.point)) / max(nearest.distance, 1e-12)
-        gradient, h = np.zeros(len(theta)), self.settings.difference_step
+        h = self.settings.difference_step
+        signs, moves = [], []
         for j in range(len(theta)):
-            sign = 1.0 if theta[j] + h * SPAN[j] <= HIGH[j] else -1.0
+            signs.append(1.0 if theta[j] + h * SPAN[j] <= HIGH[j] else -1.0)
             moved = theta.copy()
-            moved[j] += sign * h * SPAN[j]
-            if self._left() <= 0:
-                return None
-            other, _ = self._sweep('difference', moved)
-            point = other.point(nearest.step, nearest.node)
+            moved[j] += signs[j] * h * SPAN[j]
+            moves.append(tuple(float(v) for v in moved))
+        if self._left() < len(moves):          # the descent leaves room for all of them
+            return None
+        # Independent episodes: the simulator may run them side by side.
+        probes = self.simulator.probes(moves, self._xyz, nearest.step, nearest.node,
+                                       self._should_stop)
+        gradient, taken = np.zeros(len(theta)), 0
+        for j, (params, (passed, point)) in enumerate(zip(moves, probes)):
+            self._record('difference', params, passed.distance)
+            taken += 1
             if point is not None:
-                gradient[j] = normal @ (point - np.asarray(nearest.point)) / (sign * h)
+                gradient[j] = normal @ (np.asarray(point) - np.asarray(nearest.point)) / (
+                    signs[j] * h)
+        if taken < len(moves):
+            raise SearchStopped()
         return gradient if np.any(gradient) else None
 
     def _sweep(self, purpose, params):
         """Simulate one movement: (Sweep, its nearest pass to the target)."""
         if self._should_stop():
-            from .search import SearchStopped
             raise SearchStopped()
         params = tuple(float(v) for v in params)
         sweep = self.simulator.sweep(Movement.from_params(params))
         nearest = sweep.nearest(self._xyz)
+        self._record(purpose, params, nearest.distance)
+        return sweep, nearest
+
+    def _record(self, purpose, params, distance) -> None:
+        """Count one simulated episode, keep the nearest pass so far, tell on_episode."""
         plan = self._plan
         plan.episodes += 1
-        plan.history.append((purpose, params, nearest.distance))
-        if nearest.distance < plan.distance:
-            plan.params, plan.distance = params, nearest.distance
-        self._on_episode(purpose, params, nearest.distance)
-        return sweep, nearest
+        plan.history.append((purpose, params, distance))
+        if distance < plan.distance:
+            plan.params, plan.distance = params, distance
+        self._on_episode(purpose, params, distance)
 
     def _left(self) -> int:
         return self.budget - self._plan.episodes

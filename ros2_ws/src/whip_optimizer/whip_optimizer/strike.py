@@ -38,10 +38,12 @@ from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from .search import optimise, SearchStopped
 from .sweeps import Frames, HIT_DISTANCE, Simulator, whip_of
 from .target_search import default_log_path
+from .workers import SimulationPool
 
 STRIKE_FORMAT = 1
 MAX_THROWS = 10
 THROW_LIMIT = 1000
+MAX_WORKERS = 64               # planning processes
 FALLBACK_STEP = 0.02           # BOBYQA about the best throw, when no frames are seen
 MODEL = {'node_mass': 1.0, 'link_length': 1.0, 'stiffness': 1.0, 'damping': 1.0}
 
@@ -117,10 +119,18 @@ class Strike:
 
     def __init__(self, *, target, plant, atlas, max_throws: int = MAX_THROWS,
                  log_path=None, resume: bool = False,
-                 planner: PlannerSettings = PlannerSettings()):
-        """Check everything before anything is thrown; ValueError or LogError if wrong."""
+                 planner: PlannerSettings = PlannerSettings(), workers: int = 1):
+        """
+        Check everything before anything is thrown; ValueError or LogError if wrong.
+
+        `workers` > 1 plans on that many processes (a gradient's episodes, a fit's throws
+        side by side): the same plans and log, sooner.
+        """
         if not 1 <= max_throws <= THROW_LIMIT:
             raise ValueError(f'max_throws must be in 1..{THROW_LIMIT}, got {max_throws}')
+        if not 1 <= workers <= MAX_WORKERS:
+            raise ValueError(f'workers must be in 1..{MAX_WORKERS}, got {workers}')
+        self.workers = workers
         self.xyz = [float(v) for v in target_position(target)]
         self.plant, self.atlas, self.max_throws = plant, atlas, max_throws
         self.planner = planner.check()
@@ -146,6 +156,7 @@ class Strike:
         if finished is not None:
             self.log.close()
             return finished
+        self._pool = SimulationPool(self.workers) if self.workers > 1 else None
         try:
             movement = self._plan(whip, [])
             while len(self._thrown) < self.max_throws:
@@ -172,6 +183,8 @@ class Strike:
             stopped = True
         finally:
             self.log.close()
+            if self._pool is not None:
+                self._pool.close()
         return self._result(time.perf_counter() - start, whip, stopped)
 
     @property
@@ -184,7 +197,7 @@ class Strike:
         """Plan on a model of `whip` (factors); return the movement's params."""
         t0 = time.perf_counter()
         label = 'model' if whip == MODEL else 'identified'
-        simulator = Simulator(whip_of(whip), self.control_period, self.duration)
+        simulator = Simulator(whip_of(whip), self.control_period, self.duration, self._pool)
 
         def heard(purpose, params, distance):
             hit = distance <= HIT_DISTANCE
@@ -208,7 +221,7 @@ class Strike:
                                      'purpose': 'identify', 'params': list(movement.params),
                                      'l_star': None, 'hit': False, 'distance': None})
         found = identify(throws, self.control_period, self.duration, start=whip,
-                         on_episode=heard)
+                         on_episode=heard, pool=self._pool)
         self._planning_s += time.perf_counter() - t0
         return found.factors
 

@@ -48,7 +48,8 @@ def run_strike(node, goal_handle, result) -> None:
         return
     try:
         strike = Strike(target=xyz, plant=throws, atlas=atlas, max_throws=max_throws,
-                        log_path=log_path, resume=request.resume)
+                        log_path=log_path, resume=request.resume,
+                        workers=settings['planning_workers'])
     except ValueError as error:
         throws.destroy()
         result.success, result.message = False, f'request refused: {error}'

@@ -134,13 +134,19 @@ class Simulator:
     """Movements simulated on one model of the whip; `episodes` counts them."""
 
     def __init__(self, whip: WhipParams = None, control_period: float = None,
-                 duration: float = EPISODE_DURATION):
-        """Return a model of `whip` (the study's by default) at a control period."""
+                 duration: float = EPISODE_DURATION, pool=None):
+        """
+        Return a model of `whip` (the study's by default) at a control period.
+
+        With `pool` (workers.SimulationPool) the batches (`probes`, `frames_of`) run on its
+        workers, each on a model of its own: the same results, in order.
+        """
         self.whip = whip or WhipParams()
         self.runner = EpisodeRunner(WhipPlant(ModelParams(whip=self.whip)),
                                     duration=duration, control_period=control_period)
         self.control_period = self.runner.control_period
         self.episodes = 0
+        self._pool, self._key = pool, (self.whip, control_period, duration)
 
     def sweep(self, movement: Movement) -> Sweep:
         """Simulate a movement with no target near: its sweep."""
@@ -155,11 +161,69 @@ class Simulator:
         self.episodes += 1
         return capture.frames()
 
+    def probe(self, movement: Movement, xyz, step: int, node: int) -> tuple:
+        """
+        Return (the pass nearest `xyz`, the centre of scored node `node` after `step`).
+
+        The centre is None past the sweep's end: what the planner reads of an episode that
+        moves a pass (a forward difference).
+        """
+        sweep = self.sweep(movement)
+        point = sweep.point(step, node)
+        return sweep.nearest(xyz), None if point is None else tuple(float(v) for v in point)
+
+    def probes(self, params_list, xyz, step: int, node: int, should_stop=None):
+        """
+        Yield `probe` of each movement's params in order (over the pool if there is one).
+
+        Stops early, yielding no more, once `should_stop()` is true.
+        """
+        stop = should_stop or (lambda: False)
+        if self._pool is None:
+            for params in params_list:
+                if stop():
+                    return
+                yield self.probe(Movement.from_params(params), xyz, step, node)
+            return
+        jobs = [(self._key, tuple(params), tuple(xyz), step, node) for params in params_list]
+        for outcome in self._pool.imap(_probe_in_worker, jobs, stop):
+            self.episodes += 1
+            yield outcome
+
+    def frames_of(self, jobs) -> list:
+        """Return `frames(movement, at_ns=stamps)` of each (movement, stamps), in order."""
+        if self._pool is None:
+            return [self.frames(movement, at_ns=stamps) for movement, stamps in jobs]
+        found = list(self._pool.imap(_frames_in_worker, [
+            (self._key, tuple(movement.params), tuple(stamps)) for movement, stamps in jobs]))
+        self.episodes += len(found)
+        return found
+
     def throw(self, movement: Movement, xyz, every: int):
         """(EpisodeResult, Frames) of a throw at a target, seen every `every` ticks."""
         capture = FrameCapture(self.runner, every)
         result = self.runner.run(movement, xyz, after_step=capture)
         return result, capture.frames()
+
+
+_worker_models = {}        # a pool worker's Simulators, by (whip, control period, duration)
+
+
+def _worker_model(key) -> Simulator:
+    simulator = _worker_models.get(key)
+    if simulator is None:
+        if len(_worker_models) >= 4:          # a strike plans on a few whips at a time
+            _worker_models.clear()
+        simulator = _worker_models[key] = Simulator(*key)
+    return simulator
+
+
+def _probe_in_worker(key, params, xyz, step, node) -> tuple:
+    return _worker_model(key).probe(Movement.from_params(params), xyz, step, node)
+
+
+def _frames_in_worker(key, params, stamps) -> Frames:
+    return _worker_model(key).frames(Movement.from_params(params), at_ns=stamps)
 
 
 class SimulatedPlant:

@@ -4,6 +4,7 @@ Independent episodes on a pool of worker processes, each with its own plant.
 Episodes are deterministic and share nothing, so a pool gives the results of a serial
 run, in order; only the wall time changes.
 """
+from collections import deque
 from contextlib import contextmanager
 import multiprocessing
 import os
@@ -22,6 +23,11 @@ def _start_worker(runner_options):
     from .episode import EpisodeRunner
     die_with_parent()          # a killed search leaves no workers running on
     _runner = EpisodeRunner(**runner_options)
+
+
+def _start_simulation_worker():
+    from whip_common.processes import die_with_parent
+    die_with_parent()
 
 
 def _run_job(job):
@@ -66,6 +72,51 @@ class EpisodePool:
 
     def __exit__(self, *exc):
         self._pool.terminate() if exc[0] else self.close()
+
+
+class SimulationPool:
+    """
+    Independent simulations over `workers` processes, their results in order.
+
+    `imap(function, jobs, should_stop)` yields function(*job) for a module-level function
+    (e.g. sweeps.Simulator's probes on any whip model), keeping at most one job on each
+    worker: a stop leaves at most one episode running on each, finished and dropped.
+    """
+
+    STOP_POLL_S = 0.05              # how often a wait for a result asks should_stop
+
+    def __init__(self, workers: int):
+        """Start `workers` processes (spawned: no MuJoCo state crosses a fork)."""
+        self.workers = workers
+        context = multiprocessing.get_context('spawn')
+        self._pool = context.Pool(workers, initializer=_start_simulation_worker)
+
+    def imap(self, function, jobs, should_stop=None):
+        """Yield function(*job) of each job in order; stop yielding once should_stop()."""
+        stop = should_stop or (lambda: False)
+        waiting, running = deque(jobs), deque()
+        while waiting or running:
+            while waiting and len(running) < self.workers and not stop():
+                running.append(self._pool.apply_async(function, waiting.popleft()))
+            if not running:
+                return
+            first = running.popleft()
+            while not first.ready():
+                if stop():
+                    return
+                first.wait(self.STOP_POLL_S)
+            yield first.get()
+
+    def close(self) -> None:
+        """End the workers (an episode a stop left running is not waited for)."""
+        self._pool.terminate()
+        self._pool.join()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
 
 @contextmanager

@@ -31,6 +31,10 @@ def add_arguments(parser) -> None:
     parser.add_argument('--max-throws', type=arguments.budget, default=10,
                         help='throws on the plant at most (default 10)')
     arguments.add_run_options(parser, 'strike')
+    parser.add_argument('--workers', type=arguments.budget, default=1,
+                        help="planning processes: a gradient's simulated episodes, and the "
+                        'throws a whip is fitted to, side by side (default 1; the plans, '
+                        'throws and log are the same with any number, in-process only)')
     parser.add_argument('--json', action='store_true', help='end with one JSON line')
 
 
@@ -59,7 +63,7 @@ def _in_process(args) -> dict:
     atlas = Atlas.read(args.atlas or default_atlas_path())
     plant = SimulatedPlant(arguments.whip_of(args), args.control_period)
     strike = Strike(target=args.target, plant=plant, atlas=atlas, max_throws=args.max_throws,
-                    log_path=args.log, resume=args.resume)
+                    log_path=args.log, resume=args.resume, workers=args.workers)
     return strike.run(on_throw=lambda record, best: _print_throw(
         record['throw'], record['l_star'], record['hit'], best[1]['l_star'])).as_dict()
 
@@ -73,6 +77,9 @@ def _over_the_nodes(args) -> dict:
     if args.whip:
         raise UsageError("--whip is for the in-process plant; the nodes' whip is the "
                          "plant's whip_* parameters (whip up --whip FILE)")
+    if args.workers != 1:
+        raise UsageError('--workers is for the in-process strike; the optimiser node plans '
+                         'on its planning_workers parameter')
     for option, value in (('--atlas', args.atlas), ('--log', args.log)):
         if value and Path(value).name != value:
             raise UsageError(f"{option} with --backend nodes names a file in the optimiser's "

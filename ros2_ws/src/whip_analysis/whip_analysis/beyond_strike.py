@@ -14,6 +14,7 @@ import statistics
 from whip_optimizer.planner import PlannerSettings
 
 from . import strike_cases
+from .beyond import full_reach, HIT_DISTANCE
 
 STRIKE_DIR = 'strike'
 TUNING_DIR = 'strike-tuning'
@@ -184,8 +185,10 @@ def strike_section(log_dir: Path, atlas_path, task_map, report_only: bool = Fals
                   f'theirs alone ({sum(label == MODEL for _, label in pending)} cases on the '
                   f'model and {sum(label != MODEL for _, label in pending)} on whips not the '
                   'model to come; `whip beyond` resumes it).', '']
+    margins = [_margin(t, dict(whips).get(label)) for t, label, _ in results]
     lines += _summary_lines(summary, study)
-    lines += _case_table(results)
+    lines += _margin_lines(results, margins)
+    lines += _case_table(results, margins)
     lines += _tuning_lines(log_dir)
     return lines
 
@@ -227,11 +230,34 @@ def _study_targets_line(model_study) -> str:
             'hit at the first throw.')
 
 
-def _case_table(results) -> list:
-    lines = ['| target | kind | whip | hit | throws | simulated episodes | planning (s) |',
-             '|---|---|---|---|---|---|---|']
-    for target, label, r in results:
-        lines.append(f'| {target.name} | {target.kind} | {label} | '
+def _margin(target, factors) -> float:
+    """Return how far inside its whip's full reach a target lies (m; < 0 beyond it)."""
+    return full_reach(factors) - math.dist((0, 0, 0), target.xyz)
+
+
+def _margin_lines(results, margins) -> list:
+    """Return the whip cases' hits split by the target's margin inside the full reach."""
+    near = HIT_DISTANCE
+    bins = {'beyond': [0, 0], 'near': [0, 0], 'inside': [0, 0]}       # [cases, hits]
+    for (_, label, r), margin in zip(results, margins):
+        if label != MODEL:
+            kind = 'beyond' if margin < 0 else 'near' if margin < near else 'inside'
+            bins[kind][0] += 1
+            bins[kind][1] += bool(r['hit'])
+    return [f'The reach the protocol admits is a necessary condition: a target up to a hit '
+            f"distance ({near:.2f} m) beyond the whip's full reach (arm and whip stretched in "
+            'a line) counts as reachable. On whips not the model, by the margin of the target '
+            "inside its whip's full reach (each case's is in the table): beyond it, "
+            f'{bins["beyond"][1]} of {bins["beyond"][0]} cases hit; less than {near:.2f} m '
+            f'inside, {bins["near"][1]} of {bins["near"][0]}; {near:.2f} m or more inside, '
+            f'{bins["inside"][1]} of {bins["inside"][0]}.', '']
+
+
+def _case_table(results, margins) -> list:
+    lines = ['| target | kind | whip | margin to full reach (m) | hit | throws | simulated '
+             'episodes | planning (s) |', '|---|---|---|---|---|---|---|---|']
+    for (target, label, r), margin in zip(results, margins):
+        lines.append(f'| {target.name} | {target.kind} | {label} | {margin:.3f} | '
                      f'{"yes" if r["hit"] else "no"} | {r["throws"]} | '
                      f'{r["simulated_episodes"]} | {r["planning_s"]:.0f} |')
     return lines + ['']

@@ -188,6 +188,7 @@ def strike_section(log_dir: Path, atlas_path, task_map, report_only: bool = Fals
     margins = [_margin(t, dict(whips).get(label)) for t, label, _ in results]
     lines += _summary_lines(summary, study)
     lines += _margin_lines(results, margins)
+    lines += _planning_lines(results)
     lines += _case_table(results, margins)
     lines += _tuning_lines(log_dir)
     return lines
@@ -251,6 +252,20 @@ def _margin_lines(results, margins) -> list:
             f'{bins["beyond"][1]} of {bins["beyond"][0]} cases hit; less than {near:.2f} m '
             f'inside, {bins["near"][1]} of {bins["near"][0]}; {near:.2f} m or more inside, '
             f'{bins["inside"][1]} of {bins["inside"][0]}.', '']
+
+
+def _planning_lines(results) -> list:
+    """Return the spread of planning time per simulated episode (what contention adds)."""
+    per_episode = sorted(r['planning_s'] / r['simulated_episodes'] for _, _, r in results
+                         if r['simulated_episodes'])
+    if not per_episode:
+        return []
+    quartile = per_episode[min(len(per_episode) - 1, math.ceil(0.75 * len(per_episode)) - 1)]
+    return [f'Planning time per simulated episode over the cases: median '
+            f'{statistics.median(per_episode):.1f} s, 75th percentile {quartile:.1f} s, largest '
+            f'{per_episode[-1]:.1f} s. The study plans on one core at the lowest priority, on a '
+            "machine it shares with other work: a case's planning time counts the time it "
+            'waited for that core.', '']
 
 
 def _case_table(results, margins) -> list:

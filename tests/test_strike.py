@@ -27,7 +27,8 @@ def node_parameters(output_dir):
     whip = whip_of(FACTORS)
     return {'whip_plant': {'control_period': PERIOD, 'episode_duration': DURATION,
                            'whip_node_mass': whip.node_mass,
-                           'whip_link_length': whip.link_length}}
+                           'whip_link_length': whip.link_length},
+            'whip_optimizer': {'planning_workers': 2}}   # the serial strike's plans still
 
 
 @pytest.fixture(scope='module')

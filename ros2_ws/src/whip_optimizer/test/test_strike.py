@@ -1,5 +1,7 @@
 """The strike's parts without ROS: atlas cells, its build, the planner, identification."""
+from concurrent.futures.process import BrokenProcessPool
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -158,6 +160,12 @@ def test_a_stop_leaves_a_planning_pool_at_once_and_it_serves_the_next_batch():
             results.append(value)
         assert results == [1, 2]            # none yielded after the stop
         assert list(pool.imap(abs, [(-6,), (-7,)])) == [6, 7]
+
+
+def test_a_planning_worker_that_dies_fails_the_batch_instead_of_hanging():
+    with SimulationPool(2) as pool:
+        with pytest.raises(BrokenProcessPool):
+            list(pool.imap(os._exit, [(3,), (3,)]))
 
 
 def _untimed(log_path) -> list:

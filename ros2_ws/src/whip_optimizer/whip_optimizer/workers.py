@@ -80,37 +80,38 @@ class SimulationPool:
 
     `imap(function, jobs, should_stop)` yields function(*job) for a module-level function
     (e.g. sweeps.Simulator's probes on any whip model), keeping at most one job on each
-    worker: a stop leaves at most one episode running on each, finished and dropped.
+    worker: a stop leaves at most one episode running on each, finished and dropped. A
+    worker that dies raises BrokenProcessPool in the caller rather than leaving it waiting.
     """
 
     STOP_POLL_S = 0.05              # how often a wait for a result asks should_stop
 
     def __init__(self, workers: int):
         """Start `workers` processes (spawned: no MuJoCo state crosses a fork)."""
+        from concurrent.futures import ProcessPoolExecutor
         self.workers = workers
-        context = multiprocessing.get_context('spawn')
-        self._pool = context.Pool(workers, initializer=_start_simulation_worker)
+        self._executor = ProcessPoolExecutor(workers, initializer=_start_simulation_worker,
+                                             mp_context=multiprocessing.get_context('spawn'))
 
     def imap(self, function, jobs, should_stop=None):
         """Yield function(*job) of each job in order; stop yielding once should_stop()."""
+        from concurrent.futures import wait
         stop = should_stop or (lambda: False)
         waiting, running = deque(jobs), deque()
         while waiting or running:
             while waiting and len(running) < self.workers and not stop():
-                running.append(self._pool.apply_async(function, waiting.popleft()))
+                running.append(self._executor.submit(function, *waiting.popleft()))
             if not running:
                 return
-            first = running.popleft()
-            while not first.ready():
+            while not running[0].done():
                 if stop():
                     return
-                first.wait(self.STOP_POLL_S)
-            yield first.get()
+                wait([running[0]], timeout=self.STOP_POLL_S)
+            yield running.popleft().result()
 
     def close(self) -> None:
-        """End the workers (an episode a stop left running is not waited for)."""
-        self._pool.terminate()
-        self._pool.join()
+        """End the workers (an episode a stop left running finishes, unwaited for)."""
+        self._executor.shutdown(wait=False, cancel_futures=True)
 
     def __enter__(self):
         return self

@@ -79,6 +79,7 @@ class DirectSubscriptions:
         self._wait_set = _rclpy.WaitSet(len(self.subscriptions), 1, 0, 0, 0, 0,
                                         node.context.handle)
         self._pointers = [sub.handle.pointer for sub in self.subscriptions]
+        self._every = tuple(range(len(self.subscriptions)))
         self.last_take_s = 0.0
 
     def take_now(self, index: int = 0):
@@ -95,45 +96,52 @@ class DirectSubscriptions:
         self.last_take_s = time.perf_counter() - t0
         return taken[0]
 
-    def wait(self, timeout_s: float) -> list:
-        """Wait up to `timeout_s` for a message; the indices of the ready subscriptions."""
+    def wait(self, timeout_s: float, among=None) -> list:
+        """
+        Wait up to `timeout_s` for a message; the indices of the ready subscriptions.
+
+        `among`: the indices of the subscriptions to wait on (all by default).
+        """
+        among = self._every if among is None else among
         wait_set = self._wait_set
         wait_set.clear_entities()
-        for sub in self.subscriptions:
-            wait_set.add_subscription(sub.handle)
+        for index in among:
+            wait_set.add_subscription(self.subscriptions[index].handle)
         wait_set.add_guard_condition(self._interrupt.handle)
         wait_set.wait(int(timeout_s * 1e9))
         ready = set(wait_set.get_ready_entities('subscription'))
-        return [i for i, pointer in enumerate(self._pointers) if pointer in ready]
+        return [i for i in among if self._pointers[i] in ready]
 
-    def take_any(self, timeout_s: float, poll_s: float = 0.0):
+    def take_any(self, timeout_s: float, poll_s: float = 0.0, among=None):
         """
         (index, message) of the next message of any subscription, or None after `timeout_s`.
 
-        None also on an interrupt. For the first `poll_s` it polls instead of sleeping in the
-        wait set: in a lockstep loop the answer is usually microseconds away, and waking a
-        sleeping thread costs more than that.
+        None also on an interrupt. `among` limits it to some subscriptions (their indices):
+        the others' messages stay queued. For the first `poll_s` it polls instead of
+        sleeping in the wait set: in a lockstep loop the answer is usually microseconds
+        away, and waking a sleeping thread costs more than that.
         """
-        found = self._first_queued()
+        among = self._every if among is None else among
+        found = self._first_queued(among)
         if found is not None or timeout_s <= 0:
             return found
         if poll_s > 0.0:
             give_up = time.perf_counter() + min(poll_s, timeout_s)
             while time.perf_counter() < give_up:
-                found = self._first_queued()
+                found = self._first_queued(among)
                 if found is not None:
                     return found
                 # Let the middleware's threads deliver it: with SCHED_FIFO on one CPU a
                 # thread that never yields starves its equals.
                 os.sched_yield()
-        for index in self.wait(timeout_s):
+        for index in self.wait(timeout_s, among):
             message = self.take_now(index)
             if message is not None:
                 return index, message
         return None
 
-    def _first_queued(self):
-        for index in range(len(self.subscriptions)):
+    def _first_queued(self, among):
+        for index in among:
             message = self.take_now(index)
             if message is not None:
                 return index, message
@@ -142,7 +150,7 @@ class DirectSubscriptions:
     def take_all(self, handle) -> int:
         """Take every queued message, subscription by subscription: handle(index, message)."""
         taken = 0
-        for index in range(len(self.subscriptions)):
+        for index in self._every:
             while True:
                 message = self.take_now(index)
                 if message is None:

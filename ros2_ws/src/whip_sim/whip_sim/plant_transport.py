@@ -24,6 +24,7 @@ from .command_sources import Command
 
 TORQUE_TOPIC = 'torque_command'
 FORWARD_TOPIC = 'effort_controller/commands'     # ros2_control's forward effort controller
+STAMPED_ONLY = (0,)          # the command subscriptions lockstep reads: TorqueCommand
 WRITERS_EVERY = 100          # ticks between counts of the joint states' writers
 NAMES_WITHIN = 1.0           # s for the graph to name a newly discovered writer's node
 UNKNOWN = '_NODE_NAME_UNKNOWN_'   # what the graph says of a node not yet (or never) named
@@ -70,17 +71,17 @@ class PlantTransport:
         Return the next torque command, or None after `timeout_s`.
 
         A TorqueCommand carries the stamp of the state it answers; a Float64MultiArray
-        (forward command, real time only) does not: it answers the latest state.
+        (forward command, real time only) does not: it answers the latest state. Lockstep
+        needs stamped commands, so it neither waits on nor takes forward ones.
         """
-        found = self._commands.take_any(timeout_s, poll_s)
+        found = self._commands.take_any(timeout_s, poll_s,
+                                        among=None if self._realtime else STAMPED_ONLY)
         if found is None:
             return None
         index, message = found
         if index == 0:
             return Command(to_nanoseconds(message.header.stamp), message.movement_id,
                            message.effort)
-        if not self._realtime:
-            return self.take(timeout_s, poll_s)   # lockstep needs stamped commands
         return Command(None, None, message.data)
 
     def idle(self, until: float) -> None:

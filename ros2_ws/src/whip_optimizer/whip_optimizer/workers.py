@@ -99,10 +99,10 @@ class SimulationPool:
         stop = should_stop or (lambda: False)
         waiting, running = deque(jobs), deque()
         while waiting or running:
-            while waiting and len(running) < self.workers and not stop():
-                running.append(self._executor.submit(function, *waiting.popleft()))
-            if not running:
+            if stop():          # nothing more after a stop, not even a result already done
                 return
+            while waiting and len(running) < self.workers:
+                running.append(self._executor.submit(function, *waiting.popleft()))
             while not running[0].done():
                 if stop():
                     return

@@ -139,17 +139,25 @@ def test_a_miss_the_throws_confirm_goes_on_about_the_best_throw_not_with_a_new_p
     atlas.add(TABLE1[3], 0, summarise(Simulator(control_period=PERIOD, duration=SHORT).sweep(
         Movement.from_params(TABLE1[3])).positions, False))
     records = []
+
     # The plant is the model, and a plan of 10 episodes stops short of a point 0.3 m off.
-    strike = Strike(target=(1.2, 1.3, 1.2), plant=SimulatedPlant(whip_of({}), PERIOD, SHORT),
-                    atlas=atlas, max_throws=3, log_path=tmp_path / 'log.jsonl',
-                    planner=PlannerSettings(budget=10))
-    result = strike.run(on_episode=records.append,
-                        on_throw=lambda record, best: records.append(record))
+    def strike(log, resume=False):
+        return Strike(target=(1.2, 1.3, 1.2), plant=SimulatedPlant(whip_of({}), PERIOD, SHORT),
+                      atlas=atlas, max_throws=3, log_path=tmp_path / log, resume=resume,
+                      planner=PlannerSettings(budget=10))
+    result = strike('log.jsonl').run(on_episode=records.append,
+                                     on_throw=lambda record, best: records.append(record))
     throws = [i for i, r in enumerate(records) if r['kind'] == 'throw']
     assert len(throws) == result.throws == 3 and not result.hit
     after_first = records[throws[0] + 1:]
     assert {r.get('purpose') for r in after_first if r['kind'] == 'simulated'} == {'identify'}
     assert records[throws[1]]['params'] != records[throws[0]]['params']
+    # Cut after BOBYQA's first throw, the log resumes to the same strike: that throw followed
+    # no plan, so the fit before it is simulated again and BOBYQA goes on.
+    lines = (tmp_path / 'log.jsonl').read_text().splitlines(keepends=True)
+    (tmp_path / 'cut.jsonl').write_text(''.join(lines[:throws[1] + 2]))   # settings line
+    assert strike('cut.jsonl', resume=True).run().replayed == 2
+    assert _untimed(tmp_path / 'cut.jsonl') == _untimed(tmp_path / 'log.jsonl')
 
 
 def test_a_stop_leaves_a_planning_pool_at_once_and_it_serves_the_next_batch():

@@ -20,8 +20,10 @@ One log holds both kinds of episode, numbered in order (`evaluation`), each with
 `hit`, `distance`) and `throw` (on the plant: `throw`, `params`, `l_star`, `hit`,
 `closest_node`, `closest_time`, `end_time`, `wall_s`, `frames`, `provenance`, and
 `planned_on`: the whip it was planned on). Resuming replays the throws (never thrown
-again) and simulates the planner's episodes again (deterministic), checking both against
-the log.
+again). A plan that a logged throw followed is taken from the log (the throw records the
+movement and the whip it was planned on: all the strike carries from one throw to the
+next); the planner's episodes after the last logged throw are simulated again
+(deterministic) and checked against the log.
 """
 from dataclasses import asdict, dataclass
 import math
@@ -158,7 +160,7 @@ class Strike:
             return finished
         self._pool = SimulationPool(self.workers) if self.workers > 1 else None
         try:
-            movement = self._plan(whip, [])
+            whip, movement = self._logged_plan() or (whip, self._plan(whip, []))
             while len(self._thrown) < self.max_throws:
                 result, frames = self._throw(movement, whip)
                 if result['hit']:
@@ -168,6 +170,10 @@ class Strike:
                 if len(frames.stamps_ns) < 2:
                     self._search_without_frames(whip)
                     break
+                logged = self._logged_plan()
+                if logged is not None:
+                    whip, movement = logged
+                    continue
                 identified = self._identify(whip)
                 if same_whip(identified, whip):
                     # The throws confirm the whip the last plan was made on: planning
@@ -211,6 +217,32 @@ class Strike:
         self._planning_s += time.perf_counter() - t0
         return plan.params
 
+    def _logged_plan(self):
+        """
+        Return (whip, params) of the next logged throw if a plan chose it, else None.
+
+        A resumed log's planner episodes up to that throw are counted, not simulated again:
+        the throw records what the plan found, the nearest of the plan's episodes (the
+        planner's rule). A throw that follows no plan (BOBYQA's about the best throw) or
+        comes after a plan that repeated a throw gives None: the strike goes on as it went.
+        """
+        logged = self.log.logged[self.log.count:]
+        upto = next((i for i, r in enumerate(logged) if r.get('kind') != 'simulated'), None)
+        if upto is None or logged[upto].get('kind') != 'throw':
+            return None
+        throw, planned = logged[upto], [r for r in logged[:upto] if r['model'] != 'fit']
+        if not planned or throw['params'] in [params for params, _, _ in self._thrown]:
+            return None
+        nearest = min(planned, key=lambda r: math.inf if r['distance'] is None else r['distance'])
+        if nearest['params'] != throw['params']:
+            return None
+        for record in logged[:upto]:
+            self._simulated += 1
+            self.log.write(record)
+            if self._on_episode:
+                self._on_episode(record)
+        return throw['planned_on'], tuple(throw['params'])
+
     def _identify(self, whip: dict) -> dict:
         """Fit the whip to the throws' frames; return its factors."""
         t0 = time.perf_counter()
@@ -248,6 +280,7 @@ class Strike:
         if logged is not None:
             record, frames = logged, Frames.from_dict(logged['frames'])
             self._replayed += 1
+            self._planning_s = logged['planning_s']      # not the time replaying took
         else:
             t0 = time.perf_counter()
             result, frames = self.plant.throw(Movement.from_params(params), self.xyz)

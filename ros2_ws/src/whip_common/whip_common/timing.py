@@ -4,7 +4,10 @@ Episode timing shared by every runner: steps, control ticks, integer-nanosecond 
 Times are derived from integer nanoseconds, exactly as a stamped message carries them,
 so that in-process and distributed runs feed the controller the same floats.
 """
+from array import array
 import math
+
+import numpy as np
 
 EVALUATE_EVERY = 200         # physics steps between checks for a hit or an instability
 
@@ -115,11 +118,17 @@ class TickSchedule:
 
 
 class StageTimes:
-    """Wall time per stage of a loop (take, law, publish ...): means and 99th percentiles."""
+    """
+    Wall time per stage of a loop (take, law, publish ...): means and 99th percentiles.
+
+    Samples are kept as doubles and summarised by NumPy: a summary of a whole episode's
+    answers (21,001 a stage at 0.1 ms) takes well under a millisecond of the GIL, which a
+    lockstep answer loop in another thread of the process is waiting for.
+    """
 
     def __init__(self, stages):
         """No samples yet for `stages`."""
-        self.samples = {stage: [] for stage in stages}
+        self.samples = {stage: array('d') for stage in stages}
 
     def record(self, stage: str, seconds: float) -> None:
         """One sample of a stage."""
@@ -134,14 +143,18 @@ class StageTimes:
         """{'<stage>_mean_us': ..., '<stage>_p99_us': ...} over the samples so far."""
         summary = {}
         for stage, values in self.samples.items():
-            ordered = sorted(values)
-            mean = sum(ordered) / len(ordered) if ordered else 0.0
-            p99 = ordered[min(len(ordered) - 1, math.ceil(0.99 * len(ordered)) - 1)] \
-                if ordered else 0.0
-            summary[f'{stage}_mean_us'], summary[f'{stage}_p99_us'] = mean * 1e6, p99 * 1e6
+            mean = p99 = 0.0
+            if values:
+                # A slice is copied under the GIL: NumPy may release it while it reads a
+                # buffer, and the answer loop's append would then find the array exported.
+                samples = np.frombuffer(values[:])
+                rank = math.ceil(0.99 * len(samples)) - 1
+                mean, p99 = samples.mean(), np.partition(samples, rank)[rank]
+            summary[f'{stage}_mean_us'], summary[f'{stage}_p99_us'] = (float(mean) * 1e6,
+                                                                       float(p99) * 1e6)
         return summary
 
     def clear(self) -> None:
         """Forget the samples."""
         for values in self.samples.values():
-            values.clear()
+            del values[:]

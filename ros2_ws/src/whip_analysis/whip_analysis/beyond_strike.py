@@ -218,7 +218,8 @@ def _summary_lines(summary, study) -> list:
         f' | {_fmt(summary["whip_median_episodes"])} | '
         f'{_fmt(summary["whip_median_planning_s"])} |', '',
         _study_targets_line(model_study) +
-        f' Longest planning of a case: {summary["largest_planning_s"]:.0f} s.', '']
+        f' Longest planning of a case: {summary["largest_planning_s"]:.0f} s (a case resumed '
+        'after a stop counts in its planning the episodes it simulated again to resume).', '']
 
 
 def _study_targets_line(model_study) -> str:

@@ -1,6 +1,7 @@
 """The answer loop's stage times: means and 99th percentiles, as the controller reports them."""
 import math
 import random
+import threading
 
 from whip_common.timing import StageTimes
 
@@ -29,3 +30,21 @@ def test_cleared_stage_times_start_again_from_no_samples():
     assert times.count == 0 and times.summary() == {'take_mean_us': 0.0, 'take_p99_us': 0.0}
     times.record('take', 2e-6)
     assert times.summary() == {'take_mean_us': 2.0, 'take_p99_us': 2.0}
+
+
+def test_summaries_in_one_thread_leave_another_threads_recording_alone():
+    # The controller summarises in its executor's thread while its answer loop records.
+    times, failures = StageTimes(('take',)), []
+
+    def record():
+        try:
+            for _ in range(200_000):
+                times.record('take', 1e-5)
+        except BufferError as error:       # an array resized while a summary reads it
+            failures.append(error)
+    recorder = threading.Thread(target=record)
+    recorder.start()
+    while recorder.is_alive():
+        times.summary()
+    recorder.join()
+    assert failures == [] and times.count == 200_000

@@ -78,7 +78,9 @@ class DirectSubscriptions:
         self._interrupt = SignalHandlerGuardCondition(context=node.context)
         self._wait_set = _rclpy.WaitSet(len(self.subscriptions), 1, 0, 0, 0, 0,
                                         node.context.handle)
-        self._pointers = [sub.handle.pointer for sub in self.subscriptions]
+        self._handles = [sub.handle for sub in self.subscriptions]     # taken from each tick
+        self._types = [sub.msg_type for sub in self.subscriptions]
+        self._pointers = [handle.pointer for handle in self._handles]
         self._every = tuple(range(len(self.subscriptions)))
         self.last_take_s = 0.0
 
@@ -88,9 +90,8 @@ class DirectSubscriptions:
 
         `last_take_s` is the wall time the last successful take cost (deserialising it).
         """
-        sub = self.subscriptions[index]
         t0 = time.perf_counter()
-        taken = sub.handle.take_message(sub.msg_type, self._raw)
+        taken = self._handles[index].take_message(self._types[index], self._raw)
         if taken is None:
             return None
         self.last_take_s = time.perf_counter() - t0

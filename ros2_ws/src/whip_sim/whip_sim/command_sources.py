@@ -18,10 +18,10 @@ past `max_consecutive_misses` in a row the episode stops (Franka's communication
 overlap the exchange with the next cycle do: the controller has a whole period.
 """
 from array import array
-from dataclasses import dataclass
 import math
 import os
 import time
+from typing import NamedTuple
 
 from whip_common.episodes import EpisodeFailed
 from whip_common.inbox import Drops, effort_problem
@@ -30,9 +30,8 @@ from whip_common.study import N_JOINTS
 RESEND_AFTER = 0.1     # s of wall time: a lockstep state unanswered this long is sent again
 
 
-@dataclass(frozen=True)
-class Command:
-    """A torque command as the plant reads it."""
+class Command(NamedTuple):
+    """A torque command as the plant reads it (a tuple: one is built each tick)."""
 
     stamp_ns: int          # the stamp of the joint state it answers (None: the latest)
     movement_id: int       # None for a forward command, which carries none

@@ -43,6 +43,7 @@ class PlantTransport:
         self._states_topic = node.resolve_topic_name('joint_states')
         self._me = node.get_fully_qualified_name()
         self._clean = (1, 1)        # writer counts last found to be the system's own
+        self._forward_writers = 0   # the forward commands' writers, as last counted
         self._clock_pub = node.create_publisher(Clock, '/clock', 10)
         self._whip_pub = node.create_publisher(WhipState, 'whip_state', 10)
         self._marker_pub = node.create_publisher(MarkerArray, 'whip_markers', 10)
@@ -102,13 +103,17 @@ class PlantTransport:
         Commands must come from one node, joint states from this plant alone: another
         writer on either could change the episode's result. Each tick asks the command
         subscriptions how many writers they match (a microsecond or two); the joint
-        states' writers are counted every WRITERS_EVERY ticks; tick 0, and a count above the
-        last one found clean, look them up in the graph. Writers are told apart by node name: a
+        states' writers are counted every WRITERS_EVERY ticks, and so are the forward
+        commands' in lockstep, which never reads them; tick 0, and a count above the last one
+        found clean, look them up in the graph. Writers are told apart by node name: a
         respawned node's dead predecessor lingers in the graph under the same name, and
         a peer that takes another's name is not seen (SROS2's enclaves are the answer).
         """
-        commands = sum(sub.get_publisher_count() for sub in self._commands.subscriptions)
+        stamped, forward = self._commands.subscriptions
         counted = tick % WRITERS_EVERY == 0
+        if counted or self._realtime:
+            self._forward_writers = forward.get_publisher_count()
+        commands = stamped.get_publisher_count() + self._forward_writers
         states = self._node.count_publishers(self._states_topic) if counted else 0
         clean_commands, clean_states = self._clean
         # A count that falls is the new clean one: a writer that then joins is looked up.

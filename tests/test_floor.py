@@ -1,8 +1,22 @@
 """The floors `whip bench` measures the system beside: two real processes, no physics."""
-from whip_tools.floor import lockstep_floor
+from sensor_msgs.msg import JointState
+from whip_tools.floor import FLOOR_NAMESPACE, lockstep_floor
+from whip_tools.ros_client import ros_node
 
 
 def test_the_lockstep_floor_answers_every_tick_of_an_episode(isolated_ros_domain):
     run = lockstep_floor(1e-3)
     assert run['ticks'] == 2100                  # 2.1 s at 1 ms, the first tick untimed
     assert 0 < run['per_tick_us'] * run['ticks'] <= run['wall_s'] * 1e6 * 1.0001
+
+
+def test_the_floor_keeps_to_its_namespace_beside_a_running_system(isolated_ros_domain):
+    # `whip bench nodes` runs the floor while the system's controller listens on joint_states.
+    heard, floors = [], []
+    with ros_node('whip_test_system_side') as node:
+        node.create_subscription(JointState, 'joint_states', heard.append, 10)
+        node.create_subscription(JointState, f'/{FLOOR_NAMESPACE}/joint_states',
+                                 floors.append, 10)
+        run = lockstep_floor(1e-3)
+    assert run['ticks'] == 2100
+    assert heard == [] and floors                # discovered, and on the floor's own topic

@@ -12,6 +12,10 @@ the plant's lockstep command source instead (whip_sim.command_sources.LockstepCo
 each tick's state published, its command awaited, with the same QoS, take loop and wait
 strategy), burning the system's physics time a tick instead of simulating: the bare round
 trip that `whip bench nodes` prints beside the system's messaging per tick.
+
+The floor's nodes live in a namespace of their own (FLOOR_NAMESPACE): `whip bench nodes` runs
+it while the system's plant and controller are up, and a controller that heard the floor's
+joint states would answer them too.
 """
 import argparse
 import json
@@ -29,6 +33,7 @@ from whip_msgs.msg import TorqueCommand
 from whip_sim.command_sources import Command, LockstepCommands, RealtimeCommands
 
 MOVEMENT_ID = 1
+FLOOR_NAMESPACE = 'whip_floor'
 
 
 class BareTransport:
@@ -174,7 +179,7 @@ def main(argv=None) -> int:
     if args.priority or args.cpu >= 0:
         lock_memory()
     rclpy.init()
-    node = rclpy.create_node(f'whip_floor_{args.role}')
+    node = rclpy.create_node(f'whip_floor_{args.role}', namespace=FLOOR_NAMESPACE)
     collector = FrozenCollector()
     collector.freeze()
     collector.pause()

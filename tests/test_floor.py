@@ -17,6 +17,12 @@ def test_the_floor_keeps_to_its_namespace_beside_a_running_system(isolated_ros_d
         node.create_subscription(JointState, 'joint_states', heard.append, 10)
         node.create_subscription(JointState, f'/{FLOOR_NAMESPACE}/joint_states',
                                  floors.append, 10)
-        run = lockstep_floor(1e-3)
-    assert run['ticks'] == 2100
-    assert heard == [] and floors                # discovered, and on the floor's own topic
+        # A floor run lasts about a second: on a busy machine it can end before it has
+        # discovered this node, so run it again until this node hears it (at most 5 runs).
+        for _ in range(5):
+            run = lockstep_floor(1e-3)
+            assert run['ticks'] == 2100
+            if floors:
+                break
+    assert floors, 'no run of the floor was heard on its own topic'
+    assert heard == []                           # and none on the system's

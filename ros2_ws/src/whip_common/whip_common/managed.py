@@ -3,6 +3,10 @@ import threading
 
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
+# s: how soon a node spun in slices, without rclpy's signal handler, sees a signal
+# (Python runs a signal's handler when the main thread leaves the executor's wait).
+WAKE_EVERY = 0.2
+
 
 class ServingNode(LifecycleNode):
     """

@@ -21,6 +21,7 @@ from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from whip_common.liveliness import announce
+from whip_common.managed import WAKE_EVERY
 from whip_common.output import runs_directory
 from whip_common.parameters import accept, check_declared, declare, make_node, refuse, values
 
@@ -33,7 +34,6 @@ from .strike_server import strike_server
 
 SETTINGS = ('episode_timeout', 'output_dir', 'worker_namespaces', 'restart_timeout',
             'planning_workers')
-WAKE_EVERY = 0.2          # s: how soon an idle node sees Ctrl-C
 
 
 class OptimiserNode(Node):

@@ -19,8 +19,14 @@ $(BUILD_STAMP): $(DEPS_STAMP) $(SOURCES) scripts/build_workspace.sh
 
 build: $(BUILD_STAMP)
 
+# Two workers, a module each at a time (tests/conftest.py gives each its own ROS domain);
+# then the tests that time themselves (marked alone), with nothing beside them.
+TESTS := tests ros2_ws/src/*/test
 test: setup
-	$(RUN) python -m pytest tests ros2_ws/src/*/test
+	$(RUN) status=0; \
+	python -m pytest -n 2 --dist loadfile -m 'not alone' $(TESTS) || status=$$?; \
+	python -m pytest -m alone $(TESTS) || status=$$?; \
+	exit $$status
 
 demo: setup
 	$(RUN) whip demo --target 3

@@ -5,6 +5,17 @@ import pytest
 
 # Domain ids above 101 map to UDP ports that clash with Linux's ephemeral range.
 MAX_SAFE_DOMAIN_ID = 101
+# `make test`'s workers (pytest-xdist) run modules side by side, each worker on its own
+# domain this far from the last: clear of the domains tests derive from theirs (+1 to +41).
+WORKER_DOMAIN_STEP = 50
+
+
+def worker_domain(base: int, worker: str) -> int:
+    """Return xdist worker `worker`'s domain ('gw0', 'gw1'; '' without workers) from `base`."""
+    index = int(worker[2:]) if worker.startswith('gw') else 0
+    if index == 0:
+        return base
+    return (base - 1 + WORKER_DOMAIN_STEP * index) % MAX_SAFE_DOMAIN_ID + 1
 
 
 @pytest.fixture(scope='module')
@@ -12,13 +23,15 @@ def isolated_ros_domain():
     """
     Give a test module a ROS domain of its own, discovery limited to this machine.
 
-    A ROS_DOMAIN_ID set by the caller (CI, a developer's shell) is kept; otherwise one is
-    picked in 1..101 from the process id.
+    A ROS_DOMAIN_ID set by the caller (CI, a developer's shell) is the first worker's, and
+    the others' are stepped from it; otherwise the run's is picked in 1..101 from the run's
+    id (the same in every worker) or the process id.
     """
     saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
-    if not saved['ROS_DOMAIN_ID']:
-        domain = random.Random(os.getpid()).randint(1, MAX_SAFE_DOMAIN_ID)
-        os.environ['ROS_DOMAIN_ID'] = str(domain)
+    run = os.environ.get('PYTEST_XDIST_TESTRUNUID') or os.getpid()
+    base = int(saved['ROS_DOMAIN_ID'] or random.Random(run).randint(1, MAX_SAFE_DOMAIN_ID))
+    domain = worker_domain(base, os.environ.get('PYTEST_XDIST_WORKER', ''))
+    os.environ['ROS_DOMAIN_ID'] = str(domain)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     yield os.environ['ROS_DOMAIN_ID']
     for key, value in saved.items():

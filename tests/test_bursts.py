@@ -4,6 +4,7 @@ import subprocess
 import time
 
 from action_msgs.srv import CancelGoal
+import pytest
 from rclpy.action import ActionClient
 from whip_common.lockstep import wait_until
 from whip_msgs.action import Optimise as OptimiseAction
@@ -12,6 +13,8 @@ from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
 from whip_optimizer.goal_server import REQUEST_QOS as DEEP
 from whip_tools.launcher import NodeProcesses
+
+pytestmark = pytest.mark.alone     # SIGINT ends every node within two seconds: timed
 
 PERIOD = 1e-3
 BURST = 50

@@ -47,8 +47,10 @@ def compose_command() -> list:
 
 ENGINE_PROBLEM = engine_problem()
 # Where no engine answers, the module is skipped with the reason (pytest -rs prints it).
-pytestmark = pytest.mark.skipif(ENGINE_PROBLEM is not None,
-                                reason=f'no container engine: {ENGINE_PROBLEM}')
+# Last and alone: .ci/run builds its image meanwhile, and its restarts are timed.
+pytestmark = [pytest.mark.alone,
+              pytest.mark.skipif(ENGINE_PROBLEM is not None,
+                                 reason=f'no container engine: {ENGINE_PROBLEM}')]
 
 
 @pytest.fixture(scope='module')

@@ -23,6 +23,8 @@ from whip_tools.launcher import LOCKSTEP_PAIR, NodeProcesses
 from whip_tools.launcher import node_parameters as realtime_setup
 from whip_tools.ros_client import ros_node
 
+pytestmark = pytest.mark.alone     # misses and latency on the wall clock
+
 PERIOD = 1e-3
 KEYS = ('deadline_misses', 'longest_miss_run', 'latency_p50_us', 'latency_p99_us',
         'latency_p999_us', 'real_time_factor', 'l_star')

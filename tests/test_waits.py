@@ -6,6 +6,8 @@ import time
 
 import pytest
 
+pytestmark = pytest.mark.alone                 # said within 2 s: timed
+
 CASES = [
     (['optimise', '--target', '3', '--max-evaluations', '1', '--wait', '4'],
      'the action optimise'),

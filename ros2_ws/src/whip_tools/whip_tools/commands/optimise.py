@@ -30,15 +30,15 @@ def add_search_options(parser, default_period_help: str, record: str = 'none') -
                         help='continue the interrupted search of --log-name')
     parser.add_argument('--json', action='store_true',
                         help='end with one JSON line with the keys of `whip reproduce`')
+    parser.add_argument('--wait', type=arguments.positive_float, default=30.0, metavar='SECONDS',
+                        help="how long to wait for the optimiser's action before giving up "
+                        '(default 30)')
     arguments.add_optimiser_options(parser)
 
 
 def add_arguments(parser) -> None:
     """Return the options of `whip optimise`."""
     add_search_options(parser, 'control period of the episodes (default: the plant parameter)')
-    parser.add_argument('--wait', type=arguments.positive_float, default=30.0, metavar='SECONDS',
-                        help="how long to wait for the optimiser's action before giving up "
-                        '(default 30)')
 
 
 def goal_of(args):

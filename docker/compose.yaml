@@ -5,8 +5,9 @@
 #   docker compose -f docker/compose.yaml run --rm optimise
 #   docker compose -f docker/compose.yaml down
 # ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE come from the environment; runs/ (logs,
-# bags) is the repository's (or WHIP_RUNS), written as WHIP_UID:WHIP_GID (make docker-demo
-# sets them to the invoking user's). A container that dies is restarted, and the optimiser waits for
+# bags) is the repository's (or WHIP_RUNS), written as its owner (the image's entrypoint
+# takes the volume's owner; WHIP_UID:WHIP_GID, when set, run the containers as that user
+# instead). A container that dies is restarted, and the optimiser waits for
 # its node (restart_timeout), so a search goes on with the uninterrupted result.
 version: "3.8"
 
@@ -14,7 +15,7 @@ x-whip: &whip
   image: ${WHIP_IMAGE:-whip:latest}
   network_mode: host
   ipc: host                 # Fast DDS's shared memory between the containers
-  user: "${WHIP_UID:-1000}:${WHIP_GID:-1000}"
+  user: "${WHIP_UID:-0}:${WHIP_GID:-0}"   # root only until the entrypoint drops to runs/' owner
   environment:
     ROS_DOMAIN_ID: "${ROS_DOMAIN_ID:-0}"
     ROS_AUTOMATIC_DISCOVERY_RANGE: "${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"

@@ -8,6 +8,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 image=${1:-whip:latest}
+# runs/, the compose file's volume, made now as the user who builds: the containers write
+# into it as its owner (docker would make a missing one as root).
+mkdir -p runs
 # One build at a time: a second waits for the first, then takes its layers from the cache
 # (.ci/run starts the suite's build early, in the background).
 exec 9> "${TMPDIR:-/tmp}/whip-docker-build.lock"

@@ -5,7 +5,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 compose=(docker compose)
 docker compose version > /dev/null 2>&1 || compose=(docker-compose)
-export WHIP_UID=${WHIP_UID:-$(id -u)} WHIP_GID=${WHIP_GID:-$(id -g)}
 export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-0} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export WHIP_LOG_NAME=${WHIP_LOG_NAME:-docker-demo-$(date +%Y%m%d-%H%M%S).jsonl}
 mkdir -p runs

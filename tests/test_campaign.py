@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pytest
+import readme
 from whip_common.study import TABLE1
 from whip_optimizer.campaign import Campaign, campaign_order, read_campaign
 from whip_optimizer.episode import EpisodeRunner
@@ -84,31 +85,32 @@ def test_the_order_puts_each_far_target_after_its_near_partner_and_the_seed_perm
             assert order.index(far) == order.index(far - 3) + 1
 
 
-def test_whip_campaign_and_whip_adapt_print_their_json(tmp_path):
-    run = subprocess.run(['whip', 'campaign', '--targets', '3', '--max-evaluations', '3',
-                          '--control-period', str(PERIOD), '--log', str(tmp_path / 'c.jsonl'),
-                          '--json'], capture_output=True, text=True, timeout=300)
+def test_readmes_campaign_and_adapt_lines_print_their_json(tmp_path):
+    run = subprocess.run(readme.argv('whip campaign --targets 1 2 3 4 5 6 --json',
+                                     '--max-evaluations', '6', '--control-period', str(PERIOD),
+                                     '--log', str(tmp_path / 'c.jsonl')),
+                         capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     summary = json.loads(run.stdout.splitlines()[-1])
-    assert {'evaluations', 'per_target', 'all_hit'} <= set(summary)
-    assert summary['evaluations'] == 3 and set(summary['per_target']) == {'3'}
-    assert {'evaluations', 'hit', 'params'} <= set(summary['per_target']['3'])
+    assert {'evaluations', 'per_target', 'all_hit', 'order'} <= set(summary)
+    assert summary['evaluations'] == 6 and set(summary['per_target']) == set('123456')
+    assert sorted(summary['order']) == [1, 2, 3, 4, 5, 6]
+    assert {'evaluations', 'hit', 'params'} <= set(summary['per_target']['1'])
     movement = tmp_path / 'strike.json'
-    movement.write_text(json.dumps({'initial': summary['per_target']['3']['params'][:4],
-                                    'final': summary['per_target']['3']['params'][4:8],
-                                    'duration': summary['per_target']['3']['params'][8]}))
-    whip = tmp_path / 'whip.json'
-    whip.write_text('{"link_length": 0.074}')
-    run = subprocess.run(['whip', 'adapt', '--target', '3', '--movement', str(movement),
-                          '--whip', str(whip), '--max-evaluations', '2', '--control-period',
-                          str(PERIOD), '--log', str(tmp_path / 'a.jsonl'), '--json'],
-                         capture_output=True, text=True, timeout=300)
+    movement.write_text(json.dumps({'initial': TABLE1[3][:4], 'final': TABLE1[3][4:8],
+                                    'duration': TABLE1[3][8]}))
+    (tmp_path / 'whip.json').write_text('{"link_length": 0.074}')
+    run = subprocess.run(readme.argv('whip adapt --target 3 --movement FILE --whip whip.json',
+                                     '--max-evaluations', '2', '--control-period', str(PERIOD),
+                                     '--log', str(tmp_path / 'a.jsonl'), '--json',
+                                     replace={'FILE': str(movement)}),
+                         cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     adapted = json.loads(run.stdout.splitlines()[-1])
     assert adapted['target'] == 3 and 1 <= adapted['evaluations'] <= 2
     first = json.loads((tmp_path / 'a.jsonl').read_text().splitlines()[1])
     assert first['phase'] == 'local from T3 step 0.02'
-    assert same_strike(first['params'], summary['per_target']['3']['params'])
+    assert same_strike(first['params'], TABLE1[3])
 
 
 def test_whip_adapt_throws_the_repertoire_s_candidates_in_its_order(tmp_path):

@@ -126,3 +126,32 @@ def test_bag_repair_recovers_a_killed_recording(tmp_path):
     assert count == len(recovered) > 0
     assert recovered == sent[:count]                   # in order, byte for byte
     assert Path(out, 'metadata.yaml').exists()
+
+
+def test_a_bug_ends_in_one_line_naming_the_file_with_its_traceback(tmp_path, monkeypatch,
+                                                                   capsys):
+    from whip_tools.commands import episode
+
+    def bug(args):
+        return {}['no such key']
+    monkeypatch.setattr(episode, 'main', bug)
+    monkeypatch.setenv('WHIP_ROOT', str(tmp_path))
+    monkeypatch.delenv('WHIP_DEBUG', raising=False)
+    assert main(['episode', '--target', '3', *PARAMS]) == 1
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("whip episode: unexpected KeyError: 'no such")
+    kept = Path(lines[0].split('(traceback in ')[1].rstrip(')'))
+    assert kept.parent == tmp_path / 'runs'
+    assert 'Traceback' in kept.read_text() and "{}['no such key']" in kept.read_text()
+    monkeypatch.setenv('WHIP_DEBUG', '1')
+    assert main(['episode', '--target', '3', *PARAMS]) == 1
+    printed = capsys.readouterr().err
+    assert 'Traceback' in printed and printed.strip().splitlines()[-1].startswith('whip episode')
+
+
+def test_a_target_with_a_negative_first_coordinate_is_taken_as_typed():
+    from whip_tools.cli import build_parser, joined_negative_points
+    argv = joined_negative_points(['strike', '--target', '-1.5,0,0', '--max-throws', '1'])
+    assert build_parser().parse_args(argv).target == (-1.5, 0.0, 0.0)
+    assert joined_negative_points(['episode', '--params', '-0.9', '1']) == \
+        ['episode', '--params', '-0.9', '1']          # plain numbers argparse takes itself

@@ -9,6 +9,7 @@ import subprocess
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 from catkin_pkg.package import parse_package
 import pytest
+import readme
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -89,11 +90,13 @@ def test_launch_file_parses_and_names_what_exists():
 
 
 def readme_commands():
-    text = (ROOT / 'README.md').read_text()
-    section = text.split('## On a full ROS 2 install / in Docker', 1)[1].split('\n## ', 1)[0]
-    blocks = re.findall(r'```sh\n(.*?)```', section, re.S)
-    return [shlex.split(line) for block in blocks for line in block.splitlines()
-            if line.strip()]
+    """
+    README's full-ROS-install block, each line read and checked against the workspace.
+
+    ros2cli, rosdep and colcon are missing from the PyPI install, so these lines are checked
+    here rather than run; the container lines are run by test_docker.
+    """
+    return [shlex.split(line) for line in readme.block('full ROS install')]
 
 
 def interface_fields(kind: str, type_name: str, part: int = 0) -> set:
@@ -164,11 +167,6 @@ def test_readme_commands_name_what_the_workspace_has():
         check_ros2(words)
     rosdep = next(c for c in commands if c[0] == 'rosdep')
     assert Path(ROOT, rosdep[rosdep.index('--from-paths') + 1]).is_dir()
-    docker = [c for c in commands if c[0] == 'docker']
-    for words in docker:
-        for i, word in enumerate(words):
-            if word == '-f':
-                assert (ROOT / words[i + 1]).is_file(), words[i + 1]
 
 
 def test_the_optimiser_serves_the_names_the_readme_uses():

@@ -1,11 +1,14 @@
 """
-The image and compose file for real: docker/Dockerfile built, the three nodes as containers.
+README's container lines for real: `make docker`, then the three nodes as containers.
 
-Builds whip:test with scripts/docker-build.sh (the engine's cache makes a second build
-seconds), starts docker/compose.yaml's plant, controller and optimiser on the host network
-in a domain of their own, and checks searches through them from the host and from the
-client container against in-process, a SIGKILLed plant container (reported by name,
-restarted by the engine, the search's result unchanged) and the bag on the volume. Skipped,
+`make docker` builds whip:latest (scripts/docker-build.sh; the engine's cache makes it
+seconds after .ci/run's build); README's `docker compose -f docker/compose.yaml up -d`,
+`run --rm optimise` and `down` are then run as a user types them from the repository's
+root, with nothing exported but a short budget (a 1 ms plant, 3 evaluations) and the
+module's ROS domain, and `docker-compose` where only Compose v1 is installed (Debian 12's).
+Searches through them from the host and from the client container are checked against
+in-process, a SIGKILLed plant container (reported by name, restarted by the engine, the
+search's result unchanged), the bag on the volume, and runs/ written as its owner. Skipped,
 saying why, where no container engine answers (`.ci/run` starts one).
 """
 import json
@@ -18,16 +21,18 @@ import threading
 import time
 
 import pytest
+import readme
 from whip_common.lockstep import wait_until
 from whip_optimizer.target_search import TargetSearch
 from whip_optimizer.workers import in_process_episodes
 
 ROOT = Path(__file__).resolve().parents[1]
-IMAGE = 'whip:test'
-PROJECT = 'whiptest'
+RUNS = ROOT / 'runs'                 # the compose file's volume, as README's lines use it
+PROJECT = 'docker'                   # compose's name for docker/compose.yaml's project
 PERIOD = 1e-3
 REPORTED_WITHIN = 3.0      # s from a container's death to the user's report
 SERVICES = ('plant', 'controller', 'optimiser')
+SHORT = {'WHIP_CONTROL_PERIOD': str(PERIOD), 'WHIP_EVALUATIONS': '3'}
 
 
 def engine_problem():
@@ -53,40 +58,48 @@ pytestmark = [pytest.mark.alone,
                                  reason=f'no container engine: {ENGINE_PROBLEM}')]
 
 
+def compose_line(text: str, **variables) -> subprocess.CompletedProcess:
+    """Run README's compose line `text` from the repository's root, as a user types it."""
+    words = readme.argv(text)
+    if words[:2] == ['docker', 'compose']:
+        words = compose_command() + words[2:]
+    return subprocess.run(words, cwd=ROOT, env={**os.environ, **SHORT, **variables},
+                          capture_output=True, text=True, timeout=600)
+
+
 @pytest.fixture(scope='module')
 def image():
     started = time.monotonic()
-    build = subprocess.run(['bash', str(ROOT / 'scripts' / 'docker-build.sh'), IMAGE],
-                           capture_output=True, text=True, timeout=2400)
+    build = subprocess.run(readme.argv('make docker'), cwd=ROOT, capture_output=True,
+                           text=True, timeout=2400)
     assert build.returncode == 0, build.stdout[-3000:] + build.stderr[-3000:]
-    print(f'image {IMAGE} built in {time.monotonic() - started:.0f} s')
-    return IMAGE
+    print(f'image whip:latest built in {time.monotonic() - started:.0f} s')
+    return 'whip:latest'
 
 
 @pytest.fixture(scope='module')
-def system(image, isolated_ros_domain, tmp_path_factory):
-    """Start the three containers, wait until healthy; always take them down."""
-    runs = tmp_path_factory.mktemp('runs')
-    env = {**os.environ, 'WHIP_IMAGE': image, 'WHIP_RUNS': str(runs),
-           'WHIP_UID': str(os.getuid()), 'WHIP_GID': str(os.getgid()),
-           'WHIP_CONTROL_PERIOD': str(PERIOD)}
-    compose = compose_command() + ['-p', PROJECT, '-f', str(ROOT / 'docker' / 'compose.yaml')]
+def system(image, isolated_ros_domain):
+    """README's `up -d`, until healthy; README's `down` after the module, even on failure."""
+    before = set(RUNS.iterdir()) if RUNS.is_dir() else set()
+    compose = compose_command() + ['-f', str(ROOT / 'docker' / 'compose.yaml')]
 
     def run(*words, timeout=300, **variables):
         """Run a compose command; `variables` fill the compose file's ${...} (on the host)."""
-        return subprocess.run(compose + list(words), env={**env, **variables},
+        return subprocess.run(compose + list(words), env={**os.environ, **SHORT, **variables},
                               capture_output=True, text=True, timeout=timeout)
     try:
-        up = run('up', '-d')
+        up = compose_line(readme.line('docker compose -f docker/compose.yaml up -d'))
         assert up.returncode == 0, up.stderr
         assert wait_until(lambda: health(run) == ['healthy'] * 3, 180.0, poll_s=1.0), \
             health(run)
-        yield run, runs
+        yield run
     finally:
-        down = run('down', timeout=120)
+        down = compose_line(readme.line('docker compose -f docker/compose.yaml down'))
         left = subprocess.run(['docker', 'ps', '-aq', '--filter',
                                f'label=com.docker.compose.project={PROJECT}'],
                               capture_output=True, text=True, timeout=30).stdout.split()
+        for path in set(RUNS.iterdir()) - before:          # what the module wrote there
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
         assert down.returncode == 0 and not left, (down.stderr, left)
 
 
@@ -143,28 +156,42 @@ def finish(search, reader, timeout_s=600):
 
 @pytest.mark.timeout(3000)
 def test_a_search_through_the_containers_from_the_host_and_the_client(system, tmp_path):
-    run, runs = system
     search, lines, reader = host_search(3, 'from-host.jsonl', '--record', 'best',
                                         '--bag-name', 'from-host')
     stdout = finish(search, reader)
     assert search.returncode == 0, ''.join(line for _, line in lines)
     local = in_process(3, tmp_path)
     assert same(json.loads(stdout.splitlines()[-1]), local)
-    client = run('run', '--rm', 'optimise', timeout=600, WHIP_EVALUATIONS='3',
-                 WHIP_LOG_NAME='from-client.jsonl')
+    client = compose_line(readme.line('docker compose -f docker/compose.yaml run --rm optimise'),
+                          WHIP_LOG_NAME='from-client.jsonl')
     assert client.returncode == 0, client.stderr
     assert same(json.loads(client.stdout.strip().splitlines()[-1]), local)
-    assert (runs / 'from-client.jsonl').exists()
+    log = RUNS / 'from-client.jsonl'
+    assert (log.stat().st_uid, log.stat().st_gid) == (RUNS.stat().st_uid, RUNS.stat().st_gid)
     from rosbags.rosbag2 import Reader  # the bag, read on the host
-    with Reader(runs / 'from-host') as bag:
+    with Reader(RUNS / 'from-host') as bag:
         counts = {c.topic: c.msgcount for c in bag.connections}
     assert counts['/joint_states'] > 100 and counts['/whip_state'] > 0, counts
+
+
+def test_a_container_writes_runs_as_the_user_who_owns_them(system, tmp_path):
+    """A user's clone: runs/ theirs, not root's, and no uid passed to compose."""
+    runs = tmp_path / 'runs'
+    runs.mkdir()
+    os.chown(runs, 4242, 4243)
+    run = system
+    client = run('run', '--rm', 'optimise', 'bash', '-c', 'touch runs/theirs && id -u && id -g',
+                 WHIP_RUNS=str(runs))
+    assert client.returncode == 0, client.stderr
+    assert client.stdout.split()[-2:] == ['4242', '4243'], client.stdout
+    made = runs / 'theirs'
+    assert (made.stat().st_uid, made.stat().st_gid) == (4242, 4243)
 
 
 @pytest.mark.timeout(900)
 def test_a_killed_plant_container_is_reported_restarted_and_the_result_unchanged(system,
                                                                                  tmp_path):
-    run, _ = system
+    run = system
     budget = 5
     search, lines, reader = host_search(budget, 'killed-plant.jsonl')
     try:

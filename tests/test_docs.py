@@ -59,3 +59,38 @@ def test_every_whip_command_readme_shows_is_one_the_cli_takes():
             parser.parse_args(words)
         except SystemExit:
             raise AssertionError(f'README: whip {" ".join(words)} is refused') from None
+
+
+def readme_lines_named_by_tests() -> set:
+    """
+    Return README's command lines that a test runs: those it names through tests/readme.py.
+
+    `readme.line(TEXT)` and `readme.argv(TEXT, ...)` name one line, `readme.block(NAME)`
+    every line of a marked block; `make test` is what .ci/run runs.
+    """
+    import ast
+
+    import readme
+    named = set()
+    for path in sorted((ROOT / 'tests').glob('*.py')):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                    and isinstance(node.func.value, ast.Name) and node.func.value.id == 'readme'
+                    and node.args and isinstance(node.args[0], ast.Constant)):
+                continue
+            if node.func.attr in ('line', 'argv'):
+                named.add(node.args[0].value)
+            elif node.func.attr == 'block':
+                named.update(readme.block(node.args[0].value))
+    if '\nmake test\n' in (ROOT / '.ci' / 'run').read_text():
+        named.add('make test')
+    return named
+
+
+def test_every_command_readme_shows_is_run_by_a_test():
+    import readme
+    shown = readme.commands()
+    assert len(shown) >= 40, shown
+    unrun = [line for line in shown if line not in readme_lines_named_by_tests()]
+    assert not unrun, 'README commands that no test runs (name each through tests/readme.py):' \
+        + ''.join(f'\n  {line}' for line in unrun)

@@ -1,17 +1,21 @@
 """
-The committed reports are what their logs give: docs/paper and docs/beyond written again.
+The committed reports are what their logs give: README's `whip paper; whip beyond` run again.
 
-Each is written from a copy of its directory, logs and all; the logs hold every search and
-every simulated analysis (job_log.py), so nothing is searched or simulated again but the
-seven Table 1 hand paths of docs/paper, and not a log may change. A report edited by hand,
-or one left behind by a change to the code that writes it, fails here.
+The line is run as a user types it, in a copy of docs/paper and docs/beyond, logs and all;
+the logs hold every search and every simulated analysis (job_log.py), so nothing is searched
+or simulated again but the seven Table 1 hand paths of docs/paper, and not a log may change.
+A report edited by hand, or one left behind by a change to the code that writes it, fails
+here.
 """
 from pathlib import Path
+import shlex
 import shutil
+import subprocess
 
-from whip_analysis import beyond_report, paper_report
+import readme
 
 ROOT = Path(__file__).resolve().parents[1]
+REPORTS = ('paper', 'beyond')
 
 
 def files(directory: Path, skip: str = None) -> dict:
@@ -28,20 +32,14 @@ def assert_same(written: Path, committed: Path, command: str) -> None:
         f'logs give: run {command}'
 
 
-def test_docs_paper_is_what_its_logs_give(tmp_path):
-    out = tmp_path / 'paper'
-    shutil.copytree(ROOT / 'docs' / 'paper', out)
-    logs = files(out / 'logs')
-    paper_report.write_report(out, workers=1, report=lambda line: None)
-    assert_same(out, ROOT / 'docs' / 'paper', 'whip paper')
-    assert files(out / 'logs') == logs
-
-
-def test_docs_beyond_is_what_its_logs_give(tmp_path):
-    out, paper_logs = tmp_path / 'beyond', tmp_path / 'paper-logs'
-    shutil.copytree(ROOT / 'docs' / 'beyond', out)
-    shutil.copytree(ROOT / 'docs' / 'paper' / 'logs', paper_logs)
-    logs = files(out / 'logs')
-    beyond_report.write_report(out, paper_logs, report=lambda line: None, report_only=True)
-    assert_same(out, ROOT / 'docs' / 'beyond', 'whip beyond --report-only')
-    assert files(out / 'logs') == logs
+def test_whip_paper_and_whip_beyond_write_the_committed_reports_from_their_logs(tmp_path):
+    for report in REPORTS:
+        shutil.copytree(ROOT / 'docs' / report, tmp_path / 'docs' / report)
+    logs = {report: files(tmp_path / 'docs' / report / 'logs') for report in REPORTS}
+    for command in readme.line('whip paper; whip beyond').split('; '):
+        done = subprocess.run(shlex.split(command), cwd=tmp_path, capture_output=True,
+                              text=True, timeout=500)
+        assert done.returncode == 0, (command, done.stderr[-3000:])
+    for report in REPORTS:
+        assert_same(tmp_path / 'docs' / report, ROOT / 'docs' / report, f'whip {report}')
+        assert files(tmp_path / 'docs' / report / 'logs') == logs[report], report

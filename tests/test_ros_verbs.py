@@ -16,6 +16,7 @@ import subprocess
 import threading
 import time
 
+import readme
 from whip_optimizer.target_search import TargetSearch
 from whip_optimizer.workers import in_process_episodes
 import yaml
@@ -25,12 +26,8 @@ PERIOD = 0.001
 
 
 def readme_block() -> list:
-    """Return the commands of README's node-by-node block."""
-    text = (ROOT / 'README.md').read_text()
-    block = text.split('<!-- node by node -->')[1]
-    lines = [line.strip() for line in block.split('```')[1].splitlines()[1:]]
-    return [re.sub(r'\s+#.*$', '', line) for line in lines
-            if line and not line.startswith(('#', '. '))]     # the test's shell is sourced
+    """Return the commands of README's node-by-node block (this test's shell is sourced)."""
+    return [line for line in readme.block('node by node') if not line.startswith('. ')]
 
 
 def whip(*words, timeout=120, check=True):
@@ -93,9 +90,18 @@ def test_readmes_node_by_node_block_runs_here_as_written(isolated_ros_domain, tm
                 raise
 
 
+def graph_listing(*lines: str, timeout_s: float = 60.0) -> str:
+    """Return README's `whip ros nodes` output once it lists `lines` (or at the deadline)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        graph = whip(*readme.argv('whip ros nodes')[1:]).stdout
+        if all(line in graph for line in lines) or time.monotonic() > deadline:
+            return graph
+
+
 def test_the_verbs_see_the_running_system(nodes, tmp_path):
-    graph = whip('ros', 'nodes').stdout
-    assert '/whip_plant [active]' in graph and '/impedance_controller [active]' in graph
+    graph = graph_listing('/whip_plant [active]', '/impedance_controller [active]')
+    assert '/whip_plant [active]' in graph and '/impedance_controller [active]' in graph, graph
     for line in ('/optimise: whip_msgs/action/Optimise', '/strike: whip_msgs/action/Strike',
                  '/whip_plant/run_episode: whip_msgs/srv/RunEpisode',
                  '/joint_states: sensor_msgs/msg/JointState'):

@@ -7,11 +7,16 @@ Run `whip --help` or `whip COMMAND --help` for the options. Every expected failu
 argument, a missing or damaged file, an unreachable or inactive node, a failed episode)
 ends with one line on stderr, `whip COMMAND: ...`, and exit status 2 (usage: a bad argument
 or a file named that does not exist) or 1 (runtime: a damaged file, a node that is not
-there, a failed episode); arguments are checked before anything is written.
+there, a failed episode); arguments are checked before anything is written. A bug (an
+unexpected exception) ends in one line too, naming the file under runs/ that holds its
+traceback (WHIP_DEBUG=1 prints it as well).
 """
 import argparse
 import difflib
 import importlib
+import os
+from pathlib import Path
+import re
 import signal
 import sys
 
@@ -77,11 +82,28 @@ def check_long_options(parser: argparse.ArgumentParser, argv) -> None:
                              (f'; did you mean {near[0]}?' if near else ''))
 
 
+# x,y,z with a negative first coordinate (`--target -1.5,0,0`): argparse would take the
+# word for an option, as it takes anything starting with '-' that is not a plain number.
+NEGATIVE_POINT = re.compile(r'-\d*\.?\d+(e[-+]?\d+)?(,[-+]?[\d.e+-]+)+', re.I)
+
+
+def joined_negative_points(argv: list) -> list:
+    """Return argv with each `--option -X,Y,Z` written `--option=-X,Y,Z`, as argparse needs."""
+    joined = []
+    for word in argv:
+        if joined and joined[-1].startswith('--') and '=' not in joined[-1] and \
+                NEGATIVE_POINT.fullmatch(word):
+            joined[-1] = f'{joined[-1]}={word}'
+        else:
+            joined.append(word)
+    return joined
+
+
 def main(argv=None) -> int:
     """Run one command; expected failures end in one line on stderr, never a traceback."""
     from whip_common.services import ServiceFailed
     parser = build_parser()
-    argv = sys.argv[1:] if argv is None else list(argv)
+    argv = joined_negative_points(sys.argv[1:] if argv is None else list(argv))
     check_long_options(parser, argv)
     args = parser.parse_args(argv)
     words = ['whip', args.command] + ([args.verb] if getattr(args, 'verb', None) else [])
@@ -100,14 +122,40 @@ def main(argv=None) -> int:
     except (ValueError, OSError, RuntimeError, ServiceFailed) as error:
         print(f'{command}: {_one_line(error)}', file=sys.stderr)
         return 1
-    except Exception as error:           # a bug: still one line, with what it was
-        print(f'{command}: unexpected {type(error).__name__}: {_one_line(error)}',
-              file=sys.stderr)
+    except Exception as error:           # a bug: still one line, naming where its trace is
+        print(f'{command}: unexpected {type(error).__name__}: {_one_line(error)} '
+              f'(traceback in {_keep_traceback(command)})', file=sys.stderr)
         return 1
 
 
 def _one_line(error) -> str:
     return ' '.join(str(error).split()) or type(error).__name__
+
+
+def _keep_traceback(command: str) -> str:
+    """
+    Write the exception being handled to a file under runs/ (else the temp dir); return it.
+
+    WHIP_DEBUG=1 prints the traceback on stderr as well.
+    """
+    import tempfile
+    import time
+    import traceback
+
+    from whip_common.output import runs_directory
+    text = f'{command} ({" ".join(sys.argv)})\n{traceback.format_exc()}'
+    if os.environ.get('WHIP_DEBUG') == '1':
+        print(text, file=sys.stderr, end='')
+    name = f'whip-error-{time.strftime("%Y%m%d-%H%M%S")}-{os.getpid()}.txt'
+    for directory in (runs_directory(), Path(tempfile.gettempdir())):
+        try:
+            directory.mkdir(parents=True, exist_ok=True)
+            path = directory / name
+            path.write_text(text)
+            return str(path)
+        except OSError:
+            continue
+    return 'nowhere: neither runs/ nor the temp dir is writable; WHIP_DEBUG=1 prints it'
 
 
 if __name__ == '__main__':

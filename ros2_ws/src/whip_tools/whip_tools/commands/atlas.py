@@ -37,8 +37,10 @@ def add_arguments(parser) -> None:
     info = verbs.add_parser('info', help='what an atlas covers, and a PNG of it',
                             description='Print how an atlas was built and what it covers '
                             '(by radius and direction from the shoulder), and draw it.')
-    info.add_argument('atlas', help='the atlas file')
-    info.add_argument('--plot', metavar='PNG', help='where to draw it (default ATLAS.png)')
+    info.add_argument('atlas', nargs='?', help='the atlas file (default the installed one, '
+                      'which `whip strike` plans from)')
+    info.add_argument('--plot', metavar='PNG', help='where to draw it (default NAME.png in the '
+                      "current directory, NAME the atlas file's name)")
     info.add_argument('--json', action='store_true', help='print one JSON object instead')
 
 
@@ -68,11 +70,12 @@ def _build(args) -> int:
 
 
 def _info(args) -> int:
-    from whip_optimizer.atlas import Atlas
+    from whip_optimizer.atlas import Atlas, default_atlas_path
+    args.atlas = args.atlas or str(default_atlas_path())
     atlas = Atlas.read(args.atlas)
     coverage = atlas.coverage()
     meta = atlas.meta
-    plot = Path(args.plot or f'{args.atlas}.png')
+    plot = Path(args.plot or f'{Path(args.atlas).name}.png')
     from whip_analysis.atlas_figure import draw_atlas
     draw_atlas(atlas, coverage, plot)
     if args.json:

@@ -2,20 +2,22 @@
 import time
 
 HELP = 'every node with its lifecycle state, topics, services and actions (ros2 node info)'
-DESCRIPTION = ('Waits for discovery (until the graph has stood still for two seconds, at '
+DESCRIPTION = ('Waits for discovery (until the graph has stood still for 3.5 seconds, at '
                'most --wait s), then prints each node as `ros2 node info` does (subscribers, '
                'publishers, service servers, action servers, with their types), with the '
                'lifecycle state of a managed node.')
-# s: a graph unchanged this long is taken as discovered (under load, 1 s can pass between
-# one node's discovery and the next: one of three nodes listed, its endpoints half known)
-SETTLED_S = 2.0
+# s: a graph unchanged this long is taken as discovered. Longer than Fast DDS's participant
+# announcement period (3 s): a participant that missed this one's first announcements
+# (under load) announces itself again only then; with 2 s, a loaded machine listed one of
+# the system's three nodes.
+SETTLED_S = 3.5
 ACTION_SERVICE = '/_action/send_goal'
 
 
 def add_arguments(parser) -> None:
     """--wait."""
-    parser.add_argument('--wait', type=float, default=5.0,
-                        help='s of discovery at most (default 5)')
+    parser.add_argument('--wait', type=float, default=10.0,
+                        help='s of discovery at most (default 10)')
 
 
 def discovered_graph(node, wait_s: float) -> None:

@@ -34,9 +34,9 @@ demo: setup
 bench: setup
 	$(RUN) whip bench episode
 
-# The atlas `whip strike` plans from, shipped in whip_optimizer/atlas/ (README: its time).
+# The atlas `whip strike` plans from, shipped in whip_strike/atlas/ (README: its time).
 atlas: setup
-	$(RUN) whip atlas build --out ros2_ws/src/whip_optimizer/atlas/strike-atlas.npz \
+	$(RUN) whip atlas build --out ros2_ws/src/whip_strike/atlas/strike-atlas.npz \
 	    --movements 4096 --workers 2 --resume
 
 # The image whip:latest (docker/Dockerfile; its Debian base made here if none can be pulled).

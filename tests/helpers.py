@@ -1,6 +1,6 @@
 """What several test modules share that is not a fixture."""
-from whip_optimizer.target_search import SearchSpec, TargetSearch
-from whip_optimizer.workers import in_process_episodes
+from whip_search.pool import in_process_episodes
+from whip_search.target_search import SearchSpec, TargetSearch
 
 
 def local_search(target, budget, log_path, control_period=None, spec=SearchSpec(),

@@ -7,10 +7,10 @@ import sys
 import pytest
 import readme
 from whip_common.study import TABLE1
-from whip_optimizer.campaign import Campaign, campaign_order, read_campaign
-from whip_optimizer.episode import EpisodeRunner
-from whip_optimizer.evaluation_log import read_log
-from whip_optimizer.repertoire import Repertoire
+from whip_search.campaign import Campaign, campaign_order, read_campaign
+from whip_search.episode import EpisodeRunner
+from whip_search.evaluation_log import read_log
+from whip_search.repertoire import Repertoire
 
 PERIOD = 1e-3
 BUDGET = 45               # seed 1: T1 hits at 40, then 5 throws of T4 from its strike

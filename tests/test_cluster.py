@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 import pytest
-from whip_optimizer.atlas import Atlas
+from whip_strike.atlas import Atlas
 
 MOVEMENTS = 8            # two batches of space filling and edge search with --movements 8
 PERIOD = '0.001'

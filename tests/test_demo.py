@@ -14,7 +14,7 @@ import subprocess
 
 import pytest
 import readme
-from whip_optimizer.evaluation_log import read_log
+from whip_search.evaluation_log import read_log
 
 ROOT = Path(__file__).resolve().parents[1]
 IN_PROCESS = ROOT / 'docs' / 'paper' / 'logs' / 'target3.jsonl'

@@ -23,8 +23,8 @@ import time
 import pytest
 import readme
 from whip_common.lockstep import wait_until
-from whip_optimizer.target_search import TargetSearch
-from whip_optimizer.workers import in_process_episodes
+from whip_search.pool import in_process_episodes
+from whip_search.target_search import TargetSearch
 
 ROOT = Path(__file__).resolve().parents[1]
 RUNS = ROOT / 'runs'                 # the compose file's volume, as README's lines use it

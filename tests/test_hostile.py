@@ -14,8 +14,8 @@ from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
-from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.node_episodes import NodeEpisodes
+from whip_search.episode import EpisodeRunner
 
 PERIOD = 0.001
 PEER = Path(__file__).with_name('hostile_peer.py')

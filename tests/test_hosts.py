@@ -16,7 +16,7 @@ import pytest
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
-from whip_optimizer.episode import EpisodeRunner
+from whip_search.episode import EpisodeRunner
 from whip_tools.launcher import bringup_config, executable, NODES
 
 PERIOD, BUDGET = 1e-3, 3

@@ -250,8 +250,8 @@ def test_a_plant_changed_mid_search_ends_the_search_instead_of_mixing_its_evalua
 
 
 def test_a_resume_against_another_plant_refuses(tmp_path):
-    from whip_optimizer.episode import EpisodeRunner
-    from whip_optimizer.target_search import MixedProvenance, TargetSearch
+    from whip_search.episode import EpisodeRunner
+    from whip_search.target_search import MixedProvenance, TargetSearch
     from whip_sim.model import WhipParams
     log = tmp_path / 'two-plants.jsonl'
     cut = TargetSearch(target=3, episodes=EpisodeRunner(control_period=PERIOD), budget=5,

@@ -9,9 +9,9 @@ from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
 from whip_msgs.srv import Optimise
-from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.node_episodes import NodeEpisodePool
-from whip_optimizer.target_search import SearchSpec
+from whip_search.episode import EpisodeRunner
+from whip_search.target_search import SearchSpec
 from whip_tools.launcher import LOCKSTEP_PAIR, NodeProcesses, NODES
 from whip_tools.ros_client import optimise, ros_node
 

@@ -21,10 +21,10 @@ from whip_common.targets import target_position
 from whip_common.timing import to_nanoseconds
 from whip_msgs.msg import Submovement
 from whip_msgs.srv import Optimise, RunEpisode, SetMovement
-from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.node_episodes import EpisodeFailed, NodeEpisodes
-from whip_optimizer.primitives import primitive
-from whip_optimizer.target_search import SearchSpec
+from whip_search.episode import EpisodeRunner
+from whip_search.primitives import primitive
+from whip_search.target_search import SearchSpec
 from whip_tools.ros_client import optimise
 
 COMMAND_TIMEOUT = 1.0

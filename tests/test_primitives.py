@@ -11,8 +11,8 @@ from whip_common.study import TABLE1
 from whip_common.targets import target_position
 from whip_controller.impedance import ImpedanceController
 from whip_controller.trajectory import minimum_jerk, stiffness_scale
-from whip_optimizer.episode import EpisodeRunner
-from whip_optimizer.primitives import primitive, PRIMITIVES
+from whip_search.episode import EpisodeRunner
+from whip_search.primitives import primitive, PRIMITIVES
 
 BEYOND_MOVEMENT = Path(__file__).parents[1] / 'docs' / 'beyond' / 'target6-movement.json'
 ROW3 = Movement.from_params(TABLE1[3])

@@ -22,8 +22,8 @@ import readme
 from websockets.sync.client import connect
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
-from whip_optimizer.atlas import Atlas, summarise
-from whip_optimizer.sweeps import Simulator
+from whip_strike.atlas import Atlas, summarise
+from whip_strike.simulator import Simulator
 
 SHORT = ['--control-period', '0.001']
 NEAR = '1.05,0.92,1.42'          # m: near target 3, where the one-movement atlas passes

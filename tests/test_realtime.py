@@ -17,8 +17,8 @@ from whip_common.movement import Movement
 from whip_common.services import call
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
-from whip_optimizer.episode import EpisodeRunner
 from whip_optimizer.node_episodes import NodeEpisodes
+from whip_search.episode import EpisodeRunner
 from whip_tools.launcher import LOCKSTEP_PAIR, NodeProcesses
 from whip_tools.launcher import node_parameters as realtime_setup
 from whip_tools.ros_client import ros_node

@@ -17,8 +17,8 @@ import threading
 import time
 
 import readme
-from whip_optimizer.target_search import TargetSearch
-from whip_optimizer.workers import in_process_episodes
+from whip_search.pool import in_process_episodes
+from whip_search.target_search import TargetSearch
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -177,8 +177,8 @@ def test_bag_info_agrees_with_rosbags(tmp_path):
 def test_whip_up_overrides_reach_the_nodes_and_a_bad_one_is_refused(isolated_ros_domain,
                                                                      tmp_path, monkeypatch):
     from whip_common.targets import target_position
-    from whip_optimizer.episode import EpisodeRunner
-    from whip_optimizer.primitives import DEFAULT_PRIMITIVE, PRIMITIVES
+    from whip_search.episode import EpisodeRunner
+    from whip_search.primitives import DEFAULT_PRIMITIVE, PRIMITIVES
     params = [0.5] * 9
     # A domain of its own: the module's nodes (the `nodes` fixture's) run on the module's.
     monkeypatch.setenv('ROS_DOMAIN_ID', str((int(isolated_ros_domain) + 30) % 101 + 1))

@@ -7,8 +7,8 @@ import subprocess
 import pytest
 from whip_common.lockstep import wait_until
 from whip_common.study import TABLE1
-from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
-from whip_optimizer.search import direct_l, start_point
+from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
+from whip_search.search import direct_l, start_point
 
 
 def test_starts_at_the_midpoint_and_respects_the_budget():
@@ -94,7 +94,7 @@ def evaluation_lines_safe(log):
 
 def test_resume_refuses_a_log_of_other_settings(tmp_path):
     from helpers import local_search
-    from whip_optimizer.evaluation_log import LogError
+    from whip_search.evaluation_log import LogError
     log = tmp_path / 'short.jsonl'
     local_search(3, 2, log, control_period=1e-3)
     with pytest.raises(LogError, match='control_period'):

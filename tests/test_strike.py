@@ -9,10 +9,10 @@ import pytest
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_msgs.action import Strike as StrikeAction
-from whip_optimizer.atlas import Atlas, summarise
-from whip_optimizer.evaluation_log import read_log
-from whip_optimizer.strike import Strike
-from whip_optimizer.sweeps import SimulatedPlant, Simulator, whip_of
+from whip_search.evaluation_log import read_log
+from whip_strike.atlas import Atlas, summarise
+from whip_strike.simulator import SimulatedPlant, Simulator, whip_of
+from whip_strike.strike import Strike
 from whip_tools.ros_client import ActionGoal
 
 PERIOD = 0.001            # s: 1 kHz keeps the episodes short

@@ -10,7 +10,8 @@
   <exec_depend>whip_common</exec_depend>
   <exec_depend>whip_sim</exec_depend>
   <exec_depend>whip_controller</exec_depend>
-  <exec_depend>whip_optimizer</exec_depend>
+  <exec_depend>whip_search</exec_depend>
+  <exec_depend>whip_strike</exec_depend>
   <exec_depend>whip_bag</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

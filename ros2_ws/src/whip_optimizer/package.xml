@@ -3,7 +3,7 @@
 <package format="3">
   <name>whip_optimizer</name>
   <version>0.1.0</version>
-  <description>The search of whip-strike movements (DIRECT-L on L*) and strikes at any target (an atlas, a planner, the whip's identification): episode runners in-process and over the nodes, worker pools and Ray tasks, and the optimiser node.</description>
+  <description>The optimiser node: its optimise, campaign and strike action servers and optimise service, thin shells over whip_search and whip_strike, and the episodes it runs over the plant and controller nodes (or in-process).</description>
   <maintainer email="maintainers@whip-project.org">Whip project maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -11,23 +11,15 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>whip_common</exec_depend>
   <exec_depend>whip_msgs</exec_depend>
-  <exec_depend>whip_sim</exec_depend>
-  <exec_depend>whip_controller</exec_depend>
+  <exec_depend>whip_search</exec_depend>
+  <exec_depend>whip_strike</exec_depend>
   <exec_depend>whip_bag</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
-    <!-- Python libraries with no rosdep key: pip installs them at the versions pinned
-         in the repository's requirements.txt (see README, "Dependencies"). -->
-    <pip_requirement>nlopt</pip_requirement>
-    <pip_requirement>mujoco</pip_requirement>
-    <pip_requirement>cma</pip_requirement>
-    <pip_requirement>scipy</pip_requirement>
-    <pip_requirement>ray</pip_requirement>
   </export>
 </package>

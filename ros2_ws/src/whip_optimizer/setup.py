@@ -1,5 +1,3 @@
-from glob import glob
-
 from setuptools import find_packages, setup
 
 package_name = 'whip_optimizer'
@@ -11,16 +9,14 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/atlas', glob('atlas/*.npz')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='Whip project maintainers',
     maintainer_email='maintainers@whip-project.org',
     description=(
-        'The search of whip-strike movements (DIRECT-L on L*): targets, objective, '
-        'episode runners in-process and over the nodes, worker pools, and the optimiser '
-        'node.'
+        'The optimiser node: its optimise, campaign and strike action servers (thin '
+        'shells over whip_search and whip_strike) and the episodes it runs over the nodes.'
     ),
     license='Apache-2.0',
     entry_points={

@@ -11,11 +11,8 @@ from whip_analysis.analysis import (
     task_velocity_weights,
 )
 from whip_analysis.paper import hand_path, impedance_contributions, trace_episode
-from whip_common.movement import Movement
 from whip_common.study import TABLE1
-from whip_common.targets import target_position
-from whip_optimizer.episode import EpisodeRunner
-from whip_optimizer.workers import EpisodePool
+from whip_search.episode import EpisodeRunner
 
 
 def test_a_planar_path_has_zero_psd_and_the_plane_normal():
@@ -82,12 +79,3 @@ def test_table1_row3_hand_path_is_as_planar_as_the_paper_says():
     assert round(psd, 3) == 0.039                          # Table 2, target 3
     joint, task = impedance_contributions(trace)
     assert np.argmax(joint) == 0 and np.argmax(task) == 0  # Figure 8: v1 dominates
-
-
-def test_worker_results_equal_serial_results():
-    jobs = [(TABLE1[t], target_position(t)) for t in (3, 6, 1)]
-    serial = [EpisodeRunner().run(Movement.from_params(p), xyz) for p, xyz in jobs]
-    with EpisodePool(2) as pool:
-        parallel = pool.run_all(jobs)
-    strip = lambda r: {k: v for k, v in r.as_dict().items() if k != 'wall_s'}  # noqa: E731
-    assert [strip(r) for r in parallel] == [strip(r) for r in serial]

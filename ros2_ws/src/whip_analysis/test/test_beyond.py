@@ -7,8 +7,8 @@ from whip_analysis import beyond, beyond_campaign, beyond_report, strike_cases
 from whip_analysis.beyond import read_run
 from whip_analysis.beyond_adaptation import adaptation_cases, adaptation_verdict
 from whip_common.targets import target_position
-from whip_optimizer.campaign import read_campaign
-from whip_optimizer.repertoire import Repertoire
+from whip_search.campaign import read_campaign
+from whip_search.repertoire import Repertoire
 from whip_sim.model import ModelParams
 
 

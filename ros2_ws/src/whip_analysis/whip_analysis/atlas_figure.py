@@ -1,6 +1,6 @@
 """The picture of an atlas: how far its sweeps reach per direction, and its cover by radius."""
 import numpy as np
-from whip_optimizer.atlas import AZIMUTH_BINS, DIRECTION_BIN_DEG, ELEVATION_BINS
+from whip_strike.atlas import AZIMUTH_BINS, DIRECTION_BIN_DEG, ELEVATION_BINS
 
 from .plotting import plt
 

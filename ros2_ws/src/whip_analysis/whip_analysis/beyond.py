@@ -1,7 +1,7 @@
 """
 The study beyond the paper (`whip beyond`): its runs, model perturbations, robust search.
 
-No ROS. Every search is a worker job (EpisodePool.starmap_runner) that writes its own log,
+No ROS. Every search is a worker job (whip_search.pool's Pool.run) that writes its own log,
 so a run found complete in the log directory is read, not searched again, and an
 interrupted one is resumed from its log.
 """
@@ -13,11 +13,12 @@ from pathlib import Path
 import numpy as np
 from whip_common.movement import Movement
 from whip_common.targets import target_position
-from whip_optimizer.episode import EpisodeRunner
-from whip_optimizer.evaluation_log import EvaluationLog, LogError, read_log
-from whip_optimizer.primitives import primitive
-from whip_optimizer.search import optimise, STOCHASTIC
-from whip_optimizer.target_search import SearchFinished, SearchSpec, TargetSearch
+from whip_search.episode import EpisodeRunner
+from whip_search.evaluation_log import EvaluationLog, LogError, read_log
+from whip_search.pool import episode_runner
+from whip_search.primitives import primitive
+from whip_search.search import optimise, STOCHASTIC
+from whip_search.target_search import SearchFinished, SearchSpec, TargetSearch
 from whip_sim.model import ModelParams
 from whip_sim.plant import WhipPlant
 
@@ -89,27 +90,28 @@ def primitive_runs():
     return runs
 
 
-def campaign_job(runner, job):
+def campaign_job(job):
     """
     Worker job: a campaign for one seed, into its log (resumed); returns the log.
 
     The job carries its targets and budget (a worker imports this module afresh).
     """
-    from whip_optimizer.campaign import Campaign
+    runner = episode_runner()
+    from whip_search.campaign import Campaign
     seed, targets, budget, log_path = job
     Campaign(targets=targets, episodes=runner, seed=seed, budget=budget, log_path=log_path,
              resume=True).run()
     return log_path
 
 
-def adaptation_job(_runner, job):
+def adaptation_job(job):
     """
     Worker job: adapt a model strike to a perturbed whip (resumed); returns the log.
 
     With a repertoire (its file's JSON object, or None) its candidates come first.
     """
-    from whip_optimizer.adaptation import adaptation
-    from whip_optimizer.repertoire import Repertoire
+    from whip_search.adaptation import adaptation
+    from whip_search.repertoire import Repertoire
     target, movement, factors, budget, log_path, repertoire = job
     adaptation(target=target, strike=Movement.from_json(movement),
                episodes=_perturbed.runner(factors), budget=budget, log_path=log_path,
@@ -149,8 +151,9 @@ def wilson_interval(hits: int, count: int, z: float = 1.96) -> tuple:
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def search_job(runner, job):
+def search_job(job):
     """Worker job: one Run into its log (resumed if interrupted); returns the log path."""
+    runner = episode_runner()
     run, log_path = job
     try:
         TargetSearch(target=run.target, episodes=runner, budget=run.budget, spec=run.spec,
@@ -243,7 +246,7 @@ class PerturbedRunners:
 _perturbed = PerturbedRunners()
 
 
-def perturbed_job(_runner, job):
+def perturbed_job(job):
     """Worker job: (movement JSON, target, factors) -> (L*, hit) on the perturbed model."""
     movement, target, factors = job
     result = _perturbed.run(factors, Movement.from_json(movement), target_position(target))
@@ -257,7 +260,7 @@ def robustness_jobs(movements: dict, models):
 
 
 # -- robust search -----------------------------------------------------------------------------
-def robust_search_job(_runner, job):
+def robust_search_job(job):
     """
     Worker job: CMA-ES about a nominal optimum, minimising L* averaged over models.
 

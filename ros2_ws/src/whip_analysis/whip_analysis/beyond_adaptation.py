@@ -13,10 +13,10 @@ import statistics
 
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
-from whip_optimizer.campaign import read_campaign, REPERTOIRE_TRIES
-from whip_optimizer.evaluation_log import read_log
-from whip_optimizer.primitives import primitive_of
-from whip_optimizer.repertoire import LIKENESS_M, Repertoire
+from whip_search.campaign import read_campaign, REPERTOIRE_TRIES
+from whip_search.evaluation_log import read_log
+from whip_search.primitives import primitive_of
+from whip_search.repertoire import LIKENESS_M, Repertoire
 
 from . import beyond
 from .cells import first_hit_median, hits_of, share, slug
@@ -51,7 +51,7 @@ def run_adaptations(study, strikes: dict, repertoires: dict = None) -> None:
                      adaptation_log(study, target, label, bool(repertoires)), repertoire))
     kind = ' with repertoires' if repertoires else ''
     study.report(f'{len(jobs)} adaptations{kind} on {study.pool.workers} workers ...')
-    study.pool.starmap_runner(beyond.adaptation_job, jobs)
+    study.pool.run(beyond.adaptation_job, jobs)
 
 
 def build_repertoires(study, strikes: dict) -> dict:
@@ -93,7 +93,7 @@ def _build_repertoire(study, target: int, movement) -> Repertoire:
             for w in whips for c in candidates if c['whip'] != w['label']]
     study.report(f'repertoire of target {target}: {len(jobs)} throws on '
                  f'{study.pool.workers} workers ...')
-    scores = iter(study.pool.starmap_runner(beyond.perturbed_job, jobs))
+    scores = iter(study.pool.run(beyond.perturbed_job, jobs))
     l_star = [[0.0 if c['whip'] == w['label'] else float(next(scores)[0]) for c in candidates]
               for w in whips]
     return Repertoire(target, family.name, [float(v) for v in family.vector(movement)],

@@ -7,8 +7,8 @@ A campaign's rows come from its logs (one per seed); the searches from nothing a
 import math
 import statistics
 
-from whip_optimizer.campaign import LOCAL_STEPS, MAX_TARGET_BUDGET, read_campaign
-from whip_optimizer.search import STOCHASTIC
+from whip_search.campaign import LOCAL_STEPS, MAX_TARGET_BUDGET, read_campaign
+from whip_search.search import STOCHASTIC
 
 from . import beyond
 from .cells import OPTIMISER_LABELS

@@ -4,10 +4,10 @@ import statistics
 
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
-from whip_optimizer.atlas import default_atlas_path
-from whip_optimizer.primitives import primitive
-from whip_optimizer.search import STOCHASTIC
-from whip_optimizer.tasks import task_map, TaskPool
+from whip_search.pool import Pool
+from whip_search.primitives import primitive
+from whip_search.search import STOCHASTIC
+from whip_strike.atlas import default_atlas_path
 
 from . import beyond
 from .beyond_adaptation import (
@@ -68,7 +68,7 @@ class Study:
         if todo:
             todo.sort(key=lambda job: (-job[0].budget, -job[0].target))
             self.report(f'{len(todo)} searches on {self.pool.workers} workers ...')
-            self.pool.starmap_runner(beyond.search_job, todo)
+            self.pool.run(beyond.search_job, todo)
 
     def campaign_log(self, seed: int) -> Path:
         """Return the log of the six-target campaign of a seed."""
@@ -77,13 +77,13 @@ class Study:
     def run_campaigns(self) -> None:
         """Run (or resume, or replay: cheap when complete) the campaigns of every seed."""
         self.report(f'{len(beyond.SEEDS)} campaigns on {self.pool.workers} workers ...')
-        self.pool.starmap_runner(beyond.campaign_job, [
+        self.pool.run(beyond.campaign_job, [
             (seed, beyond.TARGETS, beyond.CAMPAIGN_BUDGET, self.campaign_log(seed))
             for seed in beyond.SEEDS])
 
     def logged(self, name: str, function, jobs) -> list:
         """Return the results of worker jobs, read from a job log (job_log.py) where there."""
-        return logged_results(self.log_dir / f'{name}.jsonl', self.pool.starmap_runner,
+        return logged_results(self.log_dir / f'{name}.jsonl', self.pool.run,
                               function, jobs)
 
     def records(self, run: beyond.Run) -> list:
@@ -103,7 +103,7 @@ class Study:
 
 def machine_time(study: Study):
     """How many episodes the study's searches took and their summed wall time."""
-    from whip_optimizer.evaluation_log import read_log
+    from whip_search.evaluation_log import read_log
     logs = [study.log(run) for run in study.all_runs] + sorted(
         p for p in study.log_dir.glob('*.jsonl') if p.name.startswith(('campaign-', 'adapt-')))
     records = [r for path in logs for r in read_log(path)[1]]
@@ -147,7 +147,7 @@ def optimiser_section(study: Study, out_dir: Path):
 
 def _budgets_line(study) -> str:
     """Say which logs were made under a smaller budget, and why that changes nothing."""
-    from whip_optimizer.evaluation_log import read_log
+    from whip_search.evaluation_log import read_log
     runs = [r for r in study.all_runs if r.primitive == 'single' and r.optimiser in STOCHASTIC]
     smaller = [r for r in runs if read_log(study.log(r))[0]['max_evaluations'] < r.budget]
     if not smaller:
@@ -256,8 +256,8 @@ def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
     atlas = atlas or default_atlas_path()
     if report_only:
         workers, address = 1, None
-    with task_map(workers, address) as run:
-        study = Study(out_dir, paper_logs, TaskPool(run, workers), report)
+    with Pool(workers, address) as pool:
+        study = Study(out_dir, paper_logs, pool, report)
         study.search(study.all_runs)
         study.run_campaigns()
         lines = ['# Beyond the paper: its open questions on its own model', '',
@@ -267,7 +267,7 @@ def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
         sections = _sections(study, out_dir)
         lines += machine_time(study) + sections      # counted once every run is done
         report('strike study ...')
-        lines += strike_section(out_dir / 'logs', atlas, run, report_only)
+        lines += strike_section(out_dir / 'logs', atlas, pool.run, report_only)
     lines += FORMAT_SECTION + STRIKE_FORMAT_SECTION
     path = out_dir / 'README.md'
     path.write_text('\n'.join(lines))

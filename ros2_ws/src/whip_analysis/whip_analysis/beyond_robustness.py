@@ -14,7 +14,8 @@ import numpy as np
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
-from whip_optimizer.primitives import LOWER_BOUNDS, primitive, primitive_of, UPPER_BOUNDS
+from whip_search.pool import episode_runner
+from whip_search.primitives import LOWER_BOUNDS, primitive, primitive_of, UPPER_BOUNDS
 
 from . import beyond
 from .analysis import fit_plane, miss_deviation
@@ -47,8 +48,9 @@ def new_strikes(study, target6):
     return strikes
 
 
-def duration_job(runner, job):
+def duration_job(job):
     """Worker job: the smallest change of D (the first submovement's) that misses."""
+    runner = episode_runner()
     movement_json, target, upward = job
     movement = Movement.from_json(movement_json)
     xyz = target_position(target)
@@ -61,8 +63,9 @@ def duration_job(runner, job):
                           SENSITIVITY_RESOLUTION)
 
 
-def plane_job(runner, job):
+def plane_job(job):
     """Worker job: (movement JSON, target) -> (plane normal, PSD) of the hand path."""
+    runner = episode_runner()
     movement, target = job
     _, normal, psd = fit_plane(hand_path(trace_episode(runner, Movement.from_json(movement),
                                                        target)))
@@ -192,7 +195,7 @@ def robust_search_section(study, movements: dict, table: dict, joint_rates: dict
                      str(study.log_dir / f'robust-{slug(key)}.jsonl'),
                      *beyond.robust_search_settings()))
     study.report(f'robust search for {", ".join(k for _, k in fragile)} ...')
-    logs = study.pool.starmap_runner(beyond.robust_search_job, jobs)
+    logs = study.pool.run(beyond.robust_search_job, jobs)
     robust_params, verdicts = [], []
     for (_, key), (target, _, name, *_), log in zip(fragile, jobs, logs):
         best = beyond.read_run(log)[0]

@@ -11,7 +11,7 @@ import math
 from pathlib import Path
 import statistics
 
-from whip_optimizer.planner import PlannerSettings
+from whip_strike.planner import PlannerSettings
 
 from . import strike_cases
 from .beyond import full_reach, HIT_DISTANCE
@@ -27,9 +27,9 @@ _atlases = {}
 
 def strike_job(job) -> dict:
     """Task: one strike case into its log (resumed); the result's JSON object."""
-    from whip_optimizer.atlas import Atlas
-    from whip_optimizer.strike import Strike
-    from whip_optimizer.sweeps import SimulatedPlant, whip_of
+    from whip_strike.atlas import Atlas
+    from whip_strike.simulator import SimulatedPlant, whip_of
+    from whip_strike.strike import Strike
     xyz, factors, atlas_path, log_path, settings, max_throws = job
     if atlas_path not in _atlases:
         _atlases[atlas_path] = Atlas.read(atlas_path)
@@ -41,12 +41,12 @@ def strike_job(job) -> dict:
     return strike.run().as_dict()
 
 
-def reference(log_dir: Path, task_map) -> set:
+def reference(log_dir: Path, map_jobs) -> set:
     """Return the workspace cells: from the reference log, or simulated and logged."""
     path = log_dir / STRIKE_DIR / REFERENCE_FILE
     if path.exists():
         return {tuple(c) for c in json.loads(path.read_text())['cells']}
-    crossed = task_map(strike_cases.reference_sweep, strike_cases.reference_sample())
+    crossed = map_jobs(strike_cases.reference_sweep, strike_cases.reference_sample())
     cells = sorted({tuple(c) for movement in crossed for c in movement})
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps({'seed': strike_cases.REFERENCE_SEED,
@@ -65,7 +65,7 @@ def cases(targets, whips, cells) -> list:
 
 
 def run_cases(directory: Path, case_list, atlas_path, settings: PlannerSettings,
-              task_map, report_only: bool = False) -> list:
+              map_jobs, report_only: bool = False) -> list:
     """
     Run (or read) every case's strike; [(target, whip label, result)] in order.
 
@@ -77,33 +77,33 @@ def run_cases(directory: Path, case_list, atlas_path, settings: PlannerSettings,
     if report_only:
         results = [finished_result(Path(job[3]), strike_cases.MAX_THROWS) for job in jobs]
     else:
-        results = task_map(strike_job, jobs)
+        results = map_jobs(strike_job, jobs)
     return [(t, label, r) for (t, label, _), r in zip(case_list, results)]
 
 
 def finished_result(log_path: Path, max_throws: int):
     """Return the result (JSON object) of a finished strike's log, else None."""
-    from whip_optimizer.strike import read_strike
+    from whip_strike.strike import read_strike
     if not log_path.exists():
         return None
     result = read_strike(log_path)
     return result.as_dict() if result.hit or result.throws >= max_throws else None
 
 
-def tune(log_dir: Path, name: str, atlas_path, settings: PlannerSettings, task_map,
+def tune(log_dir: Path, name: str, atlas_path, settings: PlannerSettings, map_jobs,
          note: str = '', report=print) -> dict:
     """
     Run the tuning set with `settings` into strike-tuning/NAME; return its summary.
 
     `note` says what else differs from the run before (a change of method, not a setting).
     """
-    cells = reference(log_dir, task_map)
+    cells = reference(log_dir, map_jobs)
     case_list = cases(strike_cases.tuning_targets(cells), strike_cases.tuning_whips(), cells)
     directory = log_dir / TUNING_DIR / name
     directory.mkdir(parents=True, exist_ok=True)
     (directory / 'settings.json').write_text(json.dumps({**asdict(settings),
                                                         'note': note}) + '\n')
-    results = run_cases(directory, case_list, atlas_path, settings, task_map)
+    results = run_cases(directory, case_list, atlas_path, settings, map_jobs)
     summary = summarise(results)
     report(json.dumps({'run': name, 'settings': asdict(settings), **summary}))
     return summary
@@ -139,19 +139,19 @@ def _median(values):
     return statistics.median(values) if values else None
 
 
-def judged(log_dir: Path, atlas_path, task_map, report_only: bool = False) -> tuple:
+def judged(log_dir: Path, atlas_path, map_jobs, report_only: bool = False) -> tuple:
     """Run (or read) the judged cases; (results, cells, targets, whips)."""
-    cells = reference(log_dir, task_map)
+    cells = reference(log_dir, map_jobs)
     targets = strike_cases.judged_targets(cells)
     whips = strike_cases.judged_whips()
     results = run_cases(log_dir / STRIKE_DIR, cases(targets, whips, cells), atlas_path,
-                        PlannerSettings(), task_map, report_only)
+                        PlannerSettings(), map_jobs, report_only)
     return results, cells, targets, whips
 
 
 def tuning_runs(log_dir: Path) -> list:
     """Return [(run name, settings, summary)] of every logged tuning run, by name."""
-    from whip_optimizer.strike import read_strike
+    from whip_strike.strike import read_strike
     runs = []
     for directory in sorted((log_dir / TUNING_DIR).glob('*/')):
         settings = json.loads((directory / 'settings.json').read_text())
@@ -164,9 +164,9 @@ def tuning_runs(log_dir: Path) -> list:
     return runs
 
 
-def strike_section(log_dir: Path, atlas_path, task_map, report_only: bool = False) -> list:
+def strike_section(log_dir: Path, atlas_path, map_jobs, report_only: bool = False) -> list:
     """Return the report's section on `whip strike` (see the protocol)."""
-    results, cells, targets, whips = judged(log_dir, atlas_path, task_map, report_only)
+    results, cells, targets, whips = judged(log_dir, atlas_path, map_jobs, report_only)
     pending = [(t, label) for t, label, r in results if r is None]
     results = [(t, label, r) for t, label, r in results if r is not None]
     summary = summarise(results)

@@ -41,7 +41,7 @@ FORMAT_SECTION = [
 STRIKE_FORMAT_SECTION = [
     '## Atlas files', '',
     'An atlas (`whip atlas build`, `whip strike --atlas FILE`; `make atlas` builds the one '
-    'installed with whip_optimizer) is a numpy `.npz` archive: `meta` (a JSON string: '
+    'installed with whip_strike) is a numpy `.npz` archive: `meta` (a JSON string: '
     '`atlas` format 1, `primitive`, `control_period`, `model_sha256` of the model it was '
     'simulated on, `seed`, `movements`, `space_filling`, `batch`, `complete`, `batches`, '
     '`episodes`, `wall_s` of building, and the grid: `cell` 0.05 m, `extent` 2.5 m, '
@@ -53,7 +53,7 @@ STRIKE_FORMAT_SECTION = [
     "movements passing nearest the cell's centre, -1 for none) and `cell_distances` (M x 4, "
     'uint16, tenths of a millimetre); `direction_reach` (36 x 18, m) and `direction_elite` '
     '(the movement reaching it) per 10 deg bin of azimuth from -180 deg and elevation from -90 '
-    "deg. The format is whip_optimizer/atlas.py's docstring.", '',
+    "deg. The format is whip_strike/atlas.py's docstring.", '',
     '## Strike logs', '',
     "A strike log (`whip strike --log FILE`, the `strike` action's `log_name`) is JSON lines: "
     'the settings (`strike` format 1, `target`, `atlas` digest, `backend`, `control_period`, '

@@ -31,7 +31,7 @@ def logged_results(path, run, function, jobs) -> list:
     """
     Return [function's result per job]: read from the log at `path`, else run and logged.
 
-    `run(function, jobs)` runs the missing jobs (a pool's `starmap_runner`).
+    `run(function, jobs)` runs the missing jobs (a Pool's `run`).
     """
     path, jobs = Path(path), [json.loads(_key(job)) for job in jobs]
     found = read_job_log(path)

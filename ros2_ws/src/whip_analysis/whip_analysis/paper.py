@@ -7,9 +7,10 @@ from whip_common.study import N_JOINTS, STIFFNESS
 from whip_common.targets import target_position
 from whip_controller.arm_model import ArmModel
 from whip_controller.trajectory import minimum_jerk
-from whip_optimizer.evaluation_log import read_log
-from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
-from whip_optimizer.target_search import TargetSearch
+from whip_search.evaluation_log import read_log
+from whip_search.pool import episode_runner
+from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
+from whip_search.target_search import TargetSearch
 
 from .analysis import (
     contributions,
@@ -76,8 +77,9 @@ def impedance_contributions(trace: Trace, stiffness=STIFFNESS, arm: ArmModel = A
     return joint, task
 
 
-def search_job(runner, job):
-    """Worker job: a whole DIRECT-L search of one target (for EpisodePool.starmap_runner)."""
+def search_job(job):
+    """Worker job: a whole DIRECT-L search of one target (for whip_search.pool.Pool.run)."""
+    runner = episode_runner()
     target, log_path = job
     result = TargetSearch(target=target, episodes=runner, log_path=log_path).run()
     return target, result
@@ -90,8 +92,9 @@ def load_search(log_path):
     return len(records), best['params'], best['l_star'], best['hit']
 
 
-def sensitivity_job(runner, job):
+def sensitivity_job(job):
     """Worker job: the smallest deviation of one parameter, one way, that misses."""
+    runner = episode_runner()
     target, params, index, upward = job
     xyz = target_position(target)
 

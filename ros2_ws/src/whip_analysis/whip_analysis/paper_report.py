@@ -8,9 +8,9 @@ from whip_common.study import (
     TABLE1,
     TABLE1_L_STAR,
 )
-from whip_optimizer.episode import EpisodeRunner
-from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
-from whip_optimizer.workers import EpisodePool
+from whip_search.episode import EpisodeRunner
+from whip_search.pool import Pool
+from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
 
 from .analysis import fit_plane
 from .cells import numbers
@@ -43,7 +43,7 @@ def run_searches(log_dir: Path, pool, report):
     if missing:
         report(f'searching targets {missing} on {pool.workers} workers (target 6 takes all '
                '600 evaluations) ...')
-        pool.starmap_runner(search_job, [(t, log_dir / f'target{t}.jsonl') for t in missing])
+        pool.run(search_job, [(t, log_dir / f'target{t}.jsonl') for t in missing])
     return {t: load_search(log_dir / f'target{t}.jsonl') for t in TARGETS}
 
 
@@ -235,7 +235,7 @@ def _deviation(value) -> str:
 def write_report(out_dir, workers: int = 2, sensitivity: bool = True, report=print) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    with EpisodePool(workers) as pool:
+    with Pool(workers) as pool:
         searches = run_searches(out_dir / 'logs', pool, report)
         for t in TARGETS:
             plot_log(out_dir / 'logs' / f'target{t}.jsonl', out_dir / f'figure2-target{t}.png')
@@ -263,7 +263,7 @@ def write_report(out_dir, workers: int = 2, sensitivity: bool = True, report=pri
             jobs = sensitivity_jobs(best)
             report(f'sensitivity: {len(jobs)} one-sided searches on {pool.workers} workers ...')
             results = logged_results(out_dir / 'logs' / 'sensitivity.jsonl',
-                                     pool.starmap_runner, sensitivity_job, jobs)
+                                     pool.run, sensitivity_job, jobs)
             deviations = {(t, i, up): d for (t, _, i, up), d in zip(jobs, results)}
             lines += figure7_section(best, deviations, out_dir)
     path = out_dir / 'README.md'

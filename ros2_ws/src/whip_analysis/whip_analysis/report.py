@@ -7,7 +7,7 @@ from whip_bag.bag import decode_messages, typestore
 from whip_common.study import N_JOINTS
 from whip_common.timing import seconds, to_nanoseconds
 from whip_controller.arm_model import ArmModel
-from whip_optimizer.evaluation_log import read_log
+from whip_search.evaluation_log import read_log
 
 from .analysis import fit_plane, sampled_hand_path
 from .plotting import FuncAnimation, PillowWriter, plt

@@ -146,7 +146,7 @@ def reachable(target: Target, factors: dict, cells: set) -> bool:
 def reference_sweep(params):
     """Task: one reference movement's sweep on the model, as the cells it crosses."""
     from whip_common.movement import Movement
-    from whip_optimizer.sweeps import Simulator
+    from whip_strike.simulator import Simulator
     global _reference_simulator
     if _reference_simulator is None:
         _reference_simulator = Simulator()
@@ -160,7 +160,7 @@ _reference_simulator = None
 def reference_sample() -> list:
     """Return the reference movements: REFERENCE_MOVEMENTS of a scrambled Sobol sequence."""
     from scipy.stats import qmc
-    from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
+    from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
     unit = qmc.Sobol(len(LOWER_BOUNDS), scramble=True, seed=REFERENCE_SEED).random_base2(
         round(math.log2(REFERENCE_MOVEMENTS)))
     low, high = np.asarray(LOWER_BOUNDS), np.asarray(UPPER_BOUNDS)

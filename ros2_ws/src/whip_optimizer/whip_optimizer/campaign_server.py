@@ -5,8 +5,8 @@ from whip_common.episodes import EpisodeFailed
 from whip_common.study import TARGETS
 from whip_msgs.action import Campaign as CampaignAction
 from whip_msgs.msg import TargetResult
+from whip_search.campaign import Campaign
 
-from .campaign import Campaign
 from .goal_server import cancelled, GoalServer, requested_log, requested_period
 
 

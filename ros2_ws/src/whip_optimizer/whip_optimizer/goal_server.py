@@ -10,8 +10,7 @@ import re
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-from .target_search import default_log_path
+from whip_search.target_search import default_log_path
 
 # Requests queued per service (goals, cancels, results, the optimise service): a burst of
 # 50 of each gets an answer each, accepted or refused (the default depth, 10, lost some).

@@ -25,9 +25,8 @@ from whip_common.study import WHIP_NODES
 from whip_common.timing import to_nanoseconds
 from whip_msgs.msg import WhipState
 from whip_msgs.srv import RunEpisode, SetMovement
-
-from .episode_result import EpisodeResult, l_star
-from .sweeps import Frames
+from whip_search.episode_result import EpisodeResult, l_star
+from whip_strike.simulator import Frames
 
 PLANT = 'whip_plant'
 CONTROLLER = 'impedance_controller'

@@ -14,6 +14,9 @@ from whip_common.targets import target_position
 from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
+from whip_search.pool import in_process_episodes
+from whip_search.search import MAX_BUDGET, MAX_EVALUATIONS
+from whip_search.target_search import PooledEpisodes, SearchFinished, SearchSpec, TargetSearch
 
 from .goal_server import (
     cancelled,
@@ -23,9 +26,6 @@ from .goal_server import (
     requested_period,
 )
 from .node_episodes import NodeEpisodePool
-from .search import MAX_BUDGET, MAX_EVALUATIONS
-from .target_search import PooledEpisodes, SearchFinished, SearchSpec, TargetSearch
-from .workers import in_process_episodes
 
 BACKENDS = ('nodes', 'inprocess')
 RECORD_MODES = ('best', 'all')
@@ -115,7 +115,7 @@ class OptimiseServer:
         if search['spec'].optimiser == 'cma-es' and len(namespaces) > 1:
             pool = NodeEpisodePool(node, namespaces, episodes.control_period)
             pool.check_active()
-            episodes = PooledEpisodes(episodes, pool)
+            episodes = PooledEpisodes(episodes, pool.run_all)
         target_search = TargetSearch(episodes=episodes, **search)
         recorder = Recorder(node, bag, use_sim_time=True) if record == 'all' else None
         if recorder:

@@ -24,12 +24,12 @@ from whip_common.liveliness import announce
 from whip_common.managed import WAKE_EVERY
 from whip_common.output import runs_directory
 from whip_common.parameters import accept, check_declared, declare, make_node, refuse, values
+from whip_strike.strike import MAX_WORKERS
 
 from .campaign_server import campaign_server
 from .goal_server import SearchSlot
 from .node_episodes import NodeEpisodes
 from .optimise_server import OptimiseServer
-from .strike import MAX_WORKERS
 from .strike_server import strike_server
 
 SETTINGS = ('episode_timeout', 'output_dir', 'worker_namespaces', 'restart_timeout',

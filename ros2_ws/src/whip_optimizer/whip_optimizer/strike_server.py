@@ -13,11 +13,11 @@ from whip_common.movement import Movement
 from whip_common.movement_message import to_message
 from whip_common.targets import target_position
 from whip_msgs.action import Strike as StrikeAction
+from whip_strike.atlas import Atlas, default_atlas_path
+from whip_strike.strike import MAX_THROWS, Strike, THROW_LIMIT
 
-from .atlas import Atlas, default_atlas_path
 from .goal_server import cancelled, check_name, GoalServer, requested_log, requested_period
 from .node_episodes import NodeThrows
-from .strike import MAX_THROWS, Strike, THROW_LIMIT
 
 ATLAS_SUFFIX = '.npz'
 

@@ -16,9 +16,9 @@ from whip_common.limits import check_control_period, check_realtime_factor
 from whip_common.study import TARGETS, TIMESTEP
 from whip_common.targets import target_position
 from whip_common.timing import period_steps
-from whip_optimizer.primitives import DEFAULT_PRIMITIVE, PRIMITIVES
-from whip_optimizer.search import DEFAULT_OPTIMISER, MAX_BUDGET, MAX_EVALUATIONS, OPTIMISERS
-from whip_optimizer.target_search import MAX_SEED
+from whip_search.primitives import DEFAULT_PRIMITIVE, PRIMITIVES
+from whip_search.search import DEFAULT_OPTIMISER, MAX_BUDGET, MAX_EVALUATIONS, OPTIMISERS
+from whip_search.target_search import MAX_SEED
 
 PARAM_NAMES = 'q0i1 q0i2 q0i3 q0i4 q0f1 q0f2 q0f3 q0f4 D'
 
@@ -179,10 +179,10 @@ def check_log(args, what: str) -> None:
 
 
 def add_cluster_options(command) -> None:
-    """--workers and --address: where a study's Ray tasks run."""
+    """--workers and --address: where a study's jobs run (whip_search.pool)."""
     command.add_argument('--workers', type=budget, default=2,
-                         help='CPUs of the local Ray started for the run (default 2; 1: run '
-                         'in this process, no Ray)')
+                         help='worker processes on this machine (default 2; 1: run in this '
+                         'process)')
     command.add_argument('--address', metavar='HOST:PORT', help='a running Ray cluster to run '
                          'on instead (ray start --head ...); --workers is then ignored')
 
@@ -224,7 +224,7 @@ def movement_of(args):
 
 def search_spec(args):
     """Return the SearchSpec of --optimiser, --seed and --primitive."""
-    from whip_optimizer.target_search import SearchSpec
+    from whip_search.target_search import SearchSpec
     try:
         return SearchSpec(args.optimiser, args.seed, args.primitive).check()
     except ValueError as error:

@@ -8,7 +8,7 @@ from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
-from whip_optimizer.episode import EpisodeRunner
+from whip_search.episode import EpisodeRunner
 
 from .floor import lockstep_floor, run_floor
 
@@ -118,14 +118,15 @@ def workers_speedup(episodes: int = 16, report=print) -> dict:
     """Wall time of the same batch of episodes on 1, 2 (... cpu_count) workers."""
     import os
 
-    from whip_optimizer.workers import EpisodePool
+    from whip_search.pool import Pool, run_episode
     jobs = [(TABLE1[1 + i % 6], target_position(1 + i % 6)) for i in range(episodes)]
+    pooled = [((), params, xyz) for params, xyz in jobs]
     times, results = {}, {}
     for workers in sorted({1, 2, os.cpu_count() or 1}):
-        with EpisodePool(workers) as pool:
-            pool.run_all(jobs[:workers])                      # warm up every worker
+        with Pool(workers) as pool:
+            pool.run(run_episode, pooled[:workers])           # warm up every worker
             start = time.perf_counter()
-            results[workers] = pool.run_all(jobs)
+            results[workers] = pool.run(run_episode, pooled)
             times[workers] = time.perf_counter() - start
         speedup = times[1] / times[workers]
         report(f'{workers} worker(s): {episodes} episodes in {times[workers]:.2f} s, '
@@ -143,8 +144,8 @@ def cma_es_speedup(evaluations: int = 30, report=print) -> float:
     from pathlib import Path
     import tempfile
 
-    from whip_optimizer.target_search import SearchSpec, TargetSearch
-    from whip_optimizer.workers import in_process_episodes
+    from whip_search.pool import in_process_episodes
+    from whip_search.target_search import SearchSpec, TargetSearch
     spec, times, results = SearchSpec('cma-es', 1), {}, {}
     with tempfile.TemporaryDirectory() as directory:
         for workers in (1, 2):
@@ -361,23 +362,23 @@ def atlas_throughput(workers: int = 2, movements: int = 16, report=print) -> dic
     Atlas building's simulated episodes per second per core, beside bare MuJoCo's.
 
     In one run: a bare mj_step loop over one episode's steps (the floor, one core), an
-    atlas of `movements` built in this process, and the same built as Ray tasks on
-    `workers` CPUs of a local Ray (its start-up included).
+    atlas of `movements` built in this process, and the same built on a pool of `workers`
+    processes (its start-up included).
     """
     import tempfile
 
-    from whip_optimizer.atlas_build import AtlasBuild
-    from whip_optimizer.tasks import task_map
+    from whip_search.pool import Pool
+    from whip_strike.atlas_build import AtlasBuild
     runner = EpisodeRunner()
     movement = Movement.from_params(TABLE1[1])
     bare = bare_physics_seconds(runner, movement, (1e3, 0.0, 0.0), runner.schedule.steps)
     rates = {'bare MuJoCo (mj_step loop, 1 core)': 1.0 / bare}
     with tempfile.TemporaryDirectory() as directory:
         for label, count in (('atlas build, this process (1 core)', 1),
-                             (f'atlas build, local Ray ({workers} CPUs)', workers)):
+                             (f'atlas build, {workers} worker processes', workers)):
             start = time.perf_counter()
-            with task_map(count) as run:
-                atlas = AtlasBuild(f'{directory}/{count}.npz', movements).run(run)
+            with Pool(count) as pool:
+                atlas = AtlasBuild(f'{directory}/{count}.npz', movements).run(pool.run)
             wall = time.perf_counter() - start
             rates[label] = atlas.size / wall / count
     floor = rates['bare MuJoCo (mj_step loop, 1 core)']

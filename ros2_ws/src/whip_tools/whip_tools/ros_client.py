@@ -15,7 +15,7 @@ from whip_common.services import ask_parameters, call, RESEND_EVERY, ServiceFail
 from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
-from whip_optimizer.search import Evaluation
+from whip_search.search import Evaluation
 
 OPTIMISER = 'whip_optimizer'
 SYSTEM_NODES = ('whip_plant', 'impedance_controller', OPTIMISER)
@@ -218,7 +218,7 @@ class _Answer:
 
 
 class OptimiseGoal(ActionGoal):
-    """One goal of the `optimise` action; feedback as whip_optimizer.search.Evaluation."""
+    """One goal of the `optimise` action; feedback as whip_search.search.Evaluation."""
 
     def __init__(self, node, goal: OptimiseAction.Goal, on_feedback=None,
                  server_timeout_s: float = 30.0, report=None):

@@ -42,13 +42,13 @@ def add_arguments(parser) -> None:
 
 def main(args) -> int:
     """Adapt and print the outcome."""
-    from whip_optimizer.adaptation import adaptation as adapting
+    from whip_search.adaptation import adaptation as adapting
     arguments.check_log(args, 'adaptation')
     movement = arguments.movement_of(args)
     whip = arguments.whip_of(args)
     repertoire = None
     if args.repertoire:
-        from whip_optimizer.repertoire import Repertoire
+        from whip_search.repertoire import Repertoire
         repertoire = Repertoire.read(args.repertoire)
     progress = SearchProgress(args.max_evaluations)
     try:
@@ -98,5 +98,5 @@ def _episodes(args, whip):
             raise UsageError("--whip is for the in-process plant; the nodes' whip is the "
                              "plant's whip_* parameters (whip up --whip FILE)")
         return over_the_nodes()
-    from whip_optimizer.workers import in_process_episodes
+    from whip_search.pool import in_process_episodes
     return in_process_episodes(args.control_period, whip=whip)

@@ -11,9 +11,9 @@ DESCRIPTION = ('An atlas holds movements of the primitive simulated once each on
                "study's model with no target, indexed by the cells of the workspace their "
                'whip passes nearest: `whip strike` plans from its nearest passes to any '
                'target. `build` simulates space-filling movements, then a search that pushes '
-               'the sweeps to the edge of the reach (as Ray tasks: a local Ray with --workers '
-               'CPUs, or the cluster at --address); `info` prints what an atlas covers and '
-               'draws it. Format: whip_optimizer/atlas.py and docs/beyond/README.md.')
+               'the sweeps to the edge of the reach (on --workers processes, or as Ray tasks on '
+               'the cluster at --address); `info` prints what an atlas covers and '
+               'draws it. Format: whip_strike/atlas.py and docs/beyond/README.md.')
 DEFAULT_MOVEMENTS = 4096
 
 
@@ -50,13 +50,13 @@ def main(args) -> int:
 
 
 def _build(args) -> int:
-    from whip_optimizer.atlas_build import AtlasBuild
-    from whip_optimizer.tasks import task_map
+    from whip_search.pool import Pool
+    from whip_strike.atlas_build import AtlasBuild
     build = AtlasBuild(args.out, args.movements, seed=args.seed,
                        control_period=args.control_period, resume=args.resume)
     progress = CountProgress(args.movements, 'movements')
-    with task_map(args.workers, args.address) as run:
-        atlas = build.run(run, on_batch=lambda a: progress(a.size))
+    with Pool(args.workers, args.address) as pool:
+        atlas = build.run(pool.run, on_batch=lambda a: progress(a.size))
     progress.close()
     meta = atlas.meta
     summary = {'atlas': str(args.out), 'movements': atlas.size, 'episodes': meta['episodes'],
@@ -70,7 +70,7 @@ def _build(args) -> int:
 
 
 def _info(args) -> int:
-    from whip_optimizer.atlas import Atlas, default_atlas_path
+    from whip_strike.atlas import Atlas, default_atlas_path
     args.atlas = args.atlas or str(default_atlas_path())
     atlas = Atlas.read(args.atlas)
     coverage = atlas.coverage()

@@ -13,11 +13,12 @@ DESCRIPTION = ('Run the searches whose logs are missing from OUT/logs (all of th
                "strikes' planarity and duration sensitivity, their robustness to whip model "
                'error, adaptation to perturbed whips, robust searches, and `whip strike` '
                'judged on targets and whips nobody tuned on (docs/beyond/strike-protocol.md). '
-               'Jobs run as Ray tasks (a local Ray, or --address). With --tune NAME, only '
-               "the strike's tuning set runs, with the --set settings, into "
-               'OUT/logs/strike-tuning/NAME/, and its summary is printed. With --report-only, '
-               'the report is written from the logs as they stand, with the strike cases not '
-               'yet finished counted apart (a long study looked at while it runs).')
+               'Jobs run on --workers processes (or as Ray tasks on the cluster at '
+               "--address). With --tune NAME, only the strike's tuning set runs, with the "
+               '--set settings, into OUT/logs/strike-tuning/NAME/, and its summary is '
+               'printed. With --report-only, the report is written from the logs as they '
+               'stand, with the strike cases not yet finished counted apart (a long study '
+               'looked at while it runs).')
 
 
 def add_arguments(parser) -> None:
@@ -29,7 +30,7 @@ def add_arguments(parser) -> None:
                         'searched again if missing)')
     arguments.add_cluster_options(parser)
     parser.add_argument('--atlas', metavar='FILE', help="the strike study's atlas (default: "
-                        'the one installed with whip_optimizer)')
+                        'the one installed with whip_strike)')
     parser.add_argument('--tune', metavar='NAME', help="run the strike's tuning set only, "
                         'into OUT/logs/strike-tuning/NAME/')
     parser.add_argument('--note', default='', help='what else the tuning run changes (kept '
@@ -42,7 +43,7 @@ def add_arguments(parser) -> None:
 
 
 def _planner_fields() -> dict:
-    from whip_optimizer.planner import PlannerSettings
+    from whip_strike.planner import PlannerSettings
     return {f.name: f.type for f in fields(PlannerSettings)}
 
 
@@ -63,16 +64,16 @@ def main(args) -> int:
     """Write the report, or run one tuning run of the strike."""
     from pathlib import Path
 
-    from whip_optimizer.atlas import default_atlas_path
+    from whip_strike.atlas import default_atlas_path
     atlas = args.atlas or default_atlas_path()
     if args.tune:
         from whip_analysis.beyond_strike import tune
-        from whip_optimizer.planner import PlannerSettings
-        from whip_optimizer.tasks import task_map
+        from whip_search.pool import Pool
+        from whip_strike.planner import PlannerSettings
         arguments.check_name(args.tune, '--tune')
         settings = PlannerSettings(**dict(args.set)).check()
-        with task_map(args.workers, args.address) as run:
-            tune(Path(args.out) / 'logs', args.tune, atlas, settings, run, args.note)
+        with Pool(args.workers, args.address) as pool:
+            tune(Path(args.out) / 'logs', args.tune, atlas, settings, pool.run, args.note)
         return 0
     if args.set:
         raise arguments.UsageError('--set is for a tuning run (--tune NAME)')

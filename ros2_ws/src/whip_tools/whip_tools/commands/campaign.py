@@ -64,8 +64,8 @@ def main(args) -> int:
 
 
 def _in_process(args) -> dict:
-    from whip_optimizer.campaign import Campaign
-    from whip_optimizer.workers import in_process_episodes
+    from whip_search.campaign import Campaign
+    from whip_search.pool import in_process_episodes
     arguments.check_log(args, 'campaign')
     budget = args.max_evaluations or 600 * len(args.targets)
     progress = SearchProgress(budget)
@@ -119,6 +119,6 @@ def _over_the_nodes(args) -> dict:
 
 
 def _evaluation(feedback):
-    from whip_optimizer.search import Evaluation
+    from whip_search.search import Evaluation
     return Evaluation(feedback.evaluation, [], feedback.l_star, feedback.hit,
                       feedback.elapsed_s)

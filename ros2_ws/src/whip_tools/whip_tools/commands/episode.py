@@ -65,7 +65,7 @@ def main(args) -> int:
     else:
         if args.realtime:
             raise UsageError('--realtime needs --backend nodes (the plant node keeps time)')
-        from whip_optimizer.episode import EpisodeRunner
+        from whip_search.episode import EpisodeRunner
         runner = EpisodeRunner(control_period=args.control_period, whip=whip,
                                command_delay_ticks=_or(args.command_delay, 0))
         result = runner.run(movement, xyz)

@@ -41,8 +41,8 @@ def add_arguments(parser) -> None:
 def _record(args, spec, whip, result) -> None:
     """Run the best movement once more, in-process, into the bag --record names."""
     from whip_common.targets import target_position
-    from whip_optimizer.episode import EpisodeRunner
-    from whip_optimizer.primitives import PRIMITIVES
+    from whip_search.episode import EpisodeRunner
+    from whip_search.primitives import PRIMITIVES
 
     from ..episode_bag import record_episode
     movement = PRIMITIVES[spec.primitive].movement(list(result.params))
@@ -53,8 +53,8 @@ def _record(args, spec, whip, result) -> None:
 
 def main(args) -> int:
     """Run (or resume) the search and print its best evaluation."""
-    from whip_optimizer.target_search import SearchFinished, TargetSearch
-    from whip_optimizer.workers import in_process_episodes
+    from whip_search.pool import in_process_episodes
+    from whip_search.target_search import SearchFinished, TargetSearch
     arguments.check_log(args, 'search')
     arguments.check_output('--save', args.save, replace=True)
     arguments.check_output('--record', args.record, replace=False)

@@ -23,7 +23,7 @@ def add_arguments(parser) -> None:
     parser.add_argument('--target', type=arguments.target, required=True,
                         help='study target 1-6, or x,y,z in metres (shoulder frame)')
     parser.add_argument('--atlas', metavar='FILE', help='the atlas to plan from (default: '
-                        'the one installed with whip_optimizer; `whip atlas build` makes one)')
+                        'the one installed with whip_strike; `whip atlas build` makes one)')
     arguments.add_whip_option(parser)
     parser.add_argument('--backend', choices=['inprocess', 'nodes'], default='inprocess',
                         help='inprocess: a plant in this process (with --whip); nodes: the '
@@ -57,9 +57,9 @@ def main(args) -> int:
 
 
 def _in_process(args) -> dict:
-    from whip_optimizer.atlas import Atlas, default_atlas_path
-    from whip_optimizer.strike import Strike
-    from whip_optimizer.sweeps import SimulatedPlant
+    from whip_strike.atlas import Atlas, default_atlas_path
+    from whip_strike.simulator import SimulatedPlant
+    from whip_strike.strike import Strike
     atlas = Atlas.read(args.atlas or default_atlas_path())
     plant = SimulatedPlant(arguments.whip_of(args), args.control_period)
     strike = Strike(target=args.target, plant=plant, atlas=atlas, max_throws=args.max_throws,

@@ -32,15 +32,15 @@ import time
 from whip_common.episodes import difference
 from whip_common.movement import Movement
 from whip_common.targets import target_position
+from whip_search.evaluation_log import EvaluationLog, LogError, read_log
+from whip_search.pool import Pool
+from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
+from whip_search.search import optimise, SearchStopped
+from whip_search.target_search import default_log_path
 
-from .evaluation_log import EvaluationLog, LogError, read_log
 from .identify import identify, same_whip
 from .planner import Planner, PlannerSettings
-from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
-from .search import optimise, SearchStopped
-from .sweeps import Frames, HIT_DISTANCE, Simulator, whip_of
-from .target_search import default_log_path
-from .workers import SimulationPool
+from .simulator import Frames, HIT_DISTANCE, Simulator, whip_of
 
 STRIKE_FORMAT = 1
 MAX_THROWS = 10
@@ -158,7 +158,7 @@ class Strike:
         if finished is not None:
             self.log.close()
             return finished
-        self._pool = SimulationPool(self.workers) if self.workers > 1 else None
+        self._pool = Pool(self.workers) if self.workers > 1 else None
         try:
             whip, movement = self._logged_plan() or (whip, self._plan(whip, []))
             while len(self._thrown) < self.max_throws:
@@ -311,7 +311,7 @@ class Strike:
             return
         changed = difference(self._provenance, provenance)
         if changed:
-            from .target_search import MixedProvenance
+            from whip_search.target_search import MixedProvenance
             raise MixedProvenance(f'the plant or controller changed during the strike '
                                   f'({changed}): start a new strike')
 

@@ -23,11 +23,11 @@ import time
 
 import numpy as np
 from whip_common.movement import Movement
+from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from whip_sim.plant import WhipPlant
 
 from .atlas import Atlas, AtlasError, summarise
-from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
-from .sweeps import Simulator
+from .simulator import Simulator
 
 SPACE_FILLING = 0.25        # of the movements: the first phase
 BATCH = 32                  # movements simulated per batch (and per checkpoint at most)
@@ -91,13 +91,17 @@ class AtlasBuild:
         self.batch, self.checkpoint_s = batch, checkpoint_s
         self._sobol = None
 
-    def run(self, task_map, on_batch=None) -> Atlas:
-        """Simulate the batches still to do with `task_map`, checkpointing; return the atlas."""
+    def run(self, map_jobs, on_batch=None) -> Atlas:
+        """
+        Simulate the batches still to do, checkpointing; return the atlas.
+
+        `map_jobs(function, jobs)` -> [function(job)] in order: a Pool's `run`.
+        """
         atlas, last_write = self.atlas, time.monotonic()
         while atlas.size < self.movements:
             started = time.perf_counter()
             batch = self.next_batch()
-            summaries = task_map(sweep_summary, [(self.control_period, p) for p, _ in batch])
+            summaries = map_jobs(sweep_summary, [(self.control_period, p) for p, _ in batch])
             for (params, origin), summary in zip(batch, summaries):
                 atlas.add(params, origin, summary)
             meta = atlas.meta

@@ -19,7 +19,7 @@ from scipy.optimize import least_squares
 from whip_common.study import EPISODE_DURATION
 from whip_sim.model import WhipParams
 
-from .sweeps import Simulator, whip_of
+from .simulator import Simulator, whip_of
 
 FITTED = ('node_mass', 'stiffness', 'damping')
 FACTOR_BOUNDS = (0.4, 2.5)       # of the model's value
@@ -48,7 +48,7 @@ def identify(throws, control_period: float, duration: float = EPISODE_DURATION,
     Fit the whip to throws [(Movement, Frames seen)] (the latest THROWS_USED with frames).
 
     `start` (factors) begins the fit (default: the model); `on_episode(factors, movement)`
-    hears of each simulated episode; with `pool` (workers.SimulationPool) the throws of
+    hears of each simulated episode; with `pool` (whip_search.pool.Pool) the throws of
     a residual are simulated side by side.
     """
     throws = [(m, f) for m, f in throws if len(f.stamps_ns) > 1][-THROWS_USED:]

@@ -3,7 +3,7 @@ import pytest
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
-from whip_optimizer.episode import EpisodeRunner
+from whip_search.episode import EpisodeRunner
 
 
 @pytest.fixture(scope='module')

@@ -1,20 +1,17 @@
 """The strike's parts without ROS: atlas cells, its build, the planner, identification."""
-from concurrent.futures.process import BrokenProcessPool
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
-from whip_optimizer.atlas import Atlas, CELL, cell_centre, GRID, PASS_RADIUS, summarise
-from whip_optimizer.atlas_build import AtlasBuild
-from whip_optimizer.identify import identify
-from whip_optimizer.planner import Planner, PlannerSettings
-from whip_optimizer.strike import read_strike, Strike
-from whip_optimizer.sweeps import SimulatedPlant, Simulator, whip_of
-from whip_optimizer.workers import SimulationPool
+from whip_strike.atlas import Atlas, CELL, cell_centre, GRID, PASS_RADIUS, summarise
+from whip_strike.atlas_build import AtlasBuild
+from whip_strike.identify import identify
+from whip_strike.planner import Planner, PlannerSettings
+from whip_strike.simulator import SimulatedPlant, Simulator, whip_of
+from whip_strike.strike import read_strike, Strike
 
 PERIOD = 0.001          # s: 1 kHz keeps these episodes short
 SHORT = 1.2             # s of episode: the strikes of Table 1 pass their targets before
@@ -158,22 +155,6 @@ def test_a_miss_the_throws_confirm_goes_on_about_the_best_throw_not_with_a_new_p
     (tmp_path / 'cut.jsonl').write_text(''.join(lines[:throws[1] + 2]))   # settings line
     assert strike('cut.jsonl', resume=True).run().replayed == 2
     assert _untimed(tmp_path / 'cut.jsonl') == _untimed(tmp_path / 'log.jsonl')
-
-
-def test_a_stop_leaves_a_planning_pool_at_once_and_it_serves_the_next_batch():
-    results = []
-    with SimulationPool(2) as pool:
-        for value in pool.imap(abs, [(-1,), (-2,), (-3,), (-4,), (-5,)],
-                               should_stop=lambda: len(results) >= 2):
-            results.append(value)
-        assert results == [1, 2]            # none yielded after the stop
-        assert list(pool.imap(abs, [(-6,), (-7,)])) == [6, 7]
-
-
-def test_a_planning_worker_that_dies_fails_the_batch_instead_of_hanging():
-    with SimulationPool(2) as pool:
-        with pytest.raises(BrokenProcessPool):
-            list(pool.imap(os._exit, [(3,), (3,)]))
 
 
 def _untimed(log_path) -> list:

@@ -27,10 +27,10 @@ import math
 
 import numpy as np
 from whip_common.movement import Movement
+from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
+from whip_search.search import SearchStopped
 
-from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
-from .search import SearchStopped
-from .sweeps import HIT_DISTANCE
+from .simulator import HIT_DISTANCE
 
 AIM = 0.04                 # m: a plan is done when the model's nearest pass is this near
 CANDIDATES = 4             # the atlas's nearest passes simulated as starts

@@ -2,7 +2,7 @@
 import json
 
 import pytest
-from whip_optimizer.repertoire import LIKENESS_M, Repertoire
+from whip_search.repertoire import LIKENESS_M, Repertoire
 
 # Four simulated whips, three candidates (L* in m, 0 a hit): a hits w1 and w2, b hits w3 and
 # w4, c hits w4. The strike's L* tells w1 and w2 (near 0.3) from w3 and w4 (near 0.1).

@@ -117,11 +117,11 @@ class MixedProvenance(RuntimeError):
 
 
 class PooledEpisodes:
-    """Episodes one at a time from `episodes`, batches from `pool.map` (same results)."""
+    """Episodes one at a time from `episodes`, batches from `run_all` (the same results)."""
 
-    def __init__(self, episodes, pool):
-        """`pool.run_all([(movement, xyz)])` -> [EpisodeResult], in order."""
-        self.episodes, self.pool = episodes, pool
+    def __init__(self, episodes, run_all):
+        """`run_all([(movement, xyz)])` -> [EpisodeResult], in order, side by side."""
+        self.episodes, self.run_all = episodes, run_all
         self.backend, self.control_period = episodes.backend, episodes.control_period
 
     def run(self, movement, xyz):
@@ -130,7 +130,7 @@ class PooledEpisodes:
 
     def run_batch(self, movements, xyz):
         """Several independent episodes at once."""
-        return self.pool.run_all([(m, xyz) for m in movements])
+        return self.run_all([(m, xyz) for m in movements])
 
 
 class LoggedEvaluations:

@@ -4,7 +4,7 @@ import math
 import pytest
 from whip_common.targets import target_position
 from whip_common.timing import step_count
-from whip_optimizer.episode_result import l_star
+from whip_search.episode_result import l_star
 from whip_sim.plant import WhipPlant
 
 TIP_Z = -(0.294 + 0.291 + 25 * 0.072)

@@ -16,10 +16,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 from whip_common.movement import Movement
 from whip_common.study import EPISODE_DURATION, VIEWING_RATE
+from whip_search.episode import EpisodeRunner
 from whip_sim.model import ModelParams, WhipParams
 from whip_sim.plant import WhipPlant
-
-from .episode import EpisodeRunner
 
 NO_TARGET = (1e3, 0.0, 0.0)     # m: far from every node, so an episode runs to its end
 HIT_DISTANCE = ModelParams().target_radius + ModelParams().whip.node_radius   # m
@@ -138,7 +137,7 @@ class Simulator:
         """
         Return a model of `whip` (the study's by default) at a control period.
 
-        With `pool` (workers.SimulationPool) the batches (`probes`, `frames_of`) run on its
+        With `pool` (whip_search.pool.Pool) the batches (`probes`, `frames_of`) run on its
         workers, each on a model of its own: the same results, in order.
         """
         self.whip = whip or WhipParams()
@@ -186,7 +185,7 @@ class Simulator:
                 yield self.probe(Movement.from_params(params), xyz, step, node)
             return
         jobs = [(self._key, tuple(params), tuple(xyz), step, node) for params in params_list]
-        for outcome in self._pool.imap(_probe_in_worker, jobs, stop):
+        for outcome in self._pool.stream(_probe_in_worker, jobs, stop):
             self.episodes += 1
             yield outcome
 
@@ -194,7 +193,7 @@ class Simulator:
         """Return `frames(movement, at_ns=stamps)` of each (movement, stamps), in order."""
         if self._pool is None:
             return [self.frames(movement, at_ns=stamps) for movement, stamps in jobs]
-        found = list(self._pool.imap(_frames_in_worker, [
+        found = list(self._pool.stream(_frames_in_worker, [
             (self._key, tuple(movement.params), tuple(stamps)) for movement, stamps in jobs]))
         self.episodes += len(found)
         return found
@@ -218,11 +217,13 @@ def _worker_model(key) -> Simulator:
     return simulator
 
 
-def _probe_in_worker(key, params, xyz, step, node) -> tuple:
+def _probe_in_worker(job) -> tuple:
+    key, params, xyz, step, node = job
     return _worker_model(key).probe(Movement.from_params(params), xyz, step, node)
 
 
-def _frames_in_worker(key, params, stamps) -> Frames:
+def _frames_in_worker(job) -> Frames:
+    key, params, stamps = job
     return _worker_model(key).frames(Movement.from_params(params), at_ns=stamps)
 
 

@@ -134,9 +134,9 @@ def cell_of(xyz) -> tuple:
 
 
 def default_atlas_path() -> Path:
-    """Return the atlas installed with the package (share/whip_optimizer/atlas/)."""
+    """Return the atlas installed with the package (share/whip_strike/atlas/)."""
     from ament_index_python.packages import get_package_share_directory
-    return Path(get_package_share_directory('whip_optimizer')) / 'atlas' / DEFAULT_ATLAS
+    return Path(get_package_share_directory('whip_strike')) / 'atlas' / DEFAULT_ATLAS
 
 
 def cell_centre(cell) -> np.ndarray:
@@ -234,7 +234,7 @@ class Atlas:
         the grid's part of the shell)]; `directions`: bins reached; `farthest`: the largest
         radius reached.
         """
-        from .sweeps import HIT_DISTANCE
+        from .simulator import HIT_DISTANCE
         axis = (np.arange(GRID) + 0.5) * CELL - EXTENT
         x, y, z = np.meshgrid(axis, axis, axis, indexing='ij')
         radius = np.sqrt(x ** 2 + y ** 2 + z ** 2).ravel()

@@ -3,10 +3,10 @@ import json
 import math
 
 import pytest
-from whip_optimizer.primitives import LOWER_BOUNDS, UPPER_BOUNDS
-from whip_optimizer.search import optimise
-from whip_optimizer.target_search import SearchSpec, TargetSearch
-from whip_optimizer.workers import in_process_episodes
+from whip_search.pool import in_process_episodes
+from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
+from whip_search.search import optimise
+from whip_search.target_search import SearchSpec, TargetSearch
 
 
 def local_search(target, budget, log_path, control_period=None, spec=SearchSpec(),

@@ -17,13 +17,14 @@ from whip_search.episode import EpisodeRunner
 from whip_search.evaluation_log import EvaluationLog, LogError, read_log
 from whip_search.pool import episode_runner
 from whip_search.primitives import primitive
-from whip_search.search import optimise, STOCHASTIC
+from whip_search.search import optimise, OPTIMISERS
 from whip_search.target_search import SearchFinished, SearchSpec, TargetSearch
 from whip_sim.model import ModelParams
 from whip_sim.plant import WhipPlant
 
 TARGETS = (1, 2, 3, 4, 5, 6)
 SEEDS = (1, 2, 3, 4, 5)
+COMPARED = ('cma-es', 'crs2-lm')   # the stochastic optimisers compared with DIRECT-L
 PRIMITIVE_SEEDS = SEEDS      # CMA-ES seeds of the richer primitives on target 6
 BUDGET = 600                 # evaluations of every search (the study's DIRECT-L budget)
 EARLY_BUDGET = 200           # every search is also read at this budget
@@ -57,7 +58,7 @@ class Run:
 
     @property
     def name(self) -> str:
-        seed = f'-s{self.seed}' if self.optimiser in STOCHASTIC else ''
+        seed = f'-s{self.seed}' if OPTIMISERS[self.optimiser].stochastic else ''
         return f'{self.optimiser}-{self.primitive}-t{self.target}{seed}'
 
     @property
@@ -73,7 +74,7 @@ def optimiser_runs():
     200 (the same as a 200 run: a budget only cuts a search short, and an old 200 log is
     extended when resumed with 600).
     """
-    return [Run(t, o, s, 'single', BUDGET) for t in TARGETS for o in STOCHASTIC for s in SEEDS]
+    return [Run(t, o, s, 'single', BUDGET) for t in TARGETS for o in COMPARED for s in SEEDS]
 
 
 def primitive_runs():

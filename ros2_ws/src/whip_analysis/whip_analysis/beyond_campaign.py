@@ -8,7 +8,6 @@ import math
 import statistics
 
 from whip_search.campaign import LOCAL_STEPS, MAX_TARGET_BUDGET, read_campaign
-from whip_search.search import STOCHASTIC
 
 from . import beyond
 from .cells import OPTIMISER_LABELS
@@ -80,7 +79,7 @@ def _campaign_rows(campaigns: dict, totals: dict) -> list:
 def _optimiser_campaign_rows(study, budget: int, totals: dict) -> list:
     """Return each optimiser's six searches from nothing, a row per seed, for comparison."""
     lines = []
-    for optimiser in ('direct-l', *STOCHASTIC):
+    for optimiser in ('direct-l', *beyond.COMPARED):
         seeds = (1,) if optimiser == 'direct-l' else beyond.SEEDS
         per_target = [study.first_hits(t, optimiser, budget) for t in beyond.TARGETS]
         for k, seed in enumerate(seeds):

@@ -6,7 +6,6 @@ from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_search.pool import Pool
 from whip_search.primitives import primitive
-from whip_search.search import STOCHASTIC
 from whip_strike.atlas import default_atlas_path
 
 from . import beyond
@@ -133,7 +132,7 @@ def optimiser_section(study: Study, out_dir: Path):
         cells = [f'{first_hit_median(study.first_hits(t, "direct-l", early), early)} / '
                  f'{first_hit_median(direct, full)}']
         plotted[(t, 'direct-l')] = [h for h in direct if h]
-        for optimiser in STOCHASTIC:
+        for optimiser in beyond.COMPARED:
             at_early = study.first_hits(t, optimiser, early)
             at_full = study.first_hits(t, optimiser, full)
             plotted[(t, optimiser)] = [h for h in at_full if h]
@@ -148,7 +147,8 @@ def optimiser_section(study: Study, out_dir: Path):
 def _budgets_line(study) -> str:
     """Say which logs were made under a smaller budget, and why that changes nothing."""
     from whip_search.evaluation_log import read_log
-    runs = [r for r in study.all_runs if r.primitive == 'single' and r.optimiser in STOCHASTIC]
+    runs = [r for r in study.all_runs
+            if r.primitive == 'single' and r.optimiser in beyond.COMPARED]
     smaller = [r for r in runs if read_log(study.log(r))[0]['max_evaluations'] < r.budget]
     if not smaller:
         return ''
@@ -161,7 +161,7 @@ def _budgets_line(study) -> str:
 
 def _plot_first_hits(first_hits, path):
     fig, ax = plt.subplots(figsize=(8, 3.8))
-    for k, optimiser in enumerate(('direct-l', *STOCHASTIC)):
+    for k, optimiser in enumerate(('direct-l', *beyond.COMPARED)):
         xs, ys = [], []
         for t in beyond.TARGETS:
             hits = first_hits[(t, optimiser)]
@@ -203,7 +203,7 @@ def _target6_rows(study: Study) -> tuple:
     lines, hitting = [], []
     for name in ('single', *beyond.RICHER_PRIMITIVES):
         size = primitive(name).size
-        for optimiser in ('direct-l', *STOCHASTIC):
+        for optimiser in ('direct-l', *beyond.COMPARED):
             runs = study.runs(6, optimiser, name)
             if not runs:
                 continue            # CRS2-LM on richer primitives: see primitive_runs

@@ -2,8 +2,9 @@
 import math
 import statistics
 
-OPTIMISER_LABELS = {'direct-l': 'DIRECT-L', 'cma-es': 'CMA-ES', 'crs2-lm': 'CRS2-LM',
-                    'bobyqa': 'BOBYQA'}
+from whip_search.search import OPTIMISERS
+
+OPTIMISER_LABELS = {name: entry.label for name, entry in OPTIMISERS.items()}
 
 
 def numbers(values, digits: int = 3) -> str:

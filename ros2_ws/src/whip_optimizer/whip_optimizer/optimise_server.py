@@ -15,7 +15,7 @@ from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
 from whip_search.pool import in_process_episodes
-from whip_search.search import MAX_BUDGET, MAX_EVALUATIONS
+from whip_search.search import MAX_BUDGET, MAX_EVALUATIONS, OPTIMISERS
 from whip_search.target_search import PooledEpisodes, SearchFinished, SearchSpec, TargetSearch
 
 from .goal_server import (
@@ -112,7 +112,7 @@ class OptimiseServer:
         node = self._node
         episodes = node.pair_episodes(settings, period)
         namespaces = [n for n in settings['worker_namespaces'] if n] or ['']
-        if search['spec'].optimiser == 'cma-es' and len(namespaces) > 1:
+        if OPTIMISERS[search['spec'].optimiser].batched and len(namespaces) > 1:
             pool = NodeEpisodePool(node, namespaces, episodes.control_period)
             pool.check_active()
             episodes = PooledEpisodes(episodes, pool.run_all)

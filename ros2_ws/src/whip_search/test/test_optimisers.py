@@ -1,11 +1,13 @@
-"""CMA-ES and CRS2-LM beside DIRECT-L: seeds, the stop rule, budgets, parallel generations."""
+"""The optimiser table, and CMA-ES and CRS2-LM beside DIRECT-L: seeds, stops, budgets, batches."""
 import json
 import math
+from pathlib import Path
 
 import pytest
+from whip_search.evaluation_log import read_log
 from whip_search.pool import in_process_episodes
 from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
-from whip_search.search import optimise
+from whip_search.search import optimise, OPTIMISERS
 from whip_search.target_search import SearchSpec, TargetSearch
 
 
@@ -34,7 +36,27 @@ def run(optimiser, seed, budget=3000, **options):
     return result, seen
 
 
-@pytest.mark.parametrize('optimiser', ['cma-es', 'crs2-lm'])
+@pytest.mark.parametrize('optimiser', list(OPTIMISERS))
+def test_every_optimiser_of_the_table_runs_a_10_evaluation_search_into_its_log(optimiser,
+                                                                               tmp_path):
+    spec = SearchSpec(optimiser, seed=2).check()
+    result = local_search(3, 10, tmp_path / 'log.jsonl', control_period=1e-3, spec=spec)
+    settings, records = read_log(tmp_path / 'log.jsonl')
+    assert result.evaluations == len(records) == 10 and not result.hit
+    assert settings['optimiser'] == OPTIMISERS[optimiser].library
+    assert ('seed' in settings) == OPTIMISERS[optimiser].stochastic
+    assert result.l_star == min(r['l_star'] for r in records)
+
+
+def test_the_optimise_goals_name_every_optimiser_of_the_table():
+    msgs = Path(__file__).resolve().parents[2] / 'whip_msgs'
+    for path in (msgs / 'action' / 'Optimise.action', msgs / 'srv' / 'Optimise.srv'):
+        (line,) = [line for line in path.read_text().splitlines()
+                   if line.startswith('string optimiser ')]
+        assert all(f'"{name}"' in line for name in OPTIMISERS), (path.name, line)
+
+
+@pytest.mark.parametrize('optimiser', [n for n, o in OPTIMISERS.items() if o.stochastic])
 def test_a_seed_gives_one_sequence_and_other_seeds_others(optimiser):
     first, seen_first = run(optimiser, 3, budget=60)
     again, seen_again = run(optimiser, 3, budget=60)

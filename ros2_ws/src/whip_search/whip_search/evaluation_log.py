@@ -16,9 +16,9 @@ from pathlib import Path
 
 import nlopt
 
+from .search import optimiser_named
+
 LOG_FORMAT = 3
-OPTIMISER_NAMES = {'direct-l': 'NLopt GN_DIRECT_L', 'crs2-lm': 'NLopt GN_CRS2_LM',
-                   'cma-es': 'pycma CMA-ES', 'bobyqa': 'NLopt LN_BOBYQA'}
 
 
 def search_settings(target_xyz, backend: str, control_period: float, budget: int,
@@ -30,14 +30,12 @@ def search_settings(target_xyz, backend: str, control_period: float, budget: int
     The study's search (DIRECT-L, single primitive) has no seed or primitive key; a
     CMA-ES search from a given movement records its `start` and `step`.
     """
+    entry = optimiser_named(optimiser)
     settings = {'format': LOG_FORMAT, 'target': [float(v) for v in target_xyz],
                 'backend': backend, 'control_period': float(control_period),
-                'max_evaluations': int(budget), 'optimiser': OPTIMISER_NAMES[optimiser],
+                'max_evaluations': int(budget), 'optimiser': entry.library,
                 'nlopt': f'{nlopt.version_major()}.{nlopt.version_minor()}.'
-                         f'{nlopt.version_bugfix()}'}
-    if optimiser == 'cma-es':
-        import cma
-        settings['cma'] = cma.__version__.split()[0]
+                         f'{nlopt.version_bugfix()}', **entry.versions()}
     if seed is not None:
         settings['seed'] = int(seed)
     if primitive != 'single':

@@ -1,5 +1,5 @@
 """
-The searches over movement parameters: DIRECT-L (the study's), CMA-ES and CRS2-LM.
+The searches over movement parameters, each declared once in OPTIMISERS.
 
 - `direct-l`: NLopt's GN_DIRECT_L from the bounds' midpoint, the study's settings;
   deterministic (no seed).
@@ -16,10 +16,15 @@ Every search stops at the first hit (L* = 0) or at its budget, and `should_stop`
 before each evaluation, or before each generation when it is evaluated in parallel) ends it
 early with the best so far. The evaluations and their order depend only on the objective
 and the seed, so a parallel generation gives exactly the serial run's results.
+
+Adding an optimiser is one Optimiser entry in OPTIMISERS and its run function: the CLI's
+choices and help, the logs' settings, the reports' labels and the goals' checks read the
+table (whip_msgs' Optimise comments are checked against it).
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
 import time
+from typing import Callable
 
 import nlopt
 
@@ -28,9 +33,7 @@ from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
 MAX_EVALUATIONS = 600
 MAX_BUDGET = 100_000     # the largest evaluation budget a search accepts
 STOP_VALUE = 1e-5        # any hit (L* = 0) stops the search
-OPTIMISERS = ('direct-l', 'cma-es', 'crs2-lm', 'bobyqa')
 DEFAULT_OPTIMISER = 'direct-l'
-STOCHASTIC = ('cma-es', 'crs2-lm')
 CMA_STEP = 0.25          # initial step of CMA-ES in the box scaled to [0, 1]
 LOCAL_STEP = 0.02        # initial step of BOBYQA, a share of each parameter's range
 CMA_RESTART_SEED = 7919  # restart r of CMA-ES is seeded with seed + r * 7919
@@ -116,18 +119,10 @@ def optimise(evaluate, optimiser: str = DEFAULT_OPTIMISER, seed: int = 1,
     known movement (BOBYQA's default step is LOCAL_STEP). An exception raised by an
     evaluation or by `on_evaluation` ends the search and is raised again as it was.
     """
-    if optimiser not in OPTIMISERS:
-        raise ValueError(f'unknown optimiser {optimiser!r}: use one of {", ".join(OPTIMISERS)}')
+    entry = optimiser_named(optimiser)
     ledger = _Ledger(max_evaluations, stop_value, on_evaluation, should_stop)
-    if optimiser == 'cma-es':
-        _cma_es(evaluate, evaluate_batch, lower, upper, seed, ledger, start, step or CMA_STEP)
-    elif optimiser == 'bobyqa':
-        _nlopt(nlopt.LN_BOBYQA, evaluate, lower, upper, ledger, start, step or LOCAL_STEP)
-    else:
-        algorithm = nlopt.GN_DIRECT_L if optimiser == 'direct-l' else nlopt.GN_CRS2_LM
-        if optimiser == 'crs2-lm':
-            nlopt.srand(seed)
-        _nlopt(algorithm, evaluate, lower, upper, ledger)
+    entry.run(Problem(evaluate, evaluate_batch, list(lower), list(upper), seed, start, step),
+              ledger)
     return ledger.result()
 
 
@@ -137,6 +132,76 @@ def direct_l(evaluate, max_evaluations: int = MAX_EVALUATIONS, stop_value: float
     return optimise(evaluate, 'direct-l', max_evaluations=max_evaluations,
                     stop_value=stop_value, on_evaluation=on_evaluation,
                     should_stop=should_stop)
+
+
+@dataclass(frozen=True)
+class Problem:
+    """What an optimiser's run is given: the objective, the box, the seed, a start."""
+
+    evaluate: Callable           # params -> (l_star, hit)
+    evaluate_batch: Callable     # [params] -> [(l_star, hit)], or None
+    lower: list
+    upper: list
+    seed: int
+    start: list = None           # a known movement to search about (local methods)
+    step: float = None           # the initial step about it, in the box scaled to [0, 1]
+
+
+def _direct_l(problem: Problem, ledger) -> None:
+    _nlopt(nlopt.GN_DIRECT_L, problem.evaluate, problem.lower, problem.upper, ledger)
+
+
+def _crs2_lm(problem: Problem, ledger) -> None:
+    nlopt.srand(problem.seed)
+    _nlopt(nlopt.GN_CRS2_LM, problem.evaluate, problem.lower, problem.upper, ledger)
+
+
+def _bobyqa(problem: Problem, ledger) -> None:
+    _nlopt(nlopt.LN_BOBYQA, problem.evaluate, problem.lower, problem.upper, ledger,
+           problem.start, problem.step or LOCAL_STEP)
+
+
+def _cma(problem: Problem, ledger) -> None:
+    _cma_es(problem.evaluate, problem.evaluate_batch, problem.lower, problem.upper,
+            problem.seed, ledger, problem.start, problem.step or CMA_STEP)
+
+
+def _cma_version() -> dict:
+    import cma
+    return {'cma': cma.__version__.split()[0]}
+
+
+@dataclass(frozen=True)
+class Optimiser:
+    """One optimiser, declared once: what the CLI, logs, reports and goals know of it."""
+
+    name: str              # as --optimiser and a goal's `optimiser` take it
+    label: str             # as the reports print it
+    library: str           # as a log's settings record it: the library's own name
+    help: str              # one clause of --optimiser's help
+    run: Callable          # run(Problem, ledger): evaluates through ledger.record
+    stochastic: bool = False        # takes a seed (a log records it)
+    batched: bool = False           # evaluates a generation at once: a pool helps
+    versions: Callable = field(default=dict)    # -> the library versions a log records
+
+
+OPTIMISERS = {entry.name: entry for entry in (
+    Optimiser('direct-l', 'DIRECT-L', 'NLopt GN_DIRECT_L', "the study's NLopt DIRECT-L "
+              '(deterministic)', _direct_l),
+    Optimiser('cma-es', 'CMA-ES', 'pycma CMA-ES', 'pycma CMA-ES, its generations over a '
+              'pool of episodes', _cma, stochastic=True, batched=True, versions=_cma_version),
+    Optimiser('crs2-lm', 'CRS2-LM', 'NLopt GN_CRS2_LM', 'NLopt controlled random search',
+              _crs2_lm, stochastic=True),
+    Optimiser('bobyqa', 'BOBYQA', 'NLopt LN_BOBYQA', 'NLopt BOBYQA, a local search from the '
+              "bounds' midpoint", _bobyqa),
+)}
+
+
+def optimiser_named(name: str) -> Optimiser:
+    """Return the table's entry of `name`; ValueError naming the choices."""
+    if name not in OPTIMISERS:
+        raise ValueError(f'unknown optimiser {name!r}: use one of {", ".join(OPTIMISERS)}')
+    return OPTIMISERS[name]
 
 
 def _nlopt(algorithm, evaluate, lower, upper, ledger, start=None, step=None) -> None:

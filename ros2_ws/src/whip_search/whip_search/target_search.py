@@ -31,9 +31,9 @@ from .search import (
     MAX_BUDGET,
     MAX_EVALUATIONS,
     optimise,
+    optimiser_named,
     OPTIMISERS,
     SearchResult,
-    STOCHASTIC,
 )
 
 MAX_SEED = 2**31 - 1
@@ -64,9 +64,7 @@ class SearchSpec:
 
     def check(self) -> 'SearchSpec':
         """Self, or ValueError naming what is wrong."""
-        if self.optimiser not in OPTIMISERS:
-            raise ValueError(f'unknown optimiser {self.optimiser!r}: use one of '
-                             f'{", ".join(OPTIMISERS)}')
+        optimiser_named(self.optimiser)
         primitive_named(self.primitive)
         if not 1 <= self.seed <= MAX_SEED:
             raise ValueError(f'seed must be in 1..{MAX_SEED}, got {self.seed}')
@@ -75,7 +73,7 @@ class SearchSpec:
     @property
     def logged_seed(self):
         """Return the seed as the log records it: None for DIRECT-L, which has none."""
-        return self.seed if self.optimiser in STOCHASTIC else None
+        return self.seed if OPTIMISERS[self.optimiser].stochastic else None
 
 
 class SearchFinished(Exception):

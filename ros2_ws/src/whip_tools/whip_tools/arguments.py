@@ -132,12 +132,13 @@ def add_budget(command, default: int = MAX_EVALUATIONS, what: str = 'evaluation 
 
 def add_optimiser_options(command) -> None:
     """--optimiser, --seed and --primitive."""
-    command.add_argument('--optimiser', choices=OPTIMISERS, default=DEFAULT_OPTIMISER,
-                         help="direct-l: the study's NLopt DIRECT-L (deterministic); "
-                         'cma-es: pycma CMA-ES; crs2-lm: NLopt controlled random search '
-                         f'(default {DEFAULT_OPTIMISER})')
+    command.add_argument('--optimiser', choices=list(OPTIMISERS), default=DEFAULT_OPTIMISER,
+                         help='; '.join(f'{o.name}: {o.help}' for o in OPTIMISERS.values())
+                         + f' (default {DEFAULT_OPTIMISER})')
     command.add_argument('--seed', type=seed, default=1,
-                         help='seed of cma-es and crs2-lm, 1.. (default 1; direct-l has none)')
+                         help='seed of ' + ' and '.join(o.name for o in OPTIMISERS.values()
+                                                        if o.stochastic)
+                         + f', 1..{MAX_SEED} (default 1; the others have none)')
     command.add_argument('--primitive', choices=list(PRIMITIVES), default=DEFAULT_PRIMITIVE,
                          help='the movement family searched: ' + '; '.join(
                              f'{p.name} ({p.size} parameters): {p.description}'

@@ -54,13 +54,14 @@ def _record(args, spec, whip, result) -> None:
 def main(args) -> int:
     """Run (or resume) the search and print its best evaluation."""
     from whip_search.pool import in_process_episodes
+    from whip_search.search import OPTIMISERS
     from whip_search.target_search import SearchFinished, TargetSearch
     arguments.check_log(args, 'search')
     arguments.check_output('--save', args.save, replace=True)
     arguments.check_output('--record', args.record, replace=False)
     spec = arguments.search_spec(args)
     whip = arguments.whip_of(args)
-    workers = args.workers if spec.optimiser == 'cma-es' else 1
+    workers = args.workers if OPTIMISERS[spec.optimiser].batched else 1
     progress = SearchProgress(args.max_evaluations)
     try:
         with in_process_episodes(workers=workers, whip=whip) as episodes:

@@ -42,6 +42,8 @@ class ImpedanceController:
         """Follow `movement` from now on."""
         movement.validate()
         self.movement = movement
+        # Once the virtual trajectory holds its last target its reference is one constant.
+        self._holding = self.reference_torque(movement.end)
 
     def reference_torque(self, t: float):
         """Return the state-independent part Kq q0(t) + Bq dq0(t), which can be precomputed."""
@@ -84,8 +86,14 @@ class ImpedanceController:
         ]
 
     def torque(self, t: float, q, dq):
-        """Return the full law at time t for the measured q, dq."""
-        if self.movement.stiffness_scale:
-            return self.scaled_feedback_torque(self.reference_torque(t),
-                                               stiffness_scale(self.movement, t), q, dq)
-        return self.feedback_torque(self.reference_torque(t), q, dq)
+        """
+        Return the law at time t for the measured q, dq.
+
+        The one law of both episode paths: the controller node calls it per joint state, the
+        in-process episode per tick, so the two are equal by construction.
+        """
+        movement = self.movement
+        reference = self._holding if t >= movement.end else self.reference_torque(t)
+        if movement.stiffness_scale:
+            return self.scaled_feedback_torque(reference, stiffness_scale(movement, t), q, dq)
+        return self.feedback_torque(reference, q, dq)

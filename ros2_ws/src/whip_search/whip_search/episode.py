@@ -6,7 +6,6 @@ from whip_common.study import EPISODE_DURATION
 from whip_common.tick_loop import delayed, run_ticks
 from whip_common.timing import seconds, TickSchedule
 from whip_controller.impedance import ImpedanceController
-from whip_controller.trajectory import stiffness_scale
 from whip_sim.model import ModelParams, WhipParams
 from whip_sim.plant import Approach, WhipPlant
 
@@ -52,23 +51,11 @@ class EpisodeRunner:
         controller, schedule = self.controller, self.schedule
         controller.set_movement(movement)
         self.plant.reset(movement.initial, target)
-        # The reference torque depends on time only: precomputed while the virtual
-        # trajectory moves, one constant value once it holds its last target.
         times = [schedule.time(i) for i in range(schedule.count)]
-        moving = [controller.reference_torque(t) for t in times if t < movement.end]
-        holding = controller.reference_torque(movement.end)
-        references = moving + [holding] * (schedule.count - len(moving))
-        feedback = controller.feedback_torque
+        law = controller.torque
 
-        if movement.stiffness_scale:
-            scales = [stiffness_scale(movement, t) for t in times]
-            scaled = controller.scaled_feedback_torque
-
-            def torque(tick, q, dq):
-                return scaled(references[tick], scales[tick], q, dq)
-        else:
-            def torque(tick, q, dq):
-                return feedback(references[tick], q, dq)
+        def torque(tick, q, dq):
+            return law(times[tick], q, dq)
 
         if observer is None:
             command = torque

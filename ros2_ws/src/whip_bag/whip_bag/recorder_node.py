@@ -4,9 +4,8 @@ whip_recorder: record the system's topics into a bag until SIGINT or SIGTERM.
 Parameters: `topics` (default: all of the system's), `output_dir` (default runs/ at the
 repository root), `bag_name` (default whip-<date>-<time>-<n>; a name, never a path).
 """
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from whip_common.node_main import run_node
 from whip_common.output import runs_directory
 from whip_common.parameters import declare
 
@@ -42,15 +41,5 @@ class RecorderNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)              # rclpy turns SIGINT and SIGTERM into a shutdown
-    node = None
-    try:
-        node = RecorderNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.stop()
-            node.destroy_node()
-        rclpy.try_shutdown()
+    """Record until Ctrl-C or SIGTERM, then close the bag."""
+    return run_node(RecorderNode, args, stop=RecorderNode.stop)

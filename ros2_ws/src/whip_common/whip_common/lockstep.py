@@ -10,9 +10,10 @@ import time
 
 from builtin_interfaces.msg import Time
 from rclpy.callback_groups import CallbackGroup
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerGuardCondition
+
+from .rclpy_internals import WaitSet
 
 # Joint states and torque commands: reliable, a short queue (one message is in flight).
 LOCKSTEP_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -76,8 +77,7 @@ class DirectSubscriptions:
         self._raw = raw
         self._node = node
         self._interrupt = SignalHandlerGuardCondition(context=node.context)
-        self._wait_set = _rclpy.WaitSet(len(self.subscriptions), 1, 0, 0, 0, 0,
-                                        node.context.handle)
+        self._wait_set = WaitSet(len(self.subscriptions), 1, 0, 0, 0, 0, node.context.handle)
         self._handles = [sub.handle for sub in self.subscriptions]     # taken from each tick
         self._types = [sub.msg_type for sub in self.subscriptions]
         self._pointers = [handle.pointer for handle in self._handles]

@@ -3,9 +3,7 @@ import threading
 
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
-# s: how soon a node spun in slices, without rclpy's signal handler, sees a signal
-# (Python runs a signal's handler when the main thread leaves the executor's wait).
-WAKE_EVERY = 0.2
+from .rclpy_internals import own_lifecycle_state, refuse_unavailable_transitions
 
 
 class ServingNode(LifecycleNode):
@@ -21,6 +19,7 @@ class ServingNode(LifecycleNode):
         super().__init__(name, **node_options)
         self._active = False
         self.failure = None          # why a thread of the node failed, once one has
+        refuse_unavailable_transitions(self)      # a bad transition: refused, the node lives
 
     def on_activate(self, state) -> TransitionCallbackReturn:
         """Start serving."""
@@ -57,7 +56,7 @@ class ServingNode(LifecycleNode):
         threading.Thread(target=self._to_error, daemon=True).start()
 
     def _to_error(self) -> None:
-        if self._state_machine.current_state[1] == 'active':
+        if own_lifecycle_state(self) == 'active':
             self.trigger_deactivate()
         else:
             self.on_error(None)

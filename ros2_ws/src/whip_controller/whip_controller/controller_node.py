@@ -15,24 +15,22 @@ poll_window can change at any time and apply from the next movement (each episod
 one); the joint names and the arm model apply at the next configure.
 """
 import math
-import signal
 import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.lifecycle import TransitionCallbackReturn
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Header
 from whip_common.inbox import Drops, joint_state_problem
 from whip_common.limits import check_gains
 from whip_common.liveliness import announce
 from whip_common.lockstep import DirectSubscription, LOCKSTEP_QOS
-from whip_common.managed import ServingNode, WAKE_EVERY
+from whip_common.managed import ServingNode
 from whip_common.movement_message import from_message
-from whip_common.parameters import accept, check_declared, declare, make_node, refuse
+from whip_common.node_main import run_node
+from whip_common.parameters import accept, check_declared, declare, refuse
 from whip_common.realtime import apply_setup, declare_setup, FrozenCollector, SETUP_PARAMETERS
 from whip_common.study import JOINT_NAMES, N_JOINTS, STIFFNESS
 from whip_common.timing import seconds, StageTimes, to_nanoseconds
@@ -265,33 +263,5 @@ def _matrix(values):
 
 
 def main(args=None):
-    """
-    Run the controller node (unconfigured until a lifecycle manager configures it).
-
-    SIGINT and SIGTERM end it as Ctrl-C: the node is destroyed before the context shuts
-    down (rclpy's own signal handler shuts the context down first, and destroying a service
-    after that crashed the process now and then on a loaded machine). The executor is spun
-    in slices of WAKE_EVERY: Python sees a signal when the main thread leaves the wait.
-    """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
-    try:
-        node = make_node(ImpedanceControllerNode)
-    except KeyboardInterrupt:           # Ctrl-C while starting: nothing to stop yet
-        rclpy.try_shutdown()
-        return 0
-    if node is None:
-        rclpy.try_shutdown()
-        return 2
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while rclpy.ok(context=node.context):       # a failure shuts the context down
-            executor.spin_once(timeout_sec=WAKE_EVERY)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return node.exit_status
+    """Run the controller node (unconfigured until a lifecycle manager configures it)."""
+    return run_node(ImpedanceControllerNode, args)

@@ -15,15 +15,13 @@ episode. The "inprocess" backend of `optimise` runs the same search without the 
 import threading
 import time
 
-import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from whip_common.liveliness import announce
-from whip_common.managed import WAKE_EVERY
+from whip_common.node_main import run_node
 from whip_common.output import runs_directory
-from whip_common.parameters import accept, check_declared, declare, make_node, refuse, values
+from whip_common.parameters import accept, check_declared, declare, refuse, values
 from whip_strike.strike import MAX_WORKERS
 
 from .campaign_server import campaign_server
@@ -123,28 +121,7 @@ def main(args=None):
     Run the optimiser node until Ctrl-C or shutdown.
 
     Ctrl-C (SIGINT) stops a running search before the node goes (its goal aborted, its log
-    complete), so nothing is done on a destroyed node. The executor is spun in slices of
-    WAKE_EVERY: without rclpy's signal handler (which would shut the context down under a
-    running search), Python sees a signal only when the main thread leaves the wait.
+    complete), so nothing is done on a destroyed node.
     """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    try:
-        node = make_node(OptimiserNode)
-    except KeyboardInterrupt:           # Ctrl-C while starting: nothing to stop yet
-        rclpy.try_shutdown()
-        return 0
-    if node is None:
-        rclpy.try_shutdown()
-        return 2
-    executor = MultiThreadedExecutor(num_threads=4)
-    executor.add_node(node)
-    try:
-        while rclpy.ok(context=node.context):
-            executor.spin_once(timeout_sec=WAKE_EVERY)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.stop_searches()
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(OptimiserNode, args, lambda: MultiThreadedExecutor(num_threads=4),
+                    stop=OptimiserNode.stop_searches)

@@ -21,8 +21,6 @@ are checked when set and apply from the next episode; structural ones at the nex
 import math
 import time
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import TransitionCallbackReturn
 from whip_common import study
 from whip_common.episodes import EpisodeFailed
@@ -37,7 +35,8 @@ from whip_common.limits import (
 from whip_common.liveliness import announce
 from whip_common.managed import ServingNode
 from whip_common.movement_message import from_message
-from whip_common.parameters import accept, check_declared, declare, make_node, refuse, values
+from whip_common.node_main import run_node
+from whip_common.parameters import accept, check_declared, declare, refuse, values
 from whip_common.realtime import apply_setup, declare_setup, FrozenCollector, SETUP_PARAMETERS
 from whip_common.tick_loop import run_ticks
 from whip_common.timing import period_steps, seconds, TickSchedule
@@ -267,16 +266,4 @@ class PlantNode(ServingNode):
 
 def main(args=None):
     """Run the plant node (unconfigured until a lifecycle manager configures it)."""
-    rclpy.init(args=args)
-    node = make_node(PlantNode)
-    if node is None:
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return node.exit_status
+    return run_node(PlantNode, args)

@@ -1,0 +1,58 @@
+"""
+Every node's main: one order of start, spin and stop for all of the system's nodes.
+
+rclpy runs without its own signal handler, and SIGTERM is taken as Ctrl-C: rclpy's handler
+shuts the context down first, under a running callback, and destroying a service after
+that crashed a process now and then on a loaded machine (a segmentation fault). The node
+is made from its parameters (`make_node`: a refused value ends the start with status 2),
+the executor is spun in slices of WAKE_EVERY (Python runs a signal's handler when the main
+thread leaves the executor's wait), and on Ctrl-C, SIGTERM or a failure the node's own
+`stop` runs (a search ended, a bag closed), then the executor is shut down, the node
+destroyed, and only then the context.
+"""
+import signal
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+
+from .parameters import make_node
+
+# s: how soon a node spun in slices, without rclpy's signal handler, sees a signal
+WAKE_EVERY = 0.2
+
+
+def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -> int:
+    """
+    Run the node `make()` returns until Ctrl-C, SIGTERM or its failure; its exit status.
+
+    `make_executor()` makes the executor once rclpy is initialised; `stop(node)` runs
+    before the node is destroyed. The status is the node's `exit_status` (1 after a
+    failure; 0 for a node without one), or 2 when its parameters are refused.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    try:
+        node = make_node(make)
+    except KeyboardInterrupt:           # Ctrl-C while starting: nothing to stop yet
+        rclpy.try_shutdown()
+        return 0
+    if node is None:
+        rclpy.try_shutdown()
+        return 2
+    executor = make_executor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok(context=node.context):       # a failure shuts the context down
+            executor.spin_once(timeout_sec=WAKE_EVERY)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        try:
+            if stop is not None:
+                stop(node)
+        finally:
+            executor.shutdown()
+            node.destroy_node()
+            rclpy.try_shutdown()
+    return getattr(node, 'exit_status', 0)

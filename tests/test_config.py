@@ -1,8 +1,10 @@
 """
-Each node's YAML in whip_bringup holds exactly the node's declared defaults.
+Each node's YAML in whip_bringup is written from its schema and holds its declared defaults.
 
-The defaults live in the code (whip_common.study and the nodes); a YAML value that drifts
-from them, a parameter missing from the YAML or a key the node does not declare fails here.
+The defaults live in each node's table of Specs (whip_common.parameters); the YAML files are
+written from them by `python -m whip_tools.interfaces_doc --write`. A YAML edited by hand, a
+value that drifts from what the node declares, a parameter missing from the YAML or a key
+the node does not declare fails here.
 """
 from pathlib import Path
 
@@ -16,6 +18,7 @@ from whip_sim.plant_node import PlantNode
 import yaml
 
 CONFIG = Path(get_package_share_directory('whip_bringup')) / 'config'
+ROOT = Path(__file__).resolve().parents[1]
 # Parameters rclpy gives every node, and ones whose default depends on the machine (a path).
 NOT_IN_YAML = {'use_sim_time', 'start_type_description_service', 'output_dir'}
 NODES = {'whip_plant.yaml': PlantNode, 'impedance_controller.yaml': ImpedanceControllerNode,
@@ -49,6 +52,14 @@ def test_yaml_equals_the_declared_defaults(context, file_name):
     for name, value in in_yaml.items():
         expected = declared[name]
         assert type(value) is type(expected) and value == expected, (name, value, expected)
+
+
+@pytest.mark.parametrize('file_name', sorted(NODES))
+def test_yaml_is_what_the_schema_writes(file_name):
+    from whip_tools.interfaces_doc import config_files
+    source = ROOT / 'ros2_ws' / 'src' / 'whip_bringup' / 'config' / file_name
+    assert source.read_text() == config_files()[file_name], \
+        f'{file_name}: edited by hand? run python -m whip_tools.interfaces_doc --write'
 
 
 def test_system_table_names_existing_parameter_files():

@@ -27,7 +27,7 @@ def burn(stop):
 
 @pytest.fixture
 def busy_cpu():
-    """A process spinning on a CPU for the test's length."""
+    """Keep a CPU busy with a spinning process for the test's length."""
     stop = multiprocessing.Event()
     burner = multiprocessing.Process(target=burn, args=(stop,), daemon=True)
     burner.start()

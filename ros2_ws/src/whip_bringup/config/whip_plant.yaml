@@ -1,26 +1,46 @@
-# Parameters of the MuJoCo plant node (the study's values).
+# Parameters of whip_plant: its declared defaults, written from its schema
+# (whip_sim/plant_node.py) by `python -m whip_tools.interfaces_doc --write`; edit the schema.
 /**/whip_plant:
   ros__parameters:
-    control_period: 0.0001    # s: one physics step, as in the study; 0.001 for a robot's 1 kHz
-    episode_duration: 2.1     # s
-    command_timeout: 1.0      # s of wall time without a torque command before an episode fails
-    start_timeout: 10.0       # s for the first command of an episode (includes discovery)
-    viewing_rate: 60.0        # Hz (simulation time) of whip_state
-    clock_rate: 1000.0        # Hz (simulation time) of /clock
+    # controller period (s), a multiple of the 0.1 ms physics step; torque is held between commands
+    control_period: 0.0001
+    # default episode length (s)
+    episode_duration: 2.1
+    # wall time (s) to wait for the torque answering a joint state before the episode fails
+    command_timeout: 1.0
+    # wall time (s) to wait for the first command of an episode
+    start_timeout: 10.0
+    # whip_state and whip_markers rate in simulation time (Hz); 0: off
+    viewing_rate: 60.0
+    # /clock rate in simulation time (Hz); 0: off
+    clock_rate: 1000.0
+    # frame of the shoulder (origin)
     frame_id: world
-    realtime_factor: 0.0      # 0: lockstep; > 0: on the wall clock at this factor
-    command_delay_ticks: 0    # 0: a torque acts from the tick it answers; 1: from the next
-    max_consecutive_misses: 20   # real time: more late commands in a row stop the episode
-    realtime_spin: 0.0002     # s before a real-time tick that the plant spins, not sleeps
-    scored_nodes: 15          # nodes 11..25 count for a hit
-    poll_window: 0.0          # s to busy-poll for a command before sleeping (0: never)
-    # The plant's whip (the study's); the controller keeps its own model of it.
-    whip_node_mass: 0.012     # kg
-    whip_link_length: 0.072   # m
-    whip_stiffness: 0.242     # N m / rad
-    whip_damping: 0.092       # N m s / rad
-    # A driver's real-time setup, applied at configure (`whip up --realtime` turns it on).
-    realtime_priority: 0      # SCHED_FIFO priority (0: normal scheduling)
-    cpu: -1                   # the CPU to run on (-1: any)
+    # wall time (s) to poll for a torque command before sleeping on it: trades CPU for latency (lockstep and real time; waking a sleeping process costs hundreds of microseconds on a VM)
+    poll_window: 0.0
+    # run episodes on the wall clock at this factor of real time, applying the newest torque (a late one is a deadline miss and the previous torque is held, as a drive does), at least 0.05; 0: lockstep
+    realtime_factor: 0.0
+    # 0: the torque answering the state of tick k acts from tick k; 1: from tick k + 1, as drivers that overlap the exchange with the next cycle do (the controller has a whole period)
+    command_delay_ticks: 0
+    # real time: more late commands in a row than this stop the episode (Franka's communication reflex stops at 20)
+    max_consecutive_misses: 20
+    # real time: wall time (s) before a tick is due that the plant spins instead of sleeping (a sleep overshoots)
+    realtime_spin: 0.0002
+    # whip nodes (from the tip) that count for hitting the target; applies at configure
+    scored_nodes: 15
+    # the plant's whip: node_mass (kg); the controller keeps the study's; applies at configure
+    whip_node_mass: 0.012
+    # the plant's whip: link_length (m); the controller keeps the study's; applies at configure
+    whip_link_length: 0.072
+    # the plant's whip: stiffness (N m/rad); the controller keeps the study's; applies at configure
+    whip_stiffness: 0.242
+    # the plant's whip: damping (N m s/rad); the controller keeps the study's; applies at configure
+    whip_damping: 0.092
+    # SCHED_FIFO priority set at configure for every thread of the process (0: normal scheduling); a warning where not permitted
+    realtime_priority: 0
+    # the CPU the process runs on, set at configure (-1: any)
+    cpu: -1
+    # lock the process memory at configure (mlockall)
     lock_memory: false
+    # freeze the garbage collector after configure and keep it from collecting while serving
     freeze_gc: false

@@ -13,11 +13,23 @@ import gc
 import os
 from pathlib import Path
 
-from .parameters import declare, values
+from .parameters import names, Spec, values
 
 MCL_CURRENT, MCL_FUTURE = 1, 2
-SETUP_PARAMETERS = ('realtime_priority', 'cpu', 'lock_memory', 'freeze_gc')
 _LIBC = ctypes.CDLL(None, use_errno=True)
+# A driver's setup, applied at configure: the parameters of the plant and the controller.
+SETUP = (
+    Spec('realtime_priority', 0, 'SCHED_FIFO priority set at configure for every thread of the '
+         'process (0: normal scheduling); a warning where not permitted', (0, 99),
+         at_configure=True),
+    Spec('cpu', -1, 'the CPU the process runs on, set at configure (-1: any)', (-1, 1023),
+         at_configure=True),
+    Spec('lock_memory', False, 'lock the process memory at configure (mlockall)',
+         at_configure=True),
+    Spec('freeze_gc', False, 'freeze the garbage collector after configure and keep it from '
+         'collecting while serving', at_configure=True),
+)
+SETUP_PARAMETERS = names(SETUP)
 
 
 def _threads() -> list:
@@ -117,18 +129,6 @@ class FrozenCollector:
         """Collect again (an episode ended)."""
         if self.enabled:
             gc.enable()
-
-
-def declare_setup(node) -> None:
-    """Return the real-time setup's parameters (SETUP_PARAMETERS), applied at configure."""
-    declare(node, 'realtime_priority', 0, 'SCHED_FIFO priority set at configure for every '
-            'thread of the process (0: normal scheduling); a warning where not permitted',
-            value_range=(0, 99))
-    declare(node, 'cpu', -1, 'the CPU the process runs on, set at configure (-1: any)',
-            value_range=(-1, 1023))
-    declare(node, 'lock_memory', False, 'lock the process memory at configure (mlockall)')
-    declare(node, 'freeze_gc', False, 'freeze the garbage collector after configure and keep '
-            'it from collecting while serving')
 
 
 def apply_setup(node, collector: FrozenCollector) -> None:

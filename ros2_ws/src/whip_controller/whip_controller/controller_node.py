@@ -30,8 +30,15 @@ from whip_common.lockstep import DirectSubscription, LOCKSTEP_QOS
 from whip_common.managed import ServingNode
 from whip_common.movement_message import from_message
 from whip_common.node_main import run_node
-from whip_common.parameters import accept, check_declared, declare, refuse
-from whip_common.realtime import apply_setup, declare_setup, FrozenCollector, SETUP_PARAMETERS
+from whip_common.parameters import (
+    accept,
+    check_declared,
+    declare_all,
+    refuse,
+    refused_while_configured,
+    Spec,
+)
+from whip_common.realtime import apply_setup, FrozenCollector, SETUP
 from whip_common.study import JOINT_NAMES, N_JOINTS, STIFFNESS
 from whip_common.timing import seconds, StageTimes, to_nanoseconds
 from whip_msgs.msg import TorqueCommand
@@ -43,11 +50,31 @@ from .impedance import ImpedanceController
 # The ArmModel fields that are node parameters, under the same names.
 ARM_PARAMETERS = ('upper_arm_length', 'forearm_length', 'upper_arm_mass', 'forearm_mass',
                   'upper_arm_com', 'forearm_com', 'payload_mass', 'gravity')
-STRUCTURAL_PARAMETERS = ('joint_names', 'command_output', *ARM_PARAMETERS, *SETUP_PARAMETERS)
 COMMAND_OUTPUTS = ('torque_command', 'forward')
 FORWARD_TOPIC = 'effort_controller/commands'     # ros2_control's forward effort controller
 IDENTITY_ORDER = list(range(N_JOINTS))
 DEFAULT_DAMPING = [0.0]          # Bq = DAMPING_RATIO Kq
+# The controller's parameters: the gains apply from the next movement, the answer timings
+# at once (kept in attributes by _apply_parameters), the rest at the next configure.
+PARAMETERS = (
+    Spec('stiffness', [v for row in STIFFNESS for v in row], 'joint stiffness Kq, 16 numbers '
+         'row-major (N m/rad); applies from the next movement'),
+    Spec('damping', DEFAULT_DAMPING, 'joint damping Bq, 16 numbers row-major (N m s/rad); '
+         '[0.0] means 0.05 Kq; applies from the next movement'),
+    Spec('joint_names', list(JOINT_NAMES), 'arm joints, in the order of Kq; applies at '
+         'configure', at_configure=True),
+    *(Spec(name, getattr(ArmModel(), name), f'arm model: {name} (SI units); applies at '
+           'configure', (0.0, 100.0), at_configure=True) for name in ARM_PARAMETERS),
+    Spec('poll_window', 0.0, 'wall time (s) to poll for the next joint state before sleeping '
+         'on it: CPU for latency', (0.0, 0.01)),
+    Spec('answer_delay', 0.0, 'wall time (s) to wait before each answer: a slower controller, '
+         'to study deadline misses in real-time mode', (0.0, 0.1)),
+    Spec('command_output', 'torque_command', 'torque_command: whip_msgs/TorqueCommand stamped '
+         'with the state it answers; forward: std_msgs/Float64MultiArray on '
+         f"{FORWARD_TOPIC} in the order of joint_names (ros2_control's forward effort "
+         'controller); applies at configure', at_configure=True),
+    *SETUP,
+)
 
 
 class ImpedanceControllerNode(ServingNode):
@@ -56,34 +83,13 @@ class ImpedanceControllerNode(ServingNode):
     def __init__(self, **node_options):
         """Declare the parameters."""
         super().__init__('impedance_controller', **node_options)
-        declare(self, 'stiffness', [v for row in STIFFNESS for v in row],
-                'joint stiffness Kq, 16 numbers row-major (N m/rad); applies from the next '
-                'movement')
-        declare(self, 'damping', DEFAULT_DAMPING, 'joint damping Bq, 16 numbers row-major '
-                '(N m s/rad); [0.0] means 0.05 Kq; applies from the next movement')
-        declare(self, 'joint_names', list(JOINT_NAMES), 'arm joints, in the order of Kq; '
-                'applies at configure')
-        defaults = ArmModel()
-        for name in ARM_PARAMETERS:
-            declare(self, name, getattr(defaults, name), f'arm model: {name} (SI units); '
-                    'applies at configure', value_range=(0.0, 100.0))
-        declare(self, 'poll_window', 0.0, 'wall time (s) to poll for the next joint state '
-                'before sleeping on it: CPU for latency', value_range=(0.0, 0.01))
-        declare(self, 'answer_delay', 0.0, 'wall time (s) to wait before each answer: a '
-                'slower controller, to study deadline misses in real-time mode',
-                value_range=(0.0, 0.1))
-        declare(self, 'command_output', 'torque_command', 'torque_command: whip_msgs/'
-                'TorqueCommand stamped with the state it answers; forward: std_msgs/'
-                f'Float64MultiArray on {FORWARD_TOPIC} in the order of joint_names (ros2_control'
-                "'s forward effort controller); applies at configure")
-        declare_setup(self)
+        declare_all(self, PARAMETERS)
         self.controller = None
         self.add_on_set_parameters_callback(self._check_parameters)
         check_declared(self, self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._poll_window = self.get_parameter('poll_window').value
         self._answer_delay = self.get_parameter('answer_delay').value
-        self.controller = None
         self._collector = FrozenCollector()
         self._alive = announce(self)          # peers see this process die within a second
 
@@ -144,10 +150,11 @@ class ImpedanceControllerNode(ServingNode):
         return controller
 
     def _check_parameters(self, parameters):
+        refused = refused_while_configured(PARAMETERS, parameters, self.controller is not None,
+                                           'controller')
+        if refused is not None:
+            return refused
         for parameter in parameters:
-            if parameter.name in STRUCTURAL_PARAMETERS and self.controller is not None:
-                return refuse(f'{parameter.name} shapes the controller: clean up the node, '
-                              'set it, then configure again')
             if parameter.name == 'command_output' and parameter.value not in COMMAND_OUTPUTS:
                 return refuse(f'command_output must be one of {", ".join(COMMAND_OUTPUTS)}')
             if parameter.name == 'stiffness' or (parameter.name == 'damping'

@@ -21,7 +21,7 @@ from rclpy.node import Node
 from whip_common.liveliness import announce
 from whip_common.node_main import run_node
 from whip_common.output import runs_directory
-from whip_common.parameters import accept, check_declared, declare, refuse, values
+from whip_common.parameters import accept, check_declared, declare_all, names, refuse, Spec, values
 from whip_strike.strike import MAX_WORKERS
 
 from .campaign_server import campaign_server
@@ -30,8 +30,23 @@ from .node_episodes import NodeEpisodes
 from .optimise_server import OptimiseServer
 from .strike_server import strike_server
 
-SETTINGS = ('episode_timeout', 'output_dir', 'worker_namespaces', 'restart_timeout',
-            'planning_workers')
+# The optimiser's parameters, read when a search starts (output_dir: at the node's start).
+PARAMETERS = (
+    Spec('episode_timeout', 300.0, 'wall time (s) one episode may take before the search '
+         'fails; applies from the next search', (1.0, 3600.0)),
+    Spec('output_dir', lambda: str(runs_directory()), 'where evaluation logs and bags are '
+         'written (requests name files inside it, never a path); read only: set at start',
+         read_only=True, in_config=False),
+    Spec('restart_timeout', 0.0, 'wall time (s) a search waits for a plant or controller that '
+         'died during an episode to come back and active (a respawn), then runs the episode '
+         'again; 0: the search ends at once; applies from the next search', (0.0, 600.0)),
+    Spec('worker_namespaces', [''], 'namespaces of the plant and controller pairs of the '
+         'nodes backend: episodes go to the first, a CMA-ES generation is spread over all '
+         '([""]: the pair beside this node); applies from the next search'),
+    Spec('planning_workers', 1, "processes a strike plans on (a gradient's simulated "
+         'episodes, the throws a whip is fitted to, side by side; the plans are the same with '
+         'any number); applies from the next strike', (1, MAX_WORKERS)),
+)
 
 
 class OptimiserNode(Node):
@@ -40,23 +55,7 @@ class OptimiserNode(Node):
     def __init__(self, **node_options):
         """Declare the parameters, then serve (see the module's docstring)."""
         super().__init__('whip_optimizer', **node_options)
-        declare(self, 'episode_timeout', 300.0, 'wall time (s) one episode may take before '
-                'the search fails; applies from the next search', value_range=(1.0, 3600.0))
-        declare(self, 'output_dir', str(runs_directory()), 'where evaluation logs and bags '
-                'are written (requests name files inside it, never a path); read only: set at '
-                'start', read_only=True)
-        declare(self, 'restart_timeout', 0.0, 'wall time (s) a search waits for a plant or '
-                'controller that died during an episode to come back and active (a respawn), '
-                'then runs the episode again; 0: the search ends at once; applies from the '
-                'next search', value_range=(0.0, 600.0))
-        declare(self, 'worker_namespaces', [''], 'namespaces of the plant and controller '
-                'pairs of the nodes backend: episodes go to the first, a CMA-ES generation is '
-                'spread over all ([""]: the pair beside this node); applies from the next '
-                'search')
-        declare(self, 'planning_workers', 1, "processes a strike plans on (a gradient's "
-                'simulated episodes, the throws a whip is fitted to, side by side; the plans '
-                'are the same with any number); applies from the next strike',
-                value_range=(1, MAX_WORKERS))
+        declare_all(self, PARAMETERS)
         self.add_on_set_parameters_callback(_check_parameters)
         check_declared(self, _check_parameters)
         self.callback_group = ReentrantCallbackGroup()
@@ -68,7 +67,7 @@ class OptimiserNode(Node):
 
     def settings(self) -> dict:
         """Return the parameters a search reads when it starts."""
-        return values(self, SETTINGS)
+        return values(self, names(PARAMETERS))
 
     def pair_episodes(self, settings: dict, control_period: float) -> NodeEpisodes:
         """

@@ -36,8 +36,17 @@ from whip_common.liveliness import announce
 from whip_common.managed import ServingNode
 from whip_common.movement_message import from_message
 from whip_common.node_main import run_node
-from whip_common.parameters import accept, check_declared, declare, refuse, values
-from whip_common.realtime import apply_setup, declare_setup, FrozenCollector, SETUP_PARAMETERS
+from whip_common.parameters import (
+    accept,
+    check_declared,
+    declare_all,
+    names,
+    refuse,
+    refused_while_configured,
+    Spec,
+    values,
+)
+from whip_common.realtime import apply_setup, FrozenCollector, SETUP
 from whip_common.tick_loop import run_ticks
 from whip_common.timing import period_steps, seconds, TickSchedule
 from whip_description.urdf import build_urdf
@@ -49,13 +58,49 @@ from .plant import WhipPlant
 from .plant_transport import PlantTransport
 
 MAX_EPISODE_DURATION = 10.0   # s of simulation: ~80 MB of sensor samples at 0.1 ms
-# Read at the start of every episode: a change applies from the next one.
-LIVE_PARAMETERS = ('control_period', 'episode_duration', 'command_timeout', 'start_timeout',
-                   'viewing_rate', 'clock_rate', 'frame_id', 'poll_window', 'realtime_factor',
-                   'command_delay_ticks', 'max_consecutive_misses', 'realtime_spin')
-# Build the plant or set up the process: refused while active, applied at the next configure.
-STRUCTURAL_PARAMETERS = ('scored_nodes', *(f'whip_{name}' for name in WHIP_FIELDS),
-                         *SETUP_PARAMETERS)
+def _whip_specs() -> tuple:
+    nominal = WhipParams()
+    return tuple(Spec(f'whip_{name}', getattr(nominal, name), f"the plant's whip: {name} "
+                      f"({unit}); the controller keeps the study's; applies at configure",
+                      (1e-6, 1000.0), at_configure=True) for name, unit in WHIP_FIELDS.items())
+
+
+# The plant's parameters: those read at the start of every episode apply from the next one;
+# those that build the plant or set up the process apply at the next configure.
+PARAMETERS = (
+    Spec('control_period', study.CONTROL_PERIOD, 'controller period (s), a multiple of the '
+         '0.1 ms physics step; torque is held between commands',
+         (study.TIMESTEP, MAX_CONTROL_PERIOD)),
+    Spec('episode_duration', study.EPISODE_DURATION, 'default episode length (s)',
+         (study.TIMESTEP, MAX_EPISODE_DURATION)),
+    Spec('command_timeout', 1.0, 'wall time (s) to wait for the torque answering a joint '
+         'state before the episode fails', (0.01, 60.0)),
+    Spec('start_timeout', 10.0, 'wall time (s) to wait for the first command of an episode',
+         (0.1, 600.0)),
+    Spec('viewing_rate', study.VIEWING_RATE, 'whip_state and whip_markers rate in simulation '
+         'time (Hz); 0: off', (0.0, 10000.0)),
+    Spec('clock_rate', study.CLOCK_RATE, '/clock rate in simulation time (Hz); 0: off',
+         (0.0, 10000.0)),
+    Spec('frame_id', 'world', 'frame of the shoulder (origin)'),
+    Spec('poll_window', 0.0, 'wall time (s) to poll for a torque command before sleeping on '
+         'it: trades CPU for latency (lockstep and real time; waking a sleeping process costs '
+         'hundreds of microseconds on a VM)', (0.0, 0.01)),
+    Spec('realtime_factor', 0.0, 'run episodes on the wall clock at this factor of real time, '
+         'applying the newest torque (a late one is a deadline miss and the previous torque '
+         f'is held, as a drive does), at least {MIN_REALTIME_FACTOR:g}; 0: lockstep',
+         (0.0, MAX_REALTIME_FACTOR)),
+    Spec('command_delay_ticks', 0, '0: the torque answering the state of tick k acts from '
+         'tick k; 1: from tick k + 1, as drivers that overlap the exchange with the next '
+         'cycle do (the controller has a whole period)', (0, 1)),
+    Spec('max_consecutive_misses', 20, 'real time: more late commands in a row than this '
+         "stop the episode (Franka's communication reflex stops at 20)", (1, 100000)),
+    Spec('realtime_spin', 0.0002, 'real time: wall time (s) before a tick is due that the '
+         'plant spins instead of sleeping (a sleep overshoots)', (0.0, 0.01)),
+    Spec('scored_nodes', study.SCORED_NODES, 'whip nodes (from the tip) that count for '
+         'hitting the target; applies at configure', (1, study.WHIP_NODES), at_configure=True),
+    *_whip_specs(),
+    *SETUP,
+)
 
 
 class PlantNode(ServingNode):
@@ -70,62 +115,18 @@ class PlantNode(ServingNode):
     def __init__(self, **node_options):
         """Declare the parameters (config/whip_plant.yaml in whip_bringup)."""
         super().__init__('whip_plant', **node_options)
-        declare(self, 'control_period', study.CONTROL_PERIOD, 'controller period (s), a '
-                'multiple of the 0.1 ms physics step; torque is held between commands',
-                value_range=(study.TIMESTEP, MAX_CONTROL_PERIOD))
-        declare(self, 'episode_duration', study.EPISODE_DURATION, 'default episode length (s)',
-                value_range=(study.TIMESTEP, MAX_EPISODE_DURATION))
-        declare(self, 'command_timeout', 1.0, 'wall time (s) to wait for the torque '
-                'answering a joint state before the episode fails', value_range=(0.01, 60.0))
-        declare(self, 'start_timeout', 10.0, 'wall time (s) to wait for the first command '
-                'of an episode', value_range=(0.1, 600.0))
-        declare(self, 'viewing_rate', study.VIEWING_RATE, 'whip_state and whip_markers rate '
-                'in simulation time (Hz); 0: off', value_range=(0.0, 10000.0))
-        declare(self, 'clock_rate', study.CLOCK_RATE,
-                '/clock rate in simulation time (Hz); 0: off',
-                value_range=(0.0, 10000.0))
-        declare(self, 'frame_id', 'world', 'frame of the shoulder (origin)')
-        declare(self, 'poll_window', 0.0, 'wall time (s) to poll for a torque command before '
-                'sleeping on it: trades CPU for latency (lockstep and real time; waking a '
-                'sleeping process costs hundreds of microseconds on a VM)',
-                value_range=(0.0, 0.01))
-        self._declare_realtime_and_whip()
-        declare_setup(self)
+        declare_all(self, PARAMETERS)
+        self.plant = None
         self.add_on_set_parameters_callback(self._check_parameters)
         check_declared(self, self._check_parameters)
-        self.plant = None
         self._collector = FrozenCollector()
         self._dropped = 0              # commands the last episode dropped
         self._alive = announce(self)          # peers see this process die within a second
 
-    def _declare_realtime_and_whip(self) -> None:
-        declare(self, 'realtime_factor', 0.0, 'run episodes on the wall clock at this factor '
-                'of real time, applying the newest torque (a late one is a deadline miss and '
-                'the previous torque is held, as a drive does), at least '
-                f'{MIN_REALTIME_FACTOR:g}; 0: lockstep', value_range=(0.0, MAX_REALTIME_FACTOR))
-        declare(self, 'command_delay_ticks', 0, '0: the torque answering the state of tick k '
-                'acts from tick k; 1: from tick k + 1, as drivers that overlap the exchange '
-                'with the next cycle do (the controller has a whole period)',
-                value_range=(0, 1))
-        declare(self, 'max_consecutive_misses', 20, 'real time: more late commands in a row '
-                "than this stop the episode (Franka's communication reflex stops at 20)",
-                value_range=(1, 100000))
-        declare(self, 'realtime_spin', 0.0002, 'real time: wall time (s) before a tick is due '
-                'that the plant spins instead of sleeping (a sleep overshoots)',
-                value_range=(0.0, 0.01))
-        declare(self, 'scored_nodes', study.SCORED_NODES, 'whip nodes (from the tip) that '
-                'count for hitting the target; applies at configure',
-                value_range=(1, study.WHIP_NODES))
-        nominal = WhipParams()
-        for name, unit in WHIP_FIELDS.items():
-            declare(self, f'whip_{name}', getattr(nominal, name), f"the plant's whip: {name} "
-                    f"({unit}); the controller keeps the study's; applies at configure",
-                    value_range=(1e-6, 1000.0))
-
     # -- lifecycle ------------------------------------------------------------------------
     def on_configure(self, state) -> TransitionCallbackReturn:
         """Build the plant, create the topics and the episode service, set up the process."""
-        setup = values(self, STRUCTURAL_PARAMETERS)
+        setup = values(self, names(PARAMETERS, at_configure=True))
         whip = WhipParams(**{name: setup[f'whip_{name}'] for name in WHIP_FIELDS
                              if name != 'nodes'})
         self.plant = WhipPlant(ModelParams(whip=whip), scored_nodes=setup['scored_nodes'])
@@ -142,10 +143,11 @@ class PlantNode(ServingNode):
         self.plant = None
 
     def _check_parameters(self, parameters):
+        refused = refused_while_configured(PARAMETERS, parameters, self.plant is not None,
+                                           'plant')
+        if refused is not None:
+            return refused
         for parameter in parameters:
-            if parameter.name in STRUCTURAL_PARAMETERS and self._active:
-                return refuse(f'{parameter.name} shapes the plant: deactivate and clean up '
-                              'the node, set it, then configure and activate again')
             try:
                 if parameter.name == 'control_period':
                     period_steps(parameter.value, study.TIMESTEP)
@@ -163,7 +165,7 @@ class PlantNode(ServingNode):
             response.message = ('whip_plant is inactive: activate it (ros2 lifecycle set '
                                 f'{self.get_fully_qualified_name()} activate)')
             return response
-        settings = values(self, LIVE_PARAMETERS)
+        settings = values(self, names(PARAMETERS, at_configure=False))
         try:
             movement, target, schedule, factor, delay = self._episode_request(request, settings)
             if request.dry_run:

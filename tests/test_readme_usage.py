@@ -148,3 +148,14 @@ def test_atlas_info_describes_the_installed_atlas_and_draws_it_here(home):
     done = run(home, readme.argv('whip atlas info'))
     assert re.search(r'strike-atlas\.npz: \d+ movements', done.stdout), done.stdout
     assert (home / 'strike-atlas.npz.png').stat().st_size > 10_000
+
+
+def test_a_campaign_prints_the_same_json_in_process_and_over_the_nodes(system, home):
+    """The one result schema: the campaign's JSON from either path, the same but for times."""
+    line = readme.argv('whip campaign --targets 1 2 3 4 5 6 --json', '--max-evaluations', '4',
+                       *SHORT)
+    here = last_json(run(home, line))
+    there = last_json(run(home, line + ['--backend', 'nodes']))
+    untimed = lambda summary: {k: v for k, v in summary.items()  # noqa: E731
+                               if k not in ('wall_s', 'log')}
+    assert untimed(there) == untimed(here) and here['evaluations'] == 4

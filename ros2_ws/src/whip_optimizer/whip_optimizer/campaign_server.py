@@ -4,10 +4,10 @@ import time
 from whip_common.episodes import EpisodeFailed
 from whip_common.study import TARGETS
 from whip_msgs.action import Campaign as CampaignAction
-from whip_msgs.msg import TargetResult
 from whip_search.campaign import Campaign
 
 from .goal_server import cancelled, GoalServer, requested_log, requested_period
+from .results import campaign_into
 
 
 def campaign_server(node) -> GoalServer:
@@ -46,11 +46,7 @@ def run_campaign(node, goal_handle, result) -> None:
     node.get_logger().info(f'campaign over targets {campaign.order}, seed {campaign.seed}, '
                            f'log {campaign.log_path}')
     outcome = campaign.run(feedback, cancelled(node, goal_handle))
-    result.evaluations, result.all_hit = outcome.evaluations, outcome.all_hit
-    result.wall_s, result.replayed = outcome.wall_s, outcome.replayed
-    result.per_target = [TargetResult(target=t, evaluations=o.evaluations, hit=o.hit,
-                                      l_star=o.l_star, params=o.params)
-                         for t, o in outcome.per_target.items()]
+    campaign_into(outcome, result)
     result.success = not outcome.stopped
     hit = sum(o.hit for o in outcome.per_target.values())
     result.message = (f'{"canceled" if outcome.stopped else "done"} after '

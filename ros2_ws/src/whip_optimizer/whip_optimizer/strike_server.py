@@ -9,8 +9,6 @@ strike learns of the whip.
 from pathlib import Path
 
 from whip_common.episodes import EpisodeFailed
-from whip_common.movement import Movement
-from whip_common.movement_message import to_message
 from whip_common.targets import target_position
 from whip_msgs.action import Strike as StrikeAction
 from whip_strike.atlas import Atlas, default_atlas_path
@@ -18,6 +16,7 @@ from whip_strike.strike import MAX_THROWS, Strike, THROW_LIMIT
 
 from .goal_server import cancelled, check_name, GoalServer, requested_log, requested_period
 from .node_episodes import NodeThrows
+from .results import strike_into
 
 ATLAS_SUFFIX = '.npz'
 
@@ -61,11 +60,7 @@ def run_strike(node, goal_handle, result) -> None:
         outcome = strike.run(on_throw=feedback, should_stop=cancelled(node, goal_handle))
     finally:
         throws.destroy()
-    result.hit, result.throws, result.l_star = outcome.hit, outcome.throws, outcome.l_star
-    if outcome.params:
-        to_message(Movement.from_params(outcome.params), result.movement)
-    result.simulated_episodes = outcome.simulated_episodes
-    result.planning_s, result.wall_s = outcome.planning_s, outcome.wall_s
+    strike_into(outcome, result)
     result.success = not outcome.stopped
     ending = 'hit' if outcome.hit else f'no hit (best L* {outcome.l_star:.4f} m)'
     result.message = (f'{"canceled" if outcome.stopped else "done"}: {ending} after '

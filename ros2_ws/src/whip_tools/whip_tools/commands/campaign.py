@@ -110,12 +110,8 @@ def _over_the_nodes(args) -> dict:
         progress.close()
     if not answer.success:
         print(f'whip campaign: {answer.message}', file=sys.stderr)
-    per_target = {str(t.target): {'evaluations': t.evaluations, 'hit': t.hit,
-                                  'l_star': t.l_star, 'params': list(t.params)}
-                  for t in answer.per_target}
-    return {'evaluations': answer.evaluations, 'per_target': per_target,
-            'all_hit': answer.all_hit, 'order': [t.target for t in answer.per_target],
-            'wall_s': answer.wall_s, 'replayed': answer.replayed, 'log': answer.log_path}
+    from whip_optimizer.results import campaign_from
+    return {**campaign_from(answer).as_dict(), 'log': answer.log_path}
 
 
 def _evaluation(feedback):

@@ -107,13 +107,9 @@ def _over_the_nodes(args) -> dict:
         raise RuntimeError(answer.message)
     if not answer.success:
         print(f'whip strike: {answer.message}', file=sys.stderr)
-    from whip_common.movement_message import from_message
-    params = list(from_message(answer.movement).params) if answer.throws else []
     from whip_common.targets import target_position
-    return {'target': list(target_position(args.target)), 'hit': answer.hit,
-            'throws': answer.throws, 'l_star': answer.l_star, 'params': params,
-            'simulated_episodes': answer.simulated_episodes, 'planning_s': answer.planning_s,
-            'wall_s': answer.wall_s, 'log': answer.log_path}
+    from whip_optimizer.results import strike_from
+    return strike_from(answer, target_position(args.target)).as_dict()
 
 
 def _print_throw(throw, l_star, hit, best) -> None:

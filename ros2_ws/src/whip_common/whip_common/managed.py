@@ -3,7 +3,10 @@ import threading
 
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
+from .parameters import accept, check_declared, declare_all, refused_while_configured
 from .rclpy_internals import own_lifecycle_state, refuse_unavailable_transitions
+
+CONFIGURED = ('inactive', 'active')
 
 
 class ServingNode(LifecycleNode):
@@ -11,15 +14,31 @@ class ServingNode(LifecycleNode):
     A lifecycle node that serves only while active.
 
     Subclasses build what they need in on_configure and undo it in `_release`;
-    `self._active` tells their callbacks whether to serve.
+    `self._active` tells their callbacks whether to serve. The node declares its table of
+    parameters (whip_common.parameters); a set of one that applies at configure is refused
+    while the node is configured, and the rest go through the subclass's
+    `check_parameters` (values given at start included).
     """
 
-    def __init__(self, name: str, **node_options):
-        """Not configured, not serving."""
+    def __init__(self, name: str, parameters, **node_options):
+        """Declare `parameters` (a table of Specs); not configured, not serving."""
         super().__init__(name, **node_options)
         self._active = False
         self.failure = None          # why a thread of the node failed, once one has
         refuse_unavailable_transitions(self)      # a bad transition: refused, the node lives
+        self._specs = parameters
+        declare_all(self, parameters)
+        self.add_on_set_parameters_callback(self._on_set)
+        check_declared(self, self._on_set)
+
+    def _on_set(self, parameters):
+        configured = own_lifecycle_state(self) in CONFIGURED
+        return refused_while_configured(self._specs, parameters, configured,
+                                        self.get_name()) or self.check_parameters(parameters)
+
+    def check_parameters(self, parameters):
+        """Return a set's answer from the node's own checks (a subclass's; here, accept)."""
+        return accept()
 
     def on_activate(self, state) -> TransitionCallbackReturn:
         """Start serving."""

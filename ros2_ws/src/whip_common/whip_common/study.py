@@ -4,6 +4,8 @@ The study's constants (Nah et al. 2023 and the authors' code), each in one place
 The plant's model (whip_sim), the controller's own arm model (whip_controller) and the
 node parameter files (whip_bringup/config, checked by a test) take their defaults from here.
 """
+from dataclasses import dataclass
+
 # The arm's joints, in the order of every joint vector and of the stiffness matrix.
 JOINT_NAMES = ('shoulder_flexion', 'shoulder_abduction', 'shoulder_rotation', 'elbow')
 N_JOINTS = len(JOINT_NAMES)
@@ -72,3 +74,15 @@ TABLE1 = {
 TABLE1_L_STAR = {1: 0.0, 2: 0.0, 3: 0.0, 4: 0.0, 5: 0.0, 6: 0.102}
 # Evaluation counts the paper states (Figure 2, Discussion); the others are not given.
 PAPER_EVALUATIONS = {3: 39, 5: 249, 6: 600}
+
+
+@dataclass(frozen=True)
+class ArmSegments:
+    """The arm's segments, shared by the plant's model and the controller's belief of it."""
+
+    upper_arm_length: float = UPPER_ARM_LENGTH    # m
+    forearm_length: float = FOREARM_LENGTH        # m
+    upper_arm_mass: float = UPPER_ARM_MASS        # kg
+    forearm_mass: float = FOREARM_MASS            # kg
+    upper_arm_com: float = UPPER_ARM_COM          # m along the segment from its joint
+    forearm_com: float = FOREARM_COM              # m along the segment from its joint

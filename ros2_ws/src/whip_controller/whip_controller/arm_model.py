@@ -13,15 +13,9 @@ from whip_common import study
 
 
 @dataclass(frozen=True)
-class ArmModel:
+class ArmModel(study.ArmSegments):
     """What the controller believes of the arm: segments, masses and the payload at the hand."""
 
-    upper_arm_length: float = study.UPPER_ARM_LENGTH
-    forearm_length: float = study.FOREARM_LENGTH
-    upper_arm_mass: float = study.UPPER_ARM_MASS
-    forearm_mass: float = study.FOREARM_MASS
-    upper_arm_com: float = study.UPPER_ARM_COM
-    forearm_com: float = study.FOREARM_COM
     payload_mass: float = study.WHIP_MASS      # the whip's mass, lumped at the hand
     gravity: float = study.GRAVITY
 

@@ -32,10 +32,7 @@ from whip_common.movement_message import from_message
 from whip_common.node_main import run_node
 from whip_common.parameters import (
     accept,
-    check_declared,
-    declare_all,
     refuse,
-    refused_while_configured,
     Spec,
 )
 from whip_common.realtime import apply_setup, FrozenCollector, SETUP
@@ -82,11 +79,8 @@ class ImpedanceControllerNode(ServingNode):
 
     def __init__(self, **node_options):
         """Declare the parameters."""
-        super().__init__('impedance_controller', **node_options)
-        declare_all(self, PARAMETERS)
+        super().__init__('impedance_controller', PARAMETERS, **node_options)
         self.controller = None
-        self.add_on_set_parameters_callback(self._check_parameters)
-        check_declared(self, self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self._poll_window = self.get_parameter('poll_window').value
         self._answer_delay = self.get_parameter('answer_delay').value
@@ -149,11 +143,8 @@ class ImpedanceControllerNode(ServingNode):
             controller.set_movement(movement)
         return controller
 
-    def _check_parameters(self, parameters):
-        refused = refused_while_configured(PARAMETERS, parameters, self.controller is not None,
-                                           'controller')
-        if refused is not None:
-            return refused
+    def check_parameters(self, parameters):
+        """Refuse an unknown command output and gains that are not a safe 4x4 matrix."""
         for parameter in parameters:
             if parameter.name == 'command_output' and parameter.value not in COMMAND_OUTPUTS:
                 return refuse(f'command_output must be one of {", ".join(COMMAND_OUTPUTS)}')

@@ -178,7 +178,7 @@ class Optimiser:
     name: str              # as --optimiser and a goal's `optimiser` take it
     label: str             # as the reports print it
     library: str           # as a log's settings record it: the library's own name
-    help: str              # one clause of --optimiser's help
+    summary: str           # one clause of --optimiser's help
     run: Callable          # run(Problem, ledger): evaluates through ledger.record
     stochastic: bool = False        # takes a seed (a log records it)
     batched: bool = False           # evaluates a generation at once: a pool helps

@@ -13,15 +13,9 @@ from whip_common.study import JOINT_NAMES
 
 
 @dataclass(frozen=True)
-class ArmParams:
-    """The arm's segments (m, kg); centres of mass as distances from each segment's joint."""
+class ArmParams(study.ArmSegments):
+    """The arm's segments (m, kg) and their inertias (kg m^2, diagonal)."""
 
-    upper_arm_length: float = study.UPPER_ARM_LENGTH
-    forearm_length: float = study.FOREARM_LENGTH
-    upper_arm_mass: float = study.UPPER_ARM_MASS
-    forearm_mass: float = study.FOREARM_MASS
-    upper_arm_com: float = study.UPPER_ARM_COM
-    forearm_com: float = study.FOREARM_COM
     upper_arm_inertia: tuple = study.UPPER_ARM_INERTIA
     forearm_inertia: tuple = study.FOREARM_INERTIA
 

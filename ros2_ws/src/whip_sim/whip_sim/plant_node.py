@@ -38,11 +38,8 @@ from whip_common.movement_message import from_message
 from whip_common.node_main import run_node
 from whip_common.parameters import (
     accept,
-    check_declared,
-    declare_all,
     names,
     refuse,
-    refused_while_configured,
     Spec,
     values,
 )
@@ -58,6 +55,8 @@ from .plant import WhipPlant
 from .plant_transport import PlantTransport
 
 MAX_EPISODE_DURATION = 10.0   # s of simulation: ~80 MB of sensor samples at 0.1 ms
+
+
 def _whip_specs() -> tuple:
     nominal = WhipParams()
     return tuple(Spec(f'whip_{name}', getattr(nominal, name), f"the plant's whip: {name} "
@@ -114,11 +113,8 @@ class PlantNode(ServingNode):
 
     def __init__(self, **node_options):
         """Declare the parameters (config/whip_plant.yaml in whip_bringup)."""
-        super().__init__('whip_plant', **node_options)
-        declare_all(self, PARAMETERS)
+        super().__init__('whip_plant', PARAMETERS, **node_options)
         self.plant = None
-        self.add_on_set_parameters_callback(self._check_parameters)
-        check_declared(self, self._check_parameters)
         self._collector = FrozenCollector()
         self._dropped = 0              # commands the last episode dropped
         self._alive = announce(self)          # peers see this process die within a second
@@ -142,11 +138,8 @@ class PlantNode(ServingNode):
         self.destroy_service(self._service)
         self.plant = None
 
-    def _check_parameters(self, parameters):
-        refused = refused_while_configured(PARAMETERS, parameters, self.plant is not None,
-                                           'plant')
-        if refused is not None:
-            return refused
+    def check_parameters(self, parameters):
+        """Refuse a control period off the physics step, a real-time factor out of bounds."""
         for parameter in parameters:
             try:
                 if parameter.name == 'control_period':

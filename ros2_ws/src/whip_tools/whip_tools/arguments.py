@@ -23,6 +23,11 @@ from whip_search.target_search import MAX_SEED
 PARAM_NAMES = 'q0i1 q0i2 q0i3 q0i4 q0f1 q0f2 q0f3 q0f4 D'
 
 
+def description(module) -> str:
+    """Return a command module's --help description: its docstring after the first line."""
+    return (module.__doc__ or '').strip().partition('\n')[2].strip()
+
+
 class UsageError(Exception):
     """A bad invocation found after parsing (exit status 2)."""
 
@@ -133,7 +138,7 @@ def add_budget(command, default: int = MAX_EVALUATIONS, what: str = 'evaluation 
 def add_optimiser_options(command) -> None:
     """--optimiser, --seed and --primitive."""
     command.add_argument('--optimiser', choices=list(OPTIMISERS), default=DEFAULT_OPTIMISER,
-                         help='; '.join(f'{o.name}: {o.help}' for o in OPTIMISERS.values())
+                         help='; '.join(f'{o.name}: {o.summary}' for o in OPTIMISERS.values())
                          + f' (default {DEFAULT_OPTIMISER})')
     command.add_argument('--seed', type=seed, default=1,
                          help='seed of ' + ' and '.join(o.name for o in OPTIMISERS.values()
@@ -163,6 +168,17 @@ def add_run_options(command, what: str) -> None:
     command.add_argument('--resume', action='store_true', help=f'continue the {what} of --log')
 
 
+def add_log_name(command, what: str) -> None:
+    """--log-name: a log the optimiser node writes, named inside its output_dir."""
+    command.add_argument('--log-name', help=f"name of the {what} log inside the optimiser's "
+                         'output_dir (NAME.jsonl, not a path; nodes)')
+
+
+def add_command_delay(command, effect: str) -> None:
+    """--command-delay N: ticks between a joint state and the tick its torque acts from."""
+    command.add_argument('--command-delay', type=command_delay, metavar='N', help=effect)
+
+
 def check_name(name: str, option: str) -> None:
     """Raise UsageError unless `name` is a plain name: letters, digits, '.', '_', '-'."""
     import re
@@ -186,6 +202,14 @@ def add_cluster_options(command) -> None:
                          'process)')
     command.add_argument('--address', metavar='HOST:PORT', help='a running Ray cluster to run '
                          'on instead (ray start --head ...); --workers is then ignored')
+
+
+def summary_of(args, in_process, over_the_nodes) -> dict:
+    """Return the JSON object of the path --backend names; printed as one line with --json."""
+    summary = over_the_nodes(args) if args.backend == 'nodes' else in_process(args)
+    if args.json:
+        print(json.dumps(summary))
+    return summary
 
 
 def read_json(path, option: str):

@@ -1,15 +1,15 @@
 """
 `whip`: score movements, search strikes in-process or through the ROS 2 nodes, benchmark.
 
-Each command is a module of whip_tools.commands (HELP, DESCRIPTION, add_arguments, main),
-as ros2cli's verbs are; this module holds the table of commands and the error contract.
-Run `whip --help` or `whip COMMAND --help` for the options. Every expected failure (a bad
-argument, a missing or damaged file, an unreachable or inactive node, a failed episode)
-ends with one line on stderr, `whip COMMAND: ...`, and exit status 2 (usage: a bad argument
-or a file named that does not exist) or 1 (runtime: a damaged file, a node that is not
-there, a failed episode); arguments are checked before anything is written. A bug (an
-unexpected exception) ends in one line too, naming the file under runs/ that holds its
-traceback (WHIP_DEBUG=1 prints it as well).
+Each command is a module of whip_tools.commands (HELP, add_arguments, main; its docstring's
+body is its --help description), as ros2cli's verbs are; this module holds the table of
+commands and the error contract. Run `whip --help` or `whip COMMAND --help` for the
+options. Every expected failure (a bad argument, a missing or damaged file, an unreachable
+or inactive node, a failed episode) ends with one line on stderr, `whip COMMAND: ...`, and
+exit status 2 (usage: a bad argument or a file named that does not exist) or 1 (runtime: a
+damaged file, a node that is not there, a failed episode); arguments are checked before
+anything is written. A bug (an unexpected exception) ends in one line too, naming the file
+under runs/ that holds its traceback (WHIP_DEBUG=1 prints it as well).
 """
 import argparse
 import difflib
@@ -20,7 +20,7 @@ import re
 import signal
 import sys
 
-from .arguments import UsageError
+from .arguments import description, UsageError
 
 # The commands, in the order `whip --help` lists them.
 COMMANDS = ('episode', 'reproduce', 'optimise', 'campaign', 'adapt', 'strike', 'atlas', 'up',
@@ -50,7 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest='command', required=True)
     for name in COMMANDS:
         module = command_module(name)
-        command = sub.add_parser(name, help=module.HELP, description=module.DESCRIPTION)
+        command = sub.add_parser(name, help=module.HELP, description=description(module))
         module.add_arguments(command)
         command.set_defaults(func=module.main)
     return parser

@@ -1,1 +1,1 @@
-"""The `whip` commands, one module each: HELP, DESCRIPTION, add_arguments(parser), main(args)."""
+"""The `whip` commands, one module each: its docstring, HELP, add_arguments(parser), main(args)."""

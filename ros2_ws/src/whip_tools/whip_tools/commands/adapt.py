@@ -1,4 +1,15 @@
-"""whip adapt: from a strike found on the model, search on the plant as it is, in few throws."""
+"""
+whip adapt: from a strike found on the model, search on the plant as it is, in few throws.
+
+Throw the movement of --movement at --target on the plant (in-process with --whip FILE, or
+the running nodes, whose whip is the plant's whip_* parameters); if it misses, search about
+it with BOBYQA (a local trust-region method), small steps first, until a hit or the budget;
+with --repertoire, the repertoire's candidates (strikes adapted in simulation to other
+whips) come first, each after a miss the one that hits most of the simulated whips still
+consistent with the misses. The controller and the optimiser keep the study's model of the
+whip, as on a robot. The JSON (last line) has target, evaluations, hit, l_star, params,
+movement, wall_s, log.
+"""
 import json
 
 from .. import arguments
@@ -6,16 +17,6 @@ from ..arguments import UsageError
 from ..progress import SearchProgress
 
 HELP = "adapt a model's strike to the plant as it is (a whip that is not the model)"
-DESCRIPTION = ('Throw the movement of --movement at --target on the plant (in-process with '
-               "--whip FILE, or the running nodes, whose whip is the plant's whip_* "
-               'parameters); if it misses, search about it with BOBYQA (a local trust-region '
-               'method), small steps first, until a hit or the budget; with --repertoire, '
-               "the repertoire's candidates (strikes adapted in simulation to other whips) "
-               'come first, each after a miss the one that hits most of the simulated whips '
-               'still consistent with the misses. The controller and '
-               "the optimiser keep the study's model of the whip, as on a robot. The JSON "
-               '(last line) has target, evaluations, hit, l_star, params, movement, wall_s, '
-               'log.')
 DEFAULT_BUDGET = 50
 
 

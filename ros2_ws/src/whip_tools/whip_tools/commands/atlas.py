@@ -1,4 +1,13 @@
-"""whip atlas: build an atlas of strikes on the model (no target), or say what one covers."""
+"""
+whip atlas: build an atlas of strikes on the model (no target), or say what one covers.
+
+An atlas holds movements of the primitive simulated once each on the study's model with no
+target, indexed by the cells of the workspace their whip passes nearest: `whip strike`
+plans from its nearest passes to any target. `build` simulates space-filling movements,
+then a search that pushes the sweeps to the edge of the reach (on --workers processes, or
+as Ray tasks on the cluster at --address); `info` prints what an atlas covers and draws it.
+Format: whip_strike/atlas.py and docs/beyond/README.md.
+"""
 import json
 from pathlib import Path
 import sys
@@ -7,13 +16,6 @@ from .. import arguments
 from ..progress import CountProgress
 
 HELP = 'build an atlas of strikes simulated on the model, or describe one'
-DESCRIPTION = ('An atlas holds movements of the primitive simulated once each on the '
-               "study's model with no target, indexed by the cells of the workspace their "
-               'whip passes nearest: `whip strike` plans from its nearest passes to any '
-               'target. `build` simulates space-filling movements, then a search that pushes '
-               'the sweeps to the edge of the reach (on --workers processes, or as Ray tasks on '
-               'the cluster at --address); `info` prints what an atlas covers and '
-               'draws it. Format: whip_strike/atlas.py and docs/beyond/README.md.')
 DEFAULT_MOVEMENTS = 4096
 
 

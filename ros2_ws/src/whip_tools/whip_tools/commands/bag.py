@@ -1,8 +1,11 @@
-"""whip bag: bag tools (describe a bag, repair a killed recording)."""
+"""
+whip bag: bag tools (describe a bag, repair a killed recording).
+
+Tools for rosbag2 bags.
+"""
 import sys
 
 HELP = 'bag tools: describe a bag (as ros2 bag info), repair a killed recording'
-DESCRIPTION = 'Tools for rosbag2 bags.'
 
 
 def add_arguments(parser) -> None:

@@ -1,8 +1,11 @@
-"""whip bench: benchmarks that print ratios measured side by side in one run."""
+"""
+whip bench: benchmarks that print ratios measured side by side in one run.
+
+Benchmarks that print ratios and tables measured side by side in one run.
+"""
 from .. import arguments
 
 HELP = 'benchmarks (ratios measured side by side)'
-DESCRIPTION = 'Benchmarks that print ratios and tables measured side by side in one run.'
 BENCHMARKS = {
     'episode': 'in-process episode vs a bare mj_step loop',
     'nodes': 'distributed episode vs in-process, at 0.1 ms and 1 ms periods',

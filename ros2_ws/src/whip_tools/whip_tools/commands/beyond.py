@@ -1,4 +1,18 @@
-"""whip beyond: the paper's open questions on its own model, as docs/beyond/README.md."""
+"""
+whip beyond: the paper's open questions on its own model, as docs/beyond/README.md.
+
+Run the searches whose logs are missing from OUT/logs (all of them from nothing: hours on 2
+cores; minutes with the committed logs), then write OUT/README.md: evaluations to the first
+hit per optimiser and target at equal budgets, target 6 per primitive, campaigns over all
+six targets, the strikes' planarity and duration sensitivity, their robustness to whip
+model error, adaptation to perturbed whips, robust searches, and `whip strike` judged on
+targets and whips nobody tuned on (docs/beyond/strike-protocol.md). Jobs run on --workers
+processes (or as Ray tasks on the cluster at --address). With --tune NAME, only the
+strike's tuning set runs, with the --set settings, into OUT/logs/strike-tuning/NAME/, and
+its summary is printed. With --report-only, the report is written from the logs as they
+stand, with the strike cases not yet finished counted apart (a long study looked at while
+it runs).
+"""
 import argparse
 from dataclasses import fields
 import sys
@@ -6,19 +20,6 @@ import sys
 from .. import arguments
 
 HELP = "answer the paper's open questions: optimisers, primitives, campaigns, adaptation"
-DESCRIPTION = ('Run the searches whose logs are missing from OUT/logs (all of them from '
-               'nothing: hours on 2 cores; minutes with the committed logs), then write '
-               'OUT/README.md: evaluations to the first hit per optimiser and target at equal '
-               'budgets, target 6 per primitive, campaigns over all six targets, the '
-               "strikes' planarity and duration sensitivity, their robustness to whip model "
-               'error, adaptation to perturbed whips, robust searches, and `whip strike` '
-               'judged on targets and whips nobody tuned on (docs/beyond/strike-protocol.md). '
-               'Jobs run on --workers processes (or as Ray tasks on the cluster at '
-               "--address). With --tune NAME, only the strike's tuning set runs, with the "
-               '--set settings, into OUT/logs/strike-tuning/NAME/, and its summary is '
-               'printed. With --report-only, the report is written from the logs as they '
-               'stand, with the strike cases not yet finished counted apart (a long study '
-               'looked at while it runs).')
 
 
 def add_arguments(parser) -> None:

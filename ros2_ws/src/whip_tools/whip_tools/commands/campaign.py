@@ -1,5 +1,13 @@
-"""whip campaign: learn several targets in one run, each from what the earlier ones found."""
-import json
+"""
+whip campaign: learn several targets in one run, each from what the earlier ones found.
+
+Search one target from nothing (DIRECT-L), then each next one from the strike of the
+nearest target already found, with BOBYQA (a local trust-region method whose first throw is
+that strike), DIRECT-L only if that fails. The seed orders the near targets; each far
+target follows its near partner. Every evaluation goes into one log, and --resume continues
+an interrupted campaign. The JSON (the last line) has evaluations, per_target (keyed by
+target: evaluations, hit, l_star, params) and all_hit.
+"""
 import sys
 
 from .. import arguments
@@ -7,13 +15,6 @@ from ..arguments import UsageError
 from ..progress import SearchProgress
 
 HELP = 'learn several targets in one run (warm starts from the strikes found so far)'
-DESCRIPTION = ('Search one target from nothing (DIRECT-L), then each next one from the strike of '
-               'the nearest target already found, with BOBYQA (a local trust-region method '
-               'whose first throw is that strike), DIRECT-L only if that fails. The seed '
-               'orders the near targets; each far target follows its near partner. Every '
-               'evaluation goes into one log, and --resume continues an interrupted '
-               'campaign. The JSON (the last line) has evaluations, per_target (keyed by '
-               'target: evaluations, hit, l_star, params) and all_hit.')
 
 
 def add_arguments(parser) -> None:
@@ -32,8 +33,7 @@ def add_arguments(parser) -> None:
                         metavar='SECONDS', help='control period of the episodes (default: '
                         "the physics step in-process, the plant's parameter with nodes)")
     parser.add_argument('--log', help='campaign log path (in-process; JSON lines)')
-    parser.add_argument('--log-name', help="name of the campaign log inside the optimiser's "
-                        'output_dir (nodes)')
+    arguments.add_log_name(parser, 'campaign')
     parser.add_argument('--resume', action='store_true',
                         help='continue the interrupted campaign of --log (or --log-name)')
     parser.add_argument('--json', action='store_true',
@@ -45,13 +45,8 @@ def main(args) -> int:
     """Run the campaign and print its outcome."""
     if len(set(args.targets)) != len(args.targets):
         raise UsageError(f'--targets names a target twice: {args.targets}')
-    if args.backend == 'nodes':
-        summary = _over_the_nodes(args)
-    else:
-        summary = _in_process(args)
-    if args.json:
-        print(json.dumps(summary))
-    else:
+    summary = arguments.summary_of(args, _in_process, _over_the_nodes)
+    if not args.json:
         hits = sum(t['hit'] for t in summary['per_target'].values())
         print(f'campaign over targets {" ".join(map(str, summary["order"]))}: '
               f'{summary["evaluations"]} evaluations, {hits}/{len(summary["per_target"])} '

@@ -1,4 +1,9 @@
-"""whip demo: the main job: start the nodes, optimise target 3 through them, stop them."""
+"""
+whip demo: the main job: start the nodes, optimise target 3 through them, stop them.
+
+The main job: three node processes, the optimise service for a target at the study's
+control period (Table 1 row 3 in 39 evaluations for target 3).
+"""
 import sys
 import time
 
@@ -6,8 +11,6 @@ from . import optimise
 from .. import arguments
 
 HELP = 'start the nodes, optimise target 3 through them, stop them'
-DESCRIPTION = ('The main job: three node processes, the optimise service for a target at the '
-               "study's control period (Table 1 row 3 in 39 evaluations for target 3).")
 
 
 def add_arguments(parser) -> None:

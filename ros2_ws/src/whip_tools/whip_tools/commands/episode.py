@@ -1,4 +1,8 @@
-"""whip episode: score one movement against a target, in-process or through the nodes."""
+"""
+whip episode: score one movement against a target, in-process or through the nodes.
+
+Simulate one movement (2.1 s or until a hit) and report L*.
+"""
 import json
 import sys
 
@@ -8,7 +12,6 @@ from .. import arguments
 from ..arguments import PARAM_NAMES, UsageError
 
 HELP = 'score one movement against a target'
-DESCRIPTION = 'Simulate one movement (2.1 s or until a hit) and report L*.'
 
 
 def add_arguments(parser) -> None:
@@ -32,10 +35,10 @@ def add_arguments(parser) -> None:
                         'real time (late torques are deadline misses; the JSON then holds '
                         'deadline_misses, longest_miss_run, latency_p50_us, latency_p99_us, '
                         'latency_p999_us, latency_max_us, real_time_factor); default: lockstep')
-    parser.add_argument('--command-delay', type=arguments.command_delay, metavar='N',
-                        help='0: the torque answering tick k acts from tick k (the study); '
-                        '1: from tick k + 1, as a driver that overlaps the exchange with the '
-                        "next cycle (default: 0 in-process, the plant's parameter with nodes)")
+    arguments.add_command_delay(parser, '0: the torque answering tick k acts from tick k (the '
+                                'study); 1: from tick k + 1, as a driver that overlaps the '
+                                'exchange with the next cycle (default: 0 in-process, the '
+                                "plant's parameter with nodes)")
     arguments.add_whip_option(parser)
     parser.add_argument('--json', action='store_true',
                         help='print one JSON object (l_star at full precision)')

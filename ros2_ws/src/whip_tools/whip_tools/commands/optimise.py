@@ -1,14 +1,17 @@
-"""whip optimise: send a goal to the running optimiser node's `optimise` action."""
+"""
+whip optimise: send a goal to the running optimiser node's `optimise` action.
+
+Ask the whip_optimizer node (started by `whip up`) to search a strike through its
+`optimise` action: a progress bar from its feedback; Ctrl-C cancels the search on the
+server and prints the best movement so far. One search at a time: a goal sent while another
+search runs is refused.
+"""
 import sys
 
 from .. import arguments
 from ..progress import SearchProgress
 
 HELP = "send a goal to the running optimiser node's `optimise` action"
-DESCRIPTION = ('Ask the whip_optimizer node (started by `whip up`) to search a strike through '
-               'its `optimise` action: a progress bar from its feedback; Ctrl-C cancels the '
-               'search on the server and prints the best movement so far. One search at a '
-               'time: a goal sent while another search runs is refused.')
 
 
 def add_search_options(parser, default_period_help: str, record: str = 'none') -> None:
@@ -24,8 +27,7 @@ def add_search_options(parser, default_period_help: str, record: str = 'none') -
                         help="record a bag in runs/: the best movement's episode, or every "
                         f'episode (default {record})')
     parser.add_argument('--bag-name', help='name of the bag inside runs/ (not a path)')
-    parser.add_argument('--log-name', help="name of the evaluation log inside the optimiser's "
-                        'output_dir (NAME.jsonl, not a path)')
+    arguments.add_log_name(parser, 'evaluation')
     parser.add_argument('--resume', action='store_true',
                         help='continue the interrupted search of --log-name')
     parser.add_argument('--json', action='store_true',

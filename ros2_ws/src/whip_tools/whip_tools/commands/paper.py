@@ -1,13 +1,15 @@
-"""whip paper: the study's analyses as a report beside the paper's numbers."""
+"""
+whip paper: the study's analyses as a report beside the paper's numbers.
+
+Run the six Table 1 searches (or reuse the logs in OUT/logs), then Table 2 (hand-path
+planarity), Figure 8 (impedance eigenvector contributions) and Figure 7 (sensitivity), and
+write OUT/README.md with figures and a verdict per row.
+"""
 import sys
 
 from .. import arguments
 
 HELP = "regenerate the study's analyses as a report beside the paper's numbers"
-DESCRIPTION = ('Run the six Table 1 searches (or reuse the logs in OUT/logs), then Table 2 '
-               '(hand-path planarity), Figure 8 (impedance eigenvector contributions) and '
-               'Figure 7 (sensitivity), and write OUT/README.md with figures and a verdict per '
-               'row.')
 
 
 def add_arguments(parser) -> None:

@@ -1,11 +1,14 @@
-"""whip replay: republish a bag's messages with their recorded timing."""
+"""
+whip replay: republish a bag's messages with their recorded timing.
+
+Publish the messages of a rosbag2 bag (MCAP) to running nodes or viewers with their
+recorded timing; /clock is replayed from the bag.
+"""
 import sys
 
 from .. import arguments
 
 HELP = 'republish a bag with its recorded timing'
-DESCRIPTION = ('Publish the messages of a rosbag2 bag (MCAP) to running nodes or viewers with '
-               'their recorded timing; /clock is replayed from the bag.')
 
 
 def add_arguments(parser) -> None:

@@ -1,13 +1,16 @@
-"""whip report: figures of a search log or a recorded episode."""
+"""
+whip report: figures of a search log or a recorded episode.
+
+From an evaluation log (.jsonl): L* against evaluation (Figure 2). From a bag: arm and whip
+snapshots (Figure 3), the hand path with its best-fit plane (Figure 5) and an animation of
+the throw.
+"""
 from pathlib import Path
 
 from .. import arguments
 from ..arguments import UsageError
 
 HELP = 'PNG figures (and a GIF) of a search log or a recorded episode'
-DESCRIPTION = ('From an evaluation log (.jsonl): L* against evaluation (Figure 2). From a bag: '
-               'arm and whip snapshots (Figure 3), the hand path with its best-fit plane '
-               '(Figure 5) and an animation of the throw.')
 
 
 def add_arguments(parser) -> None:

@@ -1,15 +1,17 @@
-"""whip reproduce: a search in-process (DIRECT-L by default), or the rest of an interrupted one."""
+"""
+whip reproduce: a search in-process (DIRECT-L by default), or the rest of an interrupted one.
+
+Search the 9 movement parameters with NLopt DIRECT-L and the study's bounds, start point,
+stopval and budget, or with another optimiser (CMA-ES, CRS2-LM, seeded) or primitive (more
+submovements, a time-varying stiffness). Every evaluation is appended to a JSON-lines log
+(default runs/). Progress goes to stderr.
+"""
 import sys
 
 from .. import arguments
 from ..progress import SearchProgress
 
 HELP = "run a search in-process (DIRECT-L, the study's, by default)"
-DESCRIPTION = ("Search the 9 movement parameters with NLopt DIRECT-L and the study's bounds, "
-               'start point, stopval and budget, or with another optimiser (CMA-ES, CRS2-LM, '
-               'seeded) or primitive (more submovements, a time-varying stiffness). Every '
-               'evaluation is appended to a JSON-lines log (default runs/). Progress goes to '
-               'stderr.')
 
 
 def add_arguments(parser) -> None:

@@ -1,5 +1,14 @@
-"""whip strike: a strike at any target, planned in simulation, adapted on the plant."""
-import json
+"""
+whip strike: a strike at any target, planned in simulation, adapted on the plant.
+
+Plan a movement to the target on the study's model (the atlas's nearest passes, then Newton
+steps on the sweep), throw it on the plant, and after a miss identify the whip from what
+the motion capture saw (whip_state) and plan again on it, until a hit or --max-throws. The
+plant is in this process (--whip FILE: a whip the planner does not know) or the running
+plant node (--backend nodes: the optimiser's /strike action, over `whip up --whip FILE`).
+Simulated episodes and throws are counted and logged apart, in one log. The JSON (last
+line) has target, hit, throws, l_star, params, simulated_episodes, planning_s, wall_s, log.
+"""
 from pathlib import Path
 import sys
 
@@ -7,15 +16,6 @@ from .. import arguments
 from ..arguments import UsageError
 
 HELP = 'strike any target: plan in simulation, then throw and adapt on the plant'
-DESCRIPTION = ("Plan a movement to the target on the study's model (the atlas's nearest "
-               'passes, then Newton steps on the sweep), throw it on the plant, and after a '
-               'miss identify the whip from what the motion capture saw (whip_state) and plan '
-               'again on it, until a hit or --max-throws. The plant is in this process '
-               '(--whip FILE: a whip the planner does not know) or the running plant node '
-               "(--backend nodes: the optimiser's /strike action, over `whip up --whip FILE`). "
-               'Simulated episodes and throws are counted and logged apart, in one log. The '
-               'JSON (last line) has target, hit, throws, l_star, params, simulated_episodes, '
-               'planning_s, wall_s, log.')
 
 
 def add_arguments(parser) -> None:
@@ -41,13 +41,8 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     """Strike and print the outcome."""
     arguments.check_log(args, 'strike')
-    if args.backend == 'nodes':
-        summary = _over_the_nodes(args)
-    else:
-        summary = _in_process(args)
-    if args.json:
-        print(json.dumps(summary))
-    else:
+    summary = arguments.summary_of(args, _in_process, _over_the_nodes)
+    if not args.json:
         ending = 'hit' if summary['hit'] else f'no hit (best L* {summary["l_star"]:.4f} m)'
         print(f'target {args.target}: {ending} after {summary["throws"]} throws and '
               f'{summary["simulated_episodes"]} simulated episodes '

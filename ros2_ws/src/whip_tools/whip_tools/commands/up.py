@@ -1,4 +1,12 @@
-"""whip up: start the plant, controller and optimiser nodes and keep them up until Ctrl-C."""
+"""
+whip up: start the plant, controller and optimiser nodes and keep them up until Ctrl-C.
+
+Start whip_plant, impedance_controller and whip_optimizer, each in its own process with its
+YAML parameters (the pip-based stand-in for the launch file), bring the managed ones to
+active and print one line, "running ...", on stderr once they are (scripts can wait for
+it). A node that dies is reported at once by name; with --respawn it is started again and
+brought back to active.
+"""
 import sys
 
 from . import view
@@ -8,11 +16,6 @@ from ..launcher import NODES
 NODE_NAMES = tuple(n.name for n in NODES)
 
 HELP = 'start the plant, controller and optimiser nodes until Ctrl-C'
-DESCRIPTION = ('Start whip_plant, impedance_controller and whip_optimizer, each in its own '
-               'process with its YAML parameters (the pip-based stand-in for the launch file), '
-               'bring the managed ones to active and print one line, "running ...", on stderr '
-               'once they are (scripts can wait for it). A node that dies is reported at once '
-               'by name; with --respawn it is started again and brought back to active.')
 
 
 def add_arguments(parser) -> None:
@@ -25,9 +28,8 @@ def add_arguments(parser) -> None:
                         "(default 1.0), with a driver's real-time setup for plant and "
                         'controller (SCHED_FIFO where allowed, each on its own CPU, locked '
                         'memory, the garbage collector frozen); searches stay in lockstep')
-    parser.add_argument('--command-delay', type=arguments.command_delay, metavar='N',
-                        help="the plant's command_delay_ticks: 1 gives the controller a whole "
-                        'period (its torque acts from the next tick)')
+    arguments.add_command_delay(parser, "the plant's command_delay_ticks: 1 gives the "
+                                'controller a whole period (its torque acts from the next tick)')
     parser.add_argument('--view', type=arguments.port, nargs='?', const=8765, metavar='PORT',
                         help='also start the live view (a Foxglove WebSocket server, default '
                         'port 8765)')

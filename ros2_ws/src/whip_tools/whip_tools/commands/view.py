@@ -1,14 +1,17 @@
-"""whip view: relay the system's topics to the Foxglove app until Ctrl-C."""
+"""
+whip view: relay the system's topics to the Foxglove app until Ctrl-C.
+
+Start a Foxglove WebSocket server that relays the plant's markers, joint states, whip
+state, /clock and the optimisation progress with their ROS 2 schemas. Open
+ws://127.0.0.1:PORT in the Foxglove app and import docs/foxglove/whip-layout.json (3D
+scene, joint angles, L* over evaluations).
+"""
 import sys
 import time
 
 from .. import arguments
 
 HELP = 'live view: relay the system to the Foxglove app (WebSocket)'
-DESCRIPTION = ("Start a Foxglove WebSocket server that relays the plant's markers, joint "
-               'states, whip state, /clock and the optimisation progress with their ROS 2 '
-               'schemas. Open ws://127.0.0.1:PORT in the Foxglove app and import '
-               'docs/foxglove/whip-layout.json (3D scene, joint angles, L* over evaluations).')
 
 
 def add_arguments(parser) -> None:

@@ -1,13 +1,15 @@
-"""whip ros action send_goal ACTION TYPE [GOAL_YAML] [--feedback]: send a goal."""
+"""
+whip ros action send_goal ACTION TYPE [GOAL_YAML] [--feedback]: send a goal.
+
+As `ros2 action send_goal --feedback /optimise whip_msgs/action/Optimise "{target: 3}"`:
+prints the goal, whether it was accepted, each feedback (--feedback) and the result with
+its status. Ctrl-C cancels the goal on the server and prints its result.
+"""
 import sys
 
 from ..arguments import UsageError
 
 HELP = 'send an action goal in YAML, print feedback and the result (ros2 action send_goal)'
-DESCRIPTION = ('As `ros2 action send_goal --feedback /optimise whip_msgs/action/Optimise '
-               '"{target: 3}"`: prints the goal, whether it was accepted, each feedback '
-               '(--feedback) and the result with its status. Ctrl-C cancels the goal on the '
-               'server and prints its result.')
 
 
 def add_arguments(parser) -> None:

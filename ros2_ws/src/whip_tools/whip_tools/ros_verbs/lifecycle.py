@@ -1,10 +1,13 @@
-"""whip ros lifecycle get|set NODE [TRANSITION]: a managed node's state, and changing it."""
+"""
+whip ros lifecycle get|set NODE [TRANSITION]: a managed node's state, and changing it.
+
+`get NODE` prints the state as `ros2 lifecycle get` does ("active [3]"); `set NODE
+TRANSITION` (configure, activate, deactivate, cleanup, shutdown) asks for it and prints
+"Transitioning successful", or the refusal and exits 1.
+"""
 from ..arguments import UsageError
 
 HELP = "a lifecycle node's state, or a transition (as ros2 lifecycle get|set)"
-DESCRIPTION = ('`get NODE` prints the state as `ros2 lifecycle get` does ("active [3]"); '
-               '`set NODE TRANSITION` (configure, activate, deactivate, cleanup, shutdown) '
-               'asks for it and prints "Transitioning successful", or the refusal and exits 1.')
 TRANSITIONS = ('configure', 'activate', 'deactivate', 'cleanup', 'shutdown')
 
 

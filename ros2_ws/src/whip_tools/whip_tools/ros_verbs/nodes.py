@@ -1,11 +1,13 @@
-"""whip ros nodes: every node of the graph, its state and its endpoints with their types."""
+"""
+whip ros nodes: every node of the graph, its state and its endpoints with their types.
+
+Waits for discovery (until the graph has stood still for 3.5 seconds, at most --wait s),
+then prints each node as `ros2 node info` does (subscribers, publishers, service servers,
+action servers, with their types), with the lifecycle state of a managed node.
+"""
 import time
 
 HELP = 'every node with its lifecycle state, topics, services and actions (ros2 node info)'
-DESCRIPTION = ('Waits for discovery (until the graph has stood still for 3.5 seconds, at '
-               'most --wait s), then prints each node as `ros2 node info` does (subscribers, '
-               'publishers, service servers, action servers, with their types), with the '
-               'lifecycle state of a managed node.')
 # s: a graph unchanged this long is taken as discovered. Longer than Fast DDS's participant
 # announcement period (3 s): a participant that missed this one's first announcements
 # (under load) announces itself again only then; with 2 s, a loaded machine listed one of

@@ -1,13 +1,16 @@
-"""whip ros param list|get|set|dump NODE [NAME [VALUE]]: a node's parameters."""
+"""
+whip ros param list|get|set|dump NODE [NAME [VALUE]]: a node's parameters.
+
+As `ros2 param`: `list NODE` names them; `get NODE NAME` prints "Double value is: 0.0001";
+`set NODE NAME VALUE` (VALUE in YAML: 0.001, true, [1, 2], text) prints "Set parameter
+successful", or one line with the node's reason for refusing (exit 1); `dump NODE` prints
+them all as a parameters file.
+"""
 import yaml
 
 from ..arguments import UsageError
 
 HELP = "a node's parameters: list, get, set (a refusal prints the node's reason), dump"
-DESCRIPTION = ('As `ros2 param`: `list NODE` names them; `get NODE NAME` prints "Double value '
-               'is: 0.0001"; `set NODE NAME VALUE` (VALUE in YAML: 0.001, true, [1, 2], text) '
-               'prints "Set parameter successful", or one line with the node\'s reason for '
-               'refusing (exit 1); `dump NODE` prints them all as a parameters file.')
 KINDS = {1: 'Boolean', 2: 'Integer', 3: 'Double', 4: 'String', 5: 'Byte array',
          6: 'Boolean array', 7: 'Integer array', 8: 'Double array', 9: 'String array'}
 

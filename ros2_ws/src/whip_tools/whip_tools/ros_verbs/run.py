@@ -1,13 +1,15 @@
-"""whip ros run PKG EXECUTABLE [ARGS ...]: start one node as `ros2 run` does."""
+"""
+whip ros run PKG EXECUTABLE [ARGS ...]: start one node as `ros2 run` does.
+
+As `ros2 run whip_sim plant_node --ros-args -p control_period:=0.001`: finds the executable
+where ros2 run looks (the package's lib/<package>/ in the install prefixes) and runs it in
+this process, every argument after it passed on (--ros-args, -p, --params-file, -r, __ns,
+__node); Ctrl-C stops it as it stops the node.
+"""
 import os
 from pathlib import Path
 
 HELP = 'start one node of a package in the foreground (ros2 run), --ros-args and all'
-DESCRIPTION = ('As `ros2 run whip_sim plant_node --ros-args -p control_period:=0.001`: finds '
-               "the executable where ros2 run looks (the package's lib/<package>/ in the "
-               'install prefixes) and runs it in this process, every argument after it passed '
-               'on (--ros-args, -p, --params-file, -r, __ns, __node); Ctrl-C stops it as it '
-               'stops the node.')
 
 
 def add_arguments(parser) -> None:

@@ -1,11 +1,13 @@
-"""whip ros service call SERVICE TYPE [REQUEST_YAML]: call a service, print the response."""
+"""
+whip ros service call SERVICE TYPE [REQUEST_YAML]: call a service, print the response.
+
+As `ros2 service call /optimise whip_msgs/srv/Optimise "{target: 3, max_evaluations: 39}"`:
+prints the request it makes, waits for the response (--timeout) and prints it as YAML. A
+malformed request, or an unknown field, ends in one line naming it.
+"""
 from ..arguments import UsageError
 
 HELP = 'call a service with a YAML request and print the response (ros2 service call)'
-DESCRIPTION = ('As `ros2 service call /optimise whip_msgs/srv/Optimise "{target: 3, '
-               'max_evaluations: 39}"`: prints the request it makes, waits for the response '
-               '(--timeout) and prints it as YAML. A malformed request, or an unknown field, '
-               'ends in one line naming it.')
 
 
 def add_arguments(parser) -> None:

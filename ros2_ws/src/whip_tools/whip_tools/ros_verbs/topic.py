@@ -1,4 +1,11 @@
-"""whip ros topic echo|hz TOPIC: a topic's messages, or its rate."""
+"""
+whip ros topic echo|hz TOPIC: a topic's messages, or its rate.
+
+`echo TOPIC` prints each message as YAML, "---" between them (--once: one; --field F: that
+field only, e.g. header.stamp); `hz TOPIC` prints the average rate, min, max and std dev
+over the last --window messages every second. The type is the graph's (the topic's
+publishers).
+"""
 import statistics
 import threading
 import time
@@ -6,10 +13,6 @@ import time
 from ..arguments import UsageError
 
 HELP = "a topic's messages as YAML (echo) or its rate (hz), as ros2 topic does"
-DESCRIPTION = ('`echo TOPIC` prints each message as YAML, "---" between them (--once: one; '
-               '--field F: that field only, e.g. header.stamp); `hz TOPIC` prints the average '
-               'rate, min, max and std dev over the last --window messages every second. The '
-               "type is the graph's (the topic's publishers).")
 
 
 def add_arguments(parser) -> None:

@@ -119,3 +119,28 @@ def test_the_optimiser_imports_no_analysis_or_plots_and_the_analysis_no_ros():
     # whip_common stands on the interfaces alone (whip_msgs, the layer below it)
     assert not [m for m in imported_modules('whip_common') if m.startswith('whip_')
                 and m not in ('whip_common', 'whip_msgs')]
+
+
+def architecture_rows() -> dict:
+    """Return {package: the cells of its row} of docs/architecture.md's package table."""
+    import re
+    rows = {}
+    for line in (ROOT / 'docs' / 'architecture.md').read_text().splitlines():
+        cells = [c.strip() for c in re.split(r'(?<!\\)\|', line.strip().strip('|'))]
+        if len(cells) == 4 and cells[0].startswith('`whip_'):
+            rows[cells[0].strip('`')] = cells
+    return rows
+
+
+def test_docs_architecture_names_every_module_of_every_package_and_no_other():
+    import re
+    rows = architecture_rows()
+    assert set(rows) == set(PACKAGES), set(rows) ^ set(PACKAGES)
+    for name in PACKAGES:
+        if not (SRC / name / name).is_dir():
+            continue
+        modules = {p.name for p in (SRC / name / name).glob('*.py') if p.name != '__init__.py'}
+        folders = {f'{p.name}/' for p in (SRC / name / name).iterdir()
+                   if p.is_dir() and (p / '__init__.py').exists()}
+        named = set(re.findall(r'`([a-z_]+\.py|[a-z_]+/)`', rows[name][2]))
+        assert named == modules | folders, (name, sorted(named ^ (modules | folders)))

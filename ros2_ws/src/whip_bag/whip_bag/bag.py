@@ -6,7 +6,6 @@ whip_msgs definitions are read from the installed package, so the schemas embedd
 bag let any reader (ros2 bag, Foxglove, rosbags, mcap-ros2) decode the custom types.
 """
 from pathlib import Path
-import re
 import struct
 import time
 
@@ -24,6 +23,7 @@ from rosbags.interfaces import (
 )
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+from whip_common.output import check_name
 
 # The system's topics and their types: what a recorder records by default.
 SYSTEM_TOPICS = {
@@ -34,7 +34,6 @@ SYSTEM_TOPICS = {
     '/clock': 'rosgraph_msgs/msg/Clock',
     '/optimise/progress': 'whip_msgs/msg/OptimiseProgress',
 }
-BAG_NAME = re.compile(r'^[A-Za-z0-9][A-Za-z0-9._-]{0,127}$')
 _NO_TIME = QosTime(0, 0)
 RELIABLE_QOS = Qos(QosHistory.KEEP_LAST, 10, QosReliability.RELIABLE, QosDurability.VOLATILE,
                    _NO_TIME, _NO_TIME, QosLiveliness.AUTOMATIC, _NO_TIME, False)
@@ -54,9 +53,7 @@ def typestore():
 def bag_path(directory, name: str = None) -> Path:
     """Return a new bag's path inside `directory`; a name may not leave it or reuse a bag."""
     name = name or f'whip-{time.strftime("%Y%m%d-%H%M%S")}-{time.time_ns() % 10**6:06d}'
-    if not BAG_NAME.fullmatch(name):
-        raise ValueError(f'bag name {name!r}: use letters, digits, ".", "_" and "-" only '
-                         '(a name, not a path)')
+    check_name(name, 'bag name')
     path = Path(directory) / name
     if path.exists():
         raise ValueError(f'bag {path} exists already; choose another name')

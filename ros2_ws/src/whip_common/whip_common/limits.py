@@ -17,6 +17,7 @@ MAX_TARGET_DISTANCE = 5.0          # m from the shoulder: twice the arm and whip
 # most this many times the study's Kq's: beyond it the arm diverges at a 1 ms period.
 MAX_GAIN_FACTOR = 10.0
 SYMMETRY_TOLERANCE = 1e-9          # relative
+MAX_SEED = 2**31 - 1               # the seeds of the stochastic optimisers, campaigns, atlases
 
 
 def check_control_period(period: float) -> float:
@@ -57,3 +58,10 @@ def check_gains(matrix, what: str) -> None:
     if eigenvalues.max() > bound:
         raise ValueError(f'{what} has an eigenvalue of {eigenvalues.max():.3g}, above the bound '
                          f"{bound:.3g} ({MAX_GAIN_FACTOR:g} times the study's stiffness)")
+
+
+def check_seed(seed: int) -> int:
+    """Return a seed, or raise ValueError unless it is in 1..MAX_SEED."""
+    if not 1 <= seed <= MAX_SEED:
+        raise ValueError(f'seed must be in 1..{MAX_SEED}, got {seed}')
+    return seed

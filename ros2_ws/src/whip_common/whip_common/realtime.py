@@ -11,7 +11,6 @@ limits), the step is skipped with a warning and normal scheduling stays.
 import ctypes
 import gc
 import os
-from pathlib import Path
 
 from .parameters import names, Spec, values
 
@@ -74,24 +73,6 @@ def lock_memory() -> list:
         errno = ctypes.get_errno()
         return [f'locking memory failed ({os.strerror(errno)}; RLIMIT_MEMLOCK?): not locked']
     return []
-
-
-def scheduling_of_this_process() -> dict:
-    """Policy, priority and CPUs of the calling thread (for logs and tests)."""
-    policy = os.sched_getscheduler(0)
-    names = {os.SCHED_OTHER: 'SCHED_OTHER', os.SCHED_FIFO: 'SCHED_FIFO',
-             os.SCHED_RR: 'SCHED_RR'}
-    return {'policy': names.get(policy, str(policy)),
-            'priority': os.sched_getparam(0).sched_priority,
-            'cpus': sorted(os.sched_getaffinity(0)),
-            'locked_kb': _locked_kb()}
-
-
-def _locked_kb() -> int:
-    for line in Path('/proc/self/status').read_text().splitlines():
-        if line.startswith('VmLck:'):
-            return int(line.split()[1])
-    return 0
 
 
 def _quietly(function, *args):

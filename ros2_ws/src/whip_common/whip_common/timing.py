@@ -112,10 +112,6 @@ class TickSchedule:
         following = tick + 1
         return bool(every) and following % every == 0 and following < self.count
 
-    def check_due(self, tick: int) -> bool:
-        """Whether to look for a hit after this tick (every ~EVALUATE_EVERY steps)."""
-        return tick % self.check_every == self.check_every - 1
-
 
 class StageTimes:
     """

@@ -6,10 +6,10 @@ of its own module; the server takes the slot when it accepts a goal (refusing on
 search runs), ends the goal as canceled, succeeded or aborted, and frees the slot.
 """
 from pathlib import Path
-import re
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from whip_common.output import check_name
 from whip_search.target_search import default_log_path
 
 # Requests queued per service (goals, cancels, results, the optimise service): a burst of
@@ -17,7 +17,6 @@ from whip_search.target_search import default_log_path
 REQUEST_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 AFTER_CANCEL_WAIT_S = 60.0     # s a goal sent after a cancel waits for the slot
 
-FILE_NAME = re.compile(r'[A-Za-z0-9][A-Za-z0-9._-]{0,127}')
 
 
 class GoalServer:
@@ -140,7 +139,7 @@ def requested_log(request, output_dir, default_name) -> Path:
     ValueError for a name that is not a plain `.jsonl` file name, or a resume without one.
     """
     if request.log_name:
-        check_name(request.log_name, '.jsonl', 'log name')
+        check_name(request.log_name, 'log name', '.jsonl')
     if request.resume and not request.log_name:
         raise ValueError('resume needs the log_name of the run to continue')
     if not request.log_name:
@@ -160,13 +159,6 @@ def requested_period(period: float) -> float:
     from whip_common.timing import period_steps
     period_steps(check_control_period(period), TIMESTEP)
     return period
-
-
-def check_name(name: str, suffix: str, what: str) -> None:
-    """Raise ValueError unless `name` is a plain file name ending in `suffix` (no path)."""
-    if not (name.endswith(suffix) and FILE_NAME.fullmatch(name[:-len(suffix)] or '-')):
-        raise ValueError(f'{what} {name!r}: use letters, digits, ".", "_" and "-" only, '
-                         f'ending in {suffix} (a name, not a path)')
 
 
 def cancelled(node, goal_handle):

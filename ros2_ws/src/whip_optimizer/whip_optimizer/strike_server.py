@@ -9,12 +9,13 @@ strike learns of the whip.
 from pathlib import Path
 
 from whip_common.episodes import EpisodeFailed
+from whip_common.output import check_name
 from whip_common.targets import target_position
 from whip_msgs.action import Strike as StrikeAction
 from whip_strike.atlas import Atlas, default_atlas_path
 from whip_strike.strike import MAX_THROWS, Strike, THROW_LIMIT
 
-from .goal_server import cancelled, check_name, GoalServer, requested_log, requested_period
+from .goal_server import cancelled, GoalServer, requested_log, requested_period
 from .node_episodes import NodeThrows
 from .results import strike_into
 
@@ -84,7 +85,7 @@ def _atlas_path(name: str, output_dir) -> Path:
     """Return the atlas a request names inside output_dir ('' the installed one)."""
     if not name:
         return default_atlas_path()
-    check_name(name, ATLAS_SUFFIX, 'atlas')
+    check_name(name, 'atlas', ATLAS_SUFFIX)
     path = Path(output_dir) / name
     if not path.is_file():
         raise ValueError(f'no atlas {name!r} in the output directory')

@@ -48,12 +48,14 @@ def test_every_optimiser_of_the_table_runs_a_10_evaluation_search_into_its_log(o
     assert result.l_star == min(r['l_star'] for r in records)
 
 
-def test_the_optimise_goals_name_every_optimiser_of_the_table():
+def test_the_optimise_goals_point_at_the_table_and_every_name_in_it_is_taken():
     msgs = Path(__file__).resolve().parents[2] / 'whip_msgs'
     for path in (msgs / 'action' / 'Optimise.action', msgs / 'srv' / 'Optimise.srv'):
         (line,) = [line for line in path.read_text().splitlines()
                    if line.startswith('string optimiser ')]
-        assert all(f'"{name}"' in line for name in OPTIMISERS), (path.name, line)
+        assert 'whip_search.search.OPTIMISERS' in line, (path.name, line)
+    for name in OPTIMISERS:
+        assert SearchSpec(name).check().optimiser == name
 
 
 @pytest.mark.parametrize('optimiser', [n for n, o in OPTIMISERS.items() if o.stochastic])

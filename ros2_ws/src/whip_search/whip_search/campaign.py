@@ -31,6 +31,7 @@ import itertools
 from pathlib import Path
 import time
 
+from whip_common.limits import check_seed
 from whip_common.study import NEAR_RADIUS, TARGETS
 from whip_common.targets import target_position
 
@@ -150,8 +151,7 @@ class Campaign:
         unknown = [t for t in targets if t not in TARGETS]
         if not targets or unknown or len(set(targets)) != len(targets):
             raise ValueError(f'a campaign needs distinct study targets 1-6, got {targets}')
-        if not 1 <= seed < 2**31:
-            raise ValueError(f'seed must be in 1..{2**31 - 1}, got {seed}')
+        check_seed(seed)
         self.order = campaign_order(targets, seed)
         self.seed, self.episodes = seed, episodes
         self.budget = budget or MAX_TARGET_BUDGET * len(targets)

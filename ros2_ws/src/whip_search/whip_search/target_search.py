@@ -17,11 +17,12 @@ import time
 from typing import Protocol, runtime_checkable
 
 from whip_common.episodes import difference
+from whip_common.limits import check_seed
 from whip_common.output import runs_directory
 from whip_common.targets import target_position
 
 from .episode_result import EpisodeResult
-from .evaluation_log import EvaluationLog, LogError, read_log, resumable_records, search_settings
+from .evaluation_log import EvaluationLog, LogError, resumable_records, search_settings
 from .primitives import DEFAULT_PRIMITIVE
 from .primitives import primitive as primitive_named
 from .search import (
@@ -35,8 +36,6 @@ from .search import (
     OPTIMISERS,
     SearchResult,
 )
-
-MAX_SEED = 2**31 - 1
 
 
 def default_log_path(target, directory=None) -> Path:
@@ -66,8 +65,7 @@ class SearchSpec:
         """Self, or ValueError naming what is wrong."""
         optimiser_named(self.optimiser)
         primitive_named(self.primitive)
-        if not 1 <= self.seed <= MAX_SEED:
-            raise ValueError(f'seed must be in 1..{MAX_SEED}, got {self.seed}')
+        check_seed(self.seed)
         return self
 
     @property
@@ -286,14 +284,6 @@ class TargetSearch:
             'control_period': self.settings['control_period']})
         if self._on_evaluation:
             self._on_evaluation(evaluation)
-
-
-def read_search(log_path) -> SearchResult:
-    """Return the best evaluation of a search log (LogError if it holds none)."""
-    _, records = read_log(log_path)
-    if not records:
-        raise LogError(f'{log_path}: no evaluations')
-    return best_of([_evaluation(r) for r in records], 0.0)
 
 
 def _evaluation(record) -> Evaluation:

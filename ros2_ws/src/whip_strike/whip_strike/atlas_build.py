@@ -22,6 +22,7 @@ from pathlib import Path
 import time
 
 import numpy as np
+from whip_common.limits import check_seed
 from whip_common.movement import Movement
 from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from whip_sim.plant import WhipPlant
@@ -63,8 +64,7 @@ class AtlasBuild:
         self.out = Path(out)
         if not 1 <= movements <= MAX_MOVEMENTS:
             raise ValueError(f'movements must be in 1..{MAX_MOVEMENTS}, got {movements}')
-        if not 1 <= seed < 2**31:
-            raise ValueError(f'seed must be in 1..{2**31 - 1}, got {seed}')
+        check_seed(seed)
         period = float(control_period or WhipPlant().timestep)
         settings = {'primitive': 'single', 'control_period': period,
                     'model_sha256': model_sha256(period), 'seed': seed,

@@ -12,13 +12,12 @@ import os
 from pathlib import Path
 import sys
 
-from whip_common.limits import check_control_period, check_realtime_factor
+from whip_common.limits import check_control_period, check_realtime_factor, check_seed, MAX_SEED
 from whip_common.study import TARGETS, TIMESTEP
 from whip_common.targets import target_position
 from whip_common.timing import period_steps
 from whip_search.primitives import DEFAULT_PRIMITIVE, PRIMITIVES
 from whip_search.search import DEFAULT_OPTIMISER, MAX_BUDGET, MAX_EVALUATIONS, OPTIMISERS
-from whip_search.target_search import MAX_SEED
 
 PARAM_NAMES = 'q0i1 q0i2 q0i3 q0i4 q0f1 q0f2 q0f3 q0f4 D'
 
@@ -101,10 +100,10 @@ def budget(text: str) -> int:
 
 def seed(text: str) -> int:
     """Return a seed of the stochastic optimisers."""
-    value = int(text)
-    if not 1 <= value <= MAX_SEED:
-        raise argparse.ArgumentTypeError(f'must be in 1..{MAX_SEED}, got {value}')
-    return value
+    try:
+        return check_seed(int(text))
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def command_delay(text: str) -> int:
@@ -181,10 +180,11 @@ def add_command_delay(command, effect: str) -> None:
 
 def check_name(name: str, option: str) -> None:
     """Raise UsageError unless `name` is a plain name: letters, digits, '.', '_', '-'."""
-    import re
-    if not re.fullmatch(r'[A-Za-z0-9][A-Za-z0-9._-]{0,127}', name):
-        raise UsageError(f'{option} {name!r}: use letters, digits, ".", "_" and "-" only '
-                         '(a name, not a path)')
+    from whip_common.output import check_name as plain_name
+    try:
+        plain_name(name, option)
+    except ValueError as error:
+        raise UsageError(str(error)) from None
 
 
 def check_log(args, what: str) -> None:

@@ -43,7 +43,15 @@ def atlas(output_dir):
 
 
 def untimed(records):
-    return [{k: v for k, v in r.items() if k not in UNTIMED} for r in records]
+    """Return records without times; a throw's frames as the in-process log keeps them."""
+    from whip_common.episodes import digest
+    found = []
+    for record in records:
+        record = {k: v for k, v in record.items() if k not in UNTIMED}
+        if 'frames' in record:                  # over the nodes: the frames themselves
+            record['frames_sha256'] = digest(record.pop('frames'))
+        found.append(record)
+    return found
 
 
 def test_a_strike_over_the_nodes_throws_what_the_in_process_strike_throws(
@@ -64,6 +72,7 @@ def test_a_strike_over_the_nodes_throws_what_the_in_process_strike_throws(
     settings_there, records_there = read_log(output_dir / 'there.jsonl')
     assert {**settings_there, 'backend': 'inprocess'} == settings_here
     assert untimed(records_there) == untimed(records_here)    # frames, fits, provenance too
+    assert all('frames' in r for r in records_there if r['kind'] == 'throw')
     throws = [r for r in records_there if r['kind'] == 'throw']
     assert len(throws) == here.throws and throws[0]['planned_on']['link_length'] == 1.0
     assert throws[-1]['planned_on']['link_length'] == pytest.approx(1.04, rel=1e-9)

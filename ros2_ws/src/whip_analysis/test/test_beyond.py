@@ -1,5 +1,4 @@
 """`whip beyond` end to end on a small plan: searches, report, reuse of its logs."""
-import json
 import math
 
 import pytest
@@ -8,6 +7,7 @@ from whip_analysis.beyond import read_run
 from whip_analysis.beyond_adaptation import adaptation_cases, adaptation_verdict
 from whip_common.targets import target_position
 from whip_search.campaign import read_campaign
+from whip_search.evaluation_log import log_file, logs_in, read_log
 from whip_search.repertoire import Repertoire
 from whip_sim.model import ModelParams
 
@@ -53,8 +53,7 @@ def test_beyond_searches_reports_and_then_reuses_its_logs(small_study, tmp_path)
     assert f'| {campaign.evaluations} |' in row
     assert (out / 'first-hits.png').stat().st_size and (out / 'robustness.png').stat().st_size
     # The richer primitives were searched on target 6 and logged with their primitive.
-    settings = json.loads((out / 'logs' / 'cma-es-double-t6-s1.jsonl').read_text()
-                          .splitlines()[0])['settings']
+    settings, _ = read_log(out / 'logs' / 'cma-es-double-t6-s1.jsonl')
     assert settings['primitive'] == 'double' and settings['max_evaluations'] == 3
     assert any('searches on 2 workers' in line for line in said)
     # The reach limit, from the model's lengths: the whip must span the far targets'
@@ -69,8 +68,10 @@ def test_beyond_searches_reports_and_then_reuses_its_logs(small_study, tmp_path)
     repertoire = Repertoire.read(out / 'repertoire-t3.json')
     assert repertoire.target == 3 and len(repertoire.l_star) == len(repertoire.whips)
     reachable = [label for t, label, _ in adaptation_cases() if t == 3]
-    assert sorted(p.name for p in (out / 'logs').glob('adapt-rep-t3-*.jsonl')) == sorted(
+    assert [p.name for p in logs_in(out / 'logs', 'adapt-rep-t3-*')] == sorted(
         f'adapt-rep-t3-{label.replace(" ", "-")}.jsonl' for label in reachable)
+    # Finished, every log is kept gzipped.
+    assert not list((out / 'logs').rglob('*.jsonl')) and list((out / 'logs').rglob('*.gz'))
     # Written again from the logs alone: the same report, and not a log changed.
     logs = {p: p.read_bytes() for p in sorted((out / 'logs').rglob('*')) if p.is_file()}
     said.clear()
@@ -81,12 +82,12 @@ def test_beyond_searches_reports_and_then_reuses_its_logs(small_study, tmp_path)
     assert {p: p.read_bytes() for p in sorted((out / 'logs').rglob('*'))
             if p.is_file()} == logs
     # A strike case not finished is counted apart, not run.
-    for log in (out / 'logs' / 'strike').glob('model-*.jsonl'):
-        log.unlink()
+    for log in logs_in(out / 'logs' / 'strike', 'model-*'):
+        log_file(log).unlink()
     text = beyond_report.write_report(out, tmp_path / 'paper-logs', report=said.append,
                                       report_only=True).read_text()
     assert '**The study is not finished**: 0 of 1 cases are' in text
-    assert not list((out / 'logs' / 'strike').glob('model-*.jsonl'))
+    assert not logs_in(out / 'logs' / 'strike', 'model-*')
 
 
 def test_the_verdicts_follow_the_rows_they_judge():

@@ -14,7 +14,7 @@ import numpy as np
 from whip_common.movement import Movement
 from whip_common.targets import target_position
 from whip_search.episode import EpisodeRunner
-from whip_search.evaluation_log import EvaluationLog, LogError, read_log
+from whip_search.evaluation_log import EvaluationLog, log_exists, log_file, LogError, read_log
 from whip_search.pool import episode_runner
 from whip_search.primitives import primitive
 from whip_search.search import optimise, OPTIMISERS
@@ -274,12 +274,12 @@ def robust_search_job(job):
     settings = {'robust_search': True, 'target': target, 'start': list(params),
                 'primitive': prim, 'models': models, 'budget': budget,
                 'step': ROBUST_STEP, 'seed': 1}
-    if log_path.exists():
+    if log_exists(log_path):
         logged_settings, records = read_log(log_path)
         if logged_settings == settings and (len(records) >= budget
                                             or (records and records[-1]['hit'])):
             return log_path
-        log_path.unlink()
+        log_file(log_path).unlink()
     family = primitive(prim)
     xyz = target_position(target)
     log = EvaluationLog(log_path, settings)

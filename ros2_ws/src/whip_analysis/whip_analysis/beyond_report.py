@@ -4,6 +4,7 @@ import statistics
 
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
+from whip_search.evaluation_log import compress_logs
 from whip_search.pool import Pool
 from whip_search.primitives import primitive
 from whip_strike.atlas import default_atlas_path
@@ -102,9 +103,9 @@ class Study:
 
 def machine_time(study: Study):
     """How many episodes the study's searches took and their summed wall time."""
-    from whip_search.evaluation_log import read_log
-    logs = [study.log(run) for run in study.all_runs] + sorted(
-        p for p in study.log_dir.glob('*.jsonl') if p.name.startswith(('campaign-', 'adapt-')))
+    from whip_search.evaluation_log import logs_in, read_log
+    logs = [study.log(run) for run in study.all_runs] + [
+        p for p in logs_in(study.log_dir) if p.name.startswith(('campaign-', 'adapt-'))]
     records = [r for path in logs for r in read_log(path)[1]]
     hours = sum(r.get('wall_s', 0.0) for r in records) / 3600
     return [f'The study: {len(logs)} logs (searches, campaigns, adaptations), '
@@ -271,6 +272,8 @@ def write_report(out_dir, paper_logs='docs/paper/logs', workers: int = 2,
     lines += FORMAT_SECTION + STRIKE_FORMAT_SECTION
     path = out_dir / 'README.md'
     path.write_text('\n'.join(lines))
+    if not report_only:                         # every search and strike case is finished
+        compress_logs(out_dir / 'logs')
     report(f'wrote {path}')
     return path
 

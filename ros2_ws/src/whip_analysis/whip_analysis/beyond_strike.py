@@ -11,6 +11,7 @@ import math
 from pathlib import Path
 import statistics
 
+from whip_search.evaluation_log import compress_logs, log_exists, logs_in
 from whip_strike.planner import PlannerSettings
 
 from . import strike_cases
@@ -37,7 +38,7 @@ def strike_job(job) -> dict:
     log_path = Path(log_path)
     strike = Strike(target=xyz, plant=plant, atlas=_atlases[atlas_path],
                     max_throws=max_throws, log_path=log_path,
-                    resume=log_path.exists(), planner=PlannerSettings(**settings))
+                    resume=log_exists(log_path), planner=PlannerSettings(**settings))
     return strike.run().as_dict()
 
 
@@ -84,7 +85,7 @@ def run_cases(directory: Path, case_list, atlas_path, settings: PlannerSettings,
 def finished_result(log_path: Path, max_throws: int):
     """Return the result (JSON object) of a finished strike's log, else None."""
     from whip_strike.strike import read_strike
-    if not log_path.exists():
+    if not log_exists(log_path):
         return None
     result = read_strike(log_path)
     return result.as_dict() if result.hit or result.throws >= max_throws else None
@@ -104,6 +105,7 @@ def tune(log_dir: Path, name: str, atlas_path, settings: PlannerSettings, map_jo
     (directory / 'settings.json').write_text(json.dumps({**asdict(settings),
                                                         'note': note}) + '\n')
     results = run_cases(directory, case_list, atlas_path, settings, map_jobs)
+    compress_logs(directory)
     summary = summarise(results)
     report(json.dumps({'run': name, 'settings': asdict(settings), **summary}))
     return summary
@@ -157,7 +159,7 @@ def tuning_runs(log_dir: Path) -> list:
         settings = json.loads((directory / 'settings.json').read_text())
         settings.setdefault('note', '')
         results = []
-        for path in sorted(directory.glob('*.jsonl')):
+        for path in logs_in(directory):
             label = path.stem.split('-')[0]
             results.append((None, label, read_strike(path).as_dict()))
         runs.append((directory.name, settings, summarise(results)))

@@ -63,4 +63,7 @@ STRIKE_FORMAT_SECTION = [
     '`params`, `l_star`, `hit`, `distance`) or `throw` (on the plant: `throw`, `params`, '
     '`l_star`, `hit`, `closest_node`, `closest_time`, `end_time`, `wall_s`, `planning_s` so '
     'far, `planned_on` (the whip factors it was planned on), `frames` (the whip_state frames '
-    'seen: `stamps_ns`, `nodes`) and `provenance`).', '']
+    'seen: `stamps_ns`, `nodes`; a throw on the in-process plant, deterministic, keeps '
+    '`frames_sha256` instead: a resume throws it again and checks the digest) and '
+    "`provenance`). A study's finished logs are kept gzipped (NAME.jsonl.gz), and read as "
+    'they are.', '']

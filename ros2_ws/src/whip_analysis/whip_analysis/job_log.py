@@ -8,6 +8,8 @@ results are appended; a report made from the logs alone therefore simulates noth
 import json
 from pathlib import Path
 
+from whip_search.evaluation_log import log_exists, log_text, unpacked
+
 CHUNK = 16                     # jobs run between two writes of the log
 
 
@@ -17,10 +19,10 @@ def _key(job) -> str:
 
 def read_job_log(path: Path) -> dict:
     """Return {job key: result} of a job log (empty if there is none)."""
-    if not path.exists():
+    if not log_exists(path):
         return {}
     found = {}
-    for line in path.read_text().splitlines():
+    for line in log_text(path).splitlines():
         if line.strip():
             record = json.loads(line)
             found[_key(record['job'])] = record['result']
@@ -36,7 +38,10 @@ def logged_results(path, run, function, jobs) -> list:
     path, jobs = Path(path), [json.loads(_key(job)) for job in jobs]
     found = read_job_log(path)
     missing = [job for job in jobs if _key(job) not in found]
+    if not missing:
+        return [found[_key(job)] for job in jobs]
     path.parent.mkdir(parents=True, exist_ok=True)
+    unpacked(path)
     for first in range(0, len(missing), CHUNK):     # logged a chunk at a time: resumable
         chunk = missing[first:first + CHUNK]
         with path.open('a') as log:

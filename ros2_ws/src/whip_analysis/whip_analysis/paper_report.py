@@ -9,6 +9,7 @@ from whip_common.study import (
     TABLE1_L_STAR,
 )
 from whip_search.episode import EpisodeRunner
+from whip_search.evaluation_log import compress_logs, log_exists
 from whip_search.pool import Pool
 from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
 
@@ -39,7 +40,7 @@ def run_searches(log_dir: Path, pool, report):
     """Each target's DIRECT-L search (or its saved log): {target: (evals, params, L*, hit)}."""
     log_dir.mkdir(parents=True, exist_ok=True)
     # The far targets take the most evaluations (target 6 all 600): start them first.
-    missing = [t for t in reversed(TARGETS) if not (log_dir / f'target{t}.jsonl').exists()]
+    missing = [t for t in reversed(TARGETS) if not log_exists(log_dir / f'target{t}.jsonl')]
     if missing:
         report(f'searching targets {missing} on {pool.workers} workers (target 6 takes all '
                '600 evaluations) ...')
@@ -268,5 +269,6 @@ def write_report(out_dir, workers: int = 2, sensitivity: bool = True, report=pri
             lines += figure7_section(best, deviations, out_dir)
     path = out_dir / 'README.md'
     path.write_text('\n'.join(lines))
+    compress_logs(out_dir / 'logs')            # every search and analysis is finished
     report(f'wrote {path}')
     return path

@@ -8,11 +8,18 @@ produced it, as they reported it (whip_common.episodes), so that a log never mix
 evaluations of different plants. Every line is strict JSON: an L* that is not finite is
 written as null, with the reason beside it. Lines are flushed one by one, so a killed
 search loses at most the line being written (and a torn last line is reported, not trusted).
+
+A finished log may be kept gzipped beside where it was written, as LOG.jsonl.gz (a study
+compresses its logs when it ends, `compress_logs`): every reader takes either form by the
+log's own name (`log_file`, `read_log`), and a resumed one is unpacked before it is
+appended to.
 """
+import gzip
 import json
 import math
 import os
 from pathlib import Path
+import shutil
 
 import nlopt
 
@@ -51,6 +58,72 @@ class LogError(ValueError):
     """A log that cannot be read or resumed, with the reason."""
 
 
+GZIPPED = '.gz'
+
+
+def log_file(path):
+    """Return the file that holds the log `path` (itself, or PATH.gz), or None."""
+    path = Path(path)
+    if path.is_file():
+        return path
+    packed = path.with_name(path.name + GZIPPED)
+    return packed if packed.is_file() else None
+
+
+def log_exists(path) -> bool:
+    """Return whether the log `path` is kept, plain or gzipped."""
+    return log_file(path) is not None
+
+
+def log_text(path) -> str:
+    """Return the text of the log `path`, plain or gzipped; LogError if there is none."""
+    found = log_file(path)
+    if found is None:
+        raise LogError(f'{path}: no such log file')
+    if found.suffix == GZIPPED:
+        with gzip.open(found, 'rt', encoding='utf-8') as stream:
+            return stream.read()
+    return found.read_text()
+
+
+def unpacked(path) -> Path:
+    """Return the log `path`, plain, to append to: a gzipped one is unpacked first."""
+    path = Path(path)
+    found = log_file(path)
+    if found is not None and found != path:
+        with gzip.open(found, 'rb') as packed, open(path, 'wb') as plain:
+            shutil.copyfileobj(packed, plain)
+        found.unlink()
+    return path
+
+
+def compress_logs(directory) -> int:
+    """
+    Gzip every plain `*.jsonl` below `directory` into `NAME.jsonl.gz`; return how many.
+
+    The same log gives the same bytes (no time or name in the gzip header), so a log
+    written again is no change to the repository.
+    """
+    count = 0
+    for path in sorted(Path(directory).rglob('*.jsonl')):
+        packed = path.with_name(path.name + GZIPPED)
+        with open(path, 'rb') as plain, open(packed, 'wb') as raw, \
+                gzip.GzipFile(filename='', mode='wb', fileobj=raw, compresslevel=9,
+                              mtime=0) as stream:
+            shutil.copyfileobj(plain, stream)
+        path.unlink()
+        count += 1
+    return count
+
+
+def logs_in(directory, pattern: str = '*') -> list:
+    """Return the logs `pattern.jsonl` in `directory` by their own names, plain or gzipped."""
+    directory = Path(directory)
+    names = {p.name for p in directory.glob(f'{pattern}.jsonl')} | {
+        p.name[:-len(GZIPPED)] for p in directory.glob(f'{pattern}.jsonl{GZIPPED}')}
+    return [directory / name for name in sorted(names)]
+
+
 def read_log(path):
     """
     Read a log: (settings or None, evaluation records); LogError for a damaged one.
@@ -58,10 +131,8 @@ def read_log(path):
     Logs written before the settings line existed (format 1) give settings None.
     """
     path = Path(path)
-    if not path.is_file():
-        raise LogError(f'{path}: no such log file')
     settings, records = None, []
-    lines = path.read_text().splitlines()
+    lines = log_text(path).splitlines()
     for number, line in enumerate(lines, 1):
         if not line.strip():
             continue
@@ -106,7 +177,7 @@ def resumable_records(path, settings: dict) -> list:
         raise LogError(f'{path} mixes evaluations of different plants or controllers (or '
                        'does not record them): it cannot be resumed')
     if extended:
-        _rewrite(path, settings, records)
+        _rewrite(unpacked(path), settings, records)
     return records
 
 
@@ -130,22 +201,35 @@ def _strict(record: dict) -> dict:
 
 
 class EvaluationLog:
-    """Appends strict-JSON lines, flushed at once so a crash loses none already written."""
+    """
+    Appends strict-JSON lines, flushed at once so a crash loses none already written.
+
+    An old log is opened at its first new line: one resumed only to be replayed (a
+    finished search read again) is left as it is, gzipped or not.
+    """
 
     def __init__(self, path, settings: dict = None, append: bool = False):
         """Open `path`: a new log (its settings line first) or, with `append`, an old one."""
         self.path = Path(path)
-        if not append and self.path.exists() and self.path.stat().st_size:
+        if not append and log_exists(self.path) and log_file(self.path).stat().st_size:
             raise LogError(f'{self.path} exists already: resume it, or choose another log')
-        self._file = open(self.path, 'a', encoding='utf-8')
-        if not append and settings is not None:
-            self.write({'settings': settings})
+        self._file = None
+        if not append:
+            self._open()
+            if settings is not None:
+                self.write({'settings': settings})
+
+    def _open(self) -> None:
+        self._file = open(unpacked(self.path), 'a', encoding='utf-8')
 
     def write(self, record: dict) -> None:
         """Append one record (an L* that is not finite becomes null with a reason)."""
+        if self._file is None:
+            self._open()
         self._file.write(json.dumps(_strict(record), allow_nan=False) + '\n')
         self._file.flush()
 
     def close(self) -> None:
         """Close the file."""
-        self._file.close()
+        if self._file is not None:
+            self._file.close()

@@ -22,7 +22,13 @@ from whip_common.output import runs_directory
 from whip_common.targets import target_position
 
 from .episode_result import EpisodeResult
-from .evaluation_log import EvaluationLog, LogError, resumable_records, search_settings
+from .evaluation_log import (
+    EvaluationLog,
+    log_exists,
+    LogError,
+    resumable_records,
+    search_settings,
+)
 from .primitives import DEFAULT_PRIMITIVE
 from .primitives import primitive as primitive_named
 from .search import (
@@ -143,7 +149,7 @@ class LoggedEvaluations:
         if self.log_path.is_dir():
             raise ValueError(f'{self.log_path} is a directory, not a log file')
         self.logged, self.provenance = [], None
-        if resume and self.log_path.exists():
+        if resume and log_exists(self.log_path):
             self.logged = resumable_records(self.log_path, settings)
             if self.logged:
                 self.provenance = self.logged[0]['provenance']
@@ -154,7 +160,7 @@ class LoggedEvaluations:
         """Open the log for writing (appending to a resumed one)."""
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         self._log = EvaluationLog(self.log_path, self.settings,
-                                  append=self.resume and self.log_path.exists())
+                                  append=self.resume and log_exists(self.log_path))
 
     def close(self) -> None:
         """Close the log."""

@@ -19,20 +19,22 @@ One log holds both kinds of episode, numbered in order (`evaluation`), each with
 `kind`: `simulated` (the planner's, on its model: `model`, `purpose`, `params`, `l_star`,
 `hit`, `distance`) and `throw` (on the plant: `throw`, `params`, `l_star`, `hit`,
 `closest_node`, `closest_time`, `end_time`, `wall_s`, `frames`, `provenance`, and
-`planned_on`: the whip it was planned on). Resuming replays the throws (never thrown
-again). A plan that a logged throw followed is taken from the log (the throw records the
-movement and the whip it was planned on: all the strike carries from one throw to the
-next); the planner's episodes after the last logged throw are simulated again
-(deterministic) and checked against the log.
+`planned_on`: the whip it was planned on). A throw on the in-process plant keeps
+`frames_sha256` instead of `frames`: that plant is deterministic, and a resume throws the
+movement again for its frames and checks the digest. Resuming replays the throws (a real
+plant's are never thrown again). A plan that a logged throw followed is taken from the log
+(the throw records the movement and the whip it was planned on: all the strike carries from
+one throw to the next); the planner's episodes after the last logged throw are simulated
+again (deterministic) and checked against the log.
 """
 from dataclasses import asdict, dataclass
 import math
 import time
 
-from whip_common.episodes import difference
+from whip_common.episodes import difference, digest
 from whip_common.movement import Movement
 from whip_common.targets import target_position
-from whip_search.evaluation_log import EvaluationLog, LogError, read_log
+from whip_search.evaluation_log import EvaluationLog, log_exists, LogError, read_log
 from whip_search.pool import Pool
 from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from whip_search.search import optimise, SearchStopped
@@ -84,7 +86,7 @@ class StrikeLog:
         if path.is_dir():
             raise ValueError(f'{path} is a directory, not a log file')
         if resume:
-            if not path.exists():
+            if not log_exists(path):
                 raise LogError(f'{path}: no such log to resume')
             logged, self.logged = read_log(path)
             if logged != settings:
@@ -278,7 +280,7 @@ class Strike:
         params = tuple(float(v) for v in params)
         logged = self.log.next_logged('throw', params)
         if logged is not None:
-            record, frames = logged, Frames.from_dict(logged['frames'])
+            record, frames = logged, self._logged_frames(logged)
             self._replayed += 1
             self._planning_s = logged['planning_s']      # not the time replaying took
         else:
@@ -290,13 +292,34 @@ class Strike:
                       'closest_node': result.closest_node,
                       'closest_time': result.closest_time, 'end_time': result.end_time,
                       'wall_s': time.perf_counter() - t0, 'planned_on': whip,
-                      'planning_s': self._planning_s,
-                      'frames': frames.as_dict(), 'provenance': result.provenance}
+                      'planning_s': self._planning_s, **self._frames_record(frames),
+                      'provenance': result.provenance}
         self._thrown.append((list(params), record, frames))
         self.log.write(record)
         if self._on_throw:
             self._on_throw(record, self._best())
         return record, frames
+
+    def _frames_record(self, frames: Frames) -> dict:
+        """
+        Return what the log keeps of a throw's frames: all of them, or their digest.
+
+        An in-process plant is deterministic: its frames are the throw thrown again, so the
+        log keeps their digest alone (a resume throws again and checks it).
+        """
+        if self.plant.backend == 'inprocess':
+            return {'frames_sha256': digest(frames.as_dict())}
+        return {'frames': frames.as_dict()}
+
+    def _logged_frames(self, logged: dict) -> Frames:
+        """Return a logged throw's frames: from the log, or the in-process plant again."""
+        if 'frames' in logged:
+            return Frames.from_dict(logged['frames'])
+        _, frames = self.plant.throw(Movement.from_params(logged['params']), self.xyz)
+        if digest(frames.as_dict()) != logged.get('frames_sha256'):
+            raise LogError(f'{self.log_path}: throw {logged["throw"]} thrown again does not '
+                           "give its logged frames: the plant's whip is not the log's")
+        return frames
 
     def _finished(self):
         """Return the StrikeResult of a resumed log that holds a whole strike, else None."""

@@ -13,6 +13,7 @@ import pytest
 import rclpy
 from whip_bag.recorder_node import RecorderNode  # noqa: F401  (imported: it must load)
 from whip_controller.controller_node import ImpedanceControllerNode
+from whip_mocap.mocap_node import MocapNode
 from whip_optimizer.optimiser_node import OptimiserNode
 from whip_sim.plant_node import PlantNode
 import yaml
@@ -22,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # Parameters rclpy gives every node, and ones whose default depends on the machine (a path).
 NOT_IN_YAML = {'use_sim_time', 'start_type_description_service', 'output_dir'}
 NODES = {'whip_plant.yaml': PlantNode, 'impedance_controller.yaml': ImpedanceControllerNode,
-         'whip_optimizer.yaml': OptimiserNode}
+         'whip_optimizer.yaml': OptimiserNode, 'whip_mocap.yaml': MocapNode}
 
 
 @pytest.fixture(scope='module')

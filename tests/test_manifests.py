@@ -18,7 +18,8 @@ ROS_ONLY_ON_FULL_INSTALLS = {'launch', 'launch_ros'}
 PIP_DISTRIBUTION = {'foxglove': 'foxglove-sdk', 'imageio_ffmpeg': 'imageio-ffmpeg'}
 # Each package may depend only on packages of lower layers: no sideways or upward edge.
 LAYERS = [('whip_msgs',), ('whip_common',), ('whip_description',),
-          ('whip_sim', 'whip_controller', 'whip_bag'), ('whip_search',), ('whip_strike',),
+          ('whip_sim', 'whip_controller', 'whip_bag', 'whip_mocap'), ('whip_search',),
+          ('whip_strike',),
           ('whip_optimizer',), ('whip_analysis',), ('whip_bringup',), ('whip_tools',)]
 LAYER = {name: level for level, names in enumerate(LAYERS) for name in names}
 PACKAGES = sorted(p.parent.name for p in SRC.glob('*/package.xml'))

@@ -15,6 +15,8 @@
   <exec_depend>whip_sim</exec_depend>
   <exec_depend>whip_controller</exec_depend>
   <exec_depend>whip_optimizer</exec_depend>
+  <exec_depend>whip_mocap</exec_depend>
+  <exec_depend>whip_common</exec_depend>
   <exec_depend>whip_description</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
   <test_depend>ament_flake8</test_depend>

@@ -13,6 +13,8 @@
   <exec_depend>whip_msgs</exec_depend>
   <exec_depend>whip_search</exec_depend>
   <exec_depend>whip_strike</exec_depend>
+  <exec_depend>whip_mocap</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>whip_bag</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <test_depend>ament_flake8</test_depend>

@@ -10,6 +10,7 @@
   <exec_depend>whip_common</exec_depend>
   <exec_depend>whip_sim</exec_depend>
   <exec_depend>whip_search</exec_depend>
+  <exec_depend>whip_mocap</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <test_depend>ament_flake8</test_depend>

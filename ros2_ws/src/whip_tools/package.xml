@@ -16,6 +16,7 @@
   <exec_depend>whip_bag</exec_depend>
   <exec_depend>whip_search</exec_depend>
   <exec_depend>whip_strike</exec_depend>
+  <exec_depend>whip_mocap</exec_depend>
   <exec_depend>whip_optimizer</exec_depend>
   <exec_depend>whip_analysis</exec_depend>
   <exec_depend>whip_bringup</exec_depend>

@@ -1,7 +1,8 @@
 # The system's nodes, one process each: read by launch/whip.launch.py and by `whip up`.
 # parameters: the node's file in this package's config/; lockstep: the plant/controller
 # pair that alternates tick by tick (`whip up --lockstep-cpu` pins these to one CPU);
-# managed: a lifecycle node, configured and activated after it starts.
+# managed: a lifecycle node, configured and activated after it starts; optional: started
+# only when asked for (`whip up --mocap`, `ros2 launch ... mocap:=true`).
 nodes:
   - name: whip_plant
     package: whip_sim
@@ -21,6 +22,13 @@ nodes:
     parameters: whip_optimizer.yaml
     lockstep: false
     managed: false
+  - name: whip_mocap
+    package: whip_mocap
+    executable: mocap_node
+    parameters: whip_mocap.yaml
+    lockstep: false
+    managed: false
+    optional: true
 # Respawn (`whip up --respawn`, `ros2 launch ... respawn:=true`): a node that dies is started
 # again after `delay` s, and the optimiser waits `restart_timeout` s for it before it ends
 # its search (its restart_timeout parameter, 0 without respawn).

@@ -14,6 +14,14 @@ class EpisodeFailed(RuntimeError):
     """An episode could not be run to its end: a node missing, slow or failing, a bad command."""
 
 
+# How the plant's answer begins when its real-time guard stopped an episode.
+GUARD_TRIPPED = 'the real-time guard stopped the episode: '
+
+
+class GuardTripped(EpisodeFailed):
+    """A real-time episode the plant's guard stopped: too many missed deadlines in a row."""
+
+
 # The plant's keys, then the controller's.
 PLANT_KEYS = ('simulator', 'model_sha256', 'duration', 'control_period', 'scored_nodes',
               'command_delay_ticks')

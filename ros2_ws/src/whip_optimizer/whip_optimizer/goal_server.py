@@ -18,7 +18,6 @@ REQUEST_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 AFTER_CANCEL_WAIT_S = 60.0     # s a goal sent after a cancel waits for the slot
 
 
-
 class GoalServer:
     """An action server of `node` whose goals hold its search slot while they run."""
 

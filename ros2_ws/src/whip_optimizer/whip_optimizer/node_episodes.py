@@ -9,34 +9,20 @@ the caller's namespace or the one given, and can be remapped.
 import threading
 import time
 
-import numpy as np
 from rcl_interfaces.srv import GetParameters
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.parameter import parameter_value_to_python
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
-from whip_common.episodes import EpisodeFailed, PLANT_KEYS
-from whip_common.inbox import all_finite, Drops
+from whip_common.episodes import EpisodeFailed, GUARD_TRIPPED, GuardTripped, PLANT_KEYS
 from whip_common.liveliness import CONFIRMED_WITHIN, PeerWatch
-from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
 from whip_common.movement_message import to_message
 from whip_common.services import call, lifecycle_state, resolve, ServiceFailed
-from whip_common.study import WHIP_NODES
-from whip_common.timing import to_nanoseconds
-from whip_msgs.msg import WhipState
 from whip_msgs.srv import RunEpisode, SetMovement
 from whip_search.episode_result import EpisodeResult, l_star
-from whip_strike.simulator import Frames
 
 PLANT = 'whip_plant'
 CONTROLLER = 'impedance_controller'
 SET_MOVEMENT_TIMEOUT = 10.0   # s: a trivial call, re-sent every 0.5 s until answered
-FRAMES_TIMEOUT = 10.0         # s after an episode's result for its last whip_state frame
-FIRST_FRAME_TIMEOUT = 1.0     # s after it with no frame at all: the plant's whip_state is off
-MATCH_TIMEOUT = 10.0          # s for a new whip_state subscription to match the plant
-# whip_state kept while a throw runs: every frame of a 10 s episode at 1 kHz, none dropped.
-FRAMES_QOS = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST,
-                        reliability=ReliabilityPolicy.RELIABLE)
 # EpisodeResult fields copied from the message as they are.
 RESULT_FIELDS = ('hit', 'closest_node', 'closest_time', 'unstable', 'steps', 'wall_s',
                  'end_time', 'dropped_messages', 'deadline_misses', 'longest_miss_run',
@@ -153,6 +139,10 @@ class NodeEpisodes:
                                      command_delay_ticks=self.command_delay_ticks)
         to_message(movement, request.movement)
         answer = _call(self._plant, request, self.timeout_s, gone=self._gone)
+        if answer.message.startswith(GUARD_TRIPPED):
+            tripped = GuardTripped(answer.message)
+            tripped.result = result_of(answer.result, controller_sha256)
+            raise tripped
         if not answer.success:
             raise EpisodeFailed(f'plant episode failed: {answer.message}')
         return result_of(answer.result, controller_sha256)
@@ -191,99 +181,6 @@ class NodeEpisodes:
         probe = RunEpisode.Request(target=[0.0, 0.0, 0.0], dry_run=True)
         _call(self._plant, probe, max(deadline - time.monotonic(), 1.0), resend_every=0.5)
         self._report(f'{", ".join(names)} back and active: running the episode again')
-
-
-class NodeThrows:
-    """
-    Throws on the plant node, seen by its whip_state as a motion capture sees a whip.
-
-    `throw(movement, xyz)` returns (EpisodeResult, Frames) like SimulatedPlant's: the
-    plant's episode, and every whip_state frame of it up to its last one (stamped with
-    the episode's end_time). A plant whose whip_state is off gives no frames.
-    """
-
-    backend = 'nodes'
-
-    def __init__(self, episodes: NodeEpisodes):
-        """Throw through `episodes` (of the plant's episode duration, read now), watching."""
-        self._episodes = episodes
-        self.duration = episodes.duration or episodes.plant_parameter('episode_duration')
-        self.drops = Drops(lambda line: episodes.node.get_logger().warning(line))
-        self._frames, self._lock = {}, threading.Lock()
-        self._arrived = threading.Condition(self._lock)
-        namespace = episodes.namespace
-        topic = resolve('whip_state', namespace) if namespace else 'whip_state'
-        self._subscription = episodes.node.create_subscription(
-            WhipState, topic, self._on_frame, FRAMES_QOS,
-            callback_group=ReentrantCallbackGroup())
-        # Matched before the first throw, or its first frames go unseen.
-        if not wait_until(lambda: self._subscription.get_publisher_count() > 0, MATCH_TIMEOUT):
-            self.destroy()
-            raise EpisodeFailed(f'no plant publishes {topic} (its whip_state)')
-
-    @property
-    def control_period(self) -> float:
-        """Return the control period the throws run at."""
-        return self._episodes.control_period
-
-    def destroy(self) -> None:
-        """Stop watching whip_state."""
-        self._episodes.node.destroy_subscription(self._subscription)
-
-    def throw(self, movement, xyz):
-        """
-        One throw: the plant's result and the frames of its whip_state.
-
-        EpisodeFailed if a node other than the plant writes whip_state (its frames could
-        be forged); frames that are malformed are dropped and counted (`drops`).
-        """
-        with self._lock:
-            self._frames.clear()
-        result = self._episodes.run(movement, xyz)
-        self._check_writers()
-        end_ns = round(result.end_time * 1e9)
-        now = time.monotonic()
-        first, last = now + FIRST_FRAME_TIMEOUT, now + FRAMES_TIMEOUT
-        with self._lock:
-            while end_ns not in self._frames and time.monotonic() < last:
-                if not self._frames and time.monotonic() > first:
-                    break           # whip_state is off (viewing_rate 0): no frames
-                self._arrived.wait(0.05)
-            stamps = sorted(s for s in self._frames if s <= end_ns)
-            nodes = [self._frames[s] for s in stamps]
-        if stamps and stamps[-1] != end_ns:
-            raise EpisodeFailed(f'whip_state frames of the throw ended at {stamps[-1]} ns, '
-                                f"not at the episode's end ({end_ns} ns)")
-        _check_spacing(stamps)
-        shape = (len(stamps), len(nodes[0]) if nodes else 0, 3)
-        return result, Frames(tuple(stamps), np.asarray(nodes, float).reshape(shape))
-
-    def _check_writers(self) -> None:
-        if self._subscription.get_publisher_count() <= 1:
-            return
-        node = self._episodes.node
-        writers = sorted({f'{i.node_namespace.rstrip("/")}/{i.node_name}' for i in
-                          node.get_publishers_info_by_topic(self._subscription.topic_name)})
-        if len(writers) > 1:
-            raise EpisodeFailed(f'more than one node writes {self._subscription.topic_name} '
-                                f'({", ".join(writers)}): its frames could be forged')
-
-    def _on_frame(self, message) -> None:
-        nodes = [(p.x, p.y, p.z) for p in message.nodes]
-        if len(nodes) != WHIP_NODES or not all_finite(v for n in nodes for v in n):
-            self.drops.drop(('malformed frame', f'{len(nodes)} nodes, or one not finite'))
-            return
-        with self._lock:
-            self._frames[to_nanoseconds(message.header.stamp)] = nodes
-            self._arrived.notify_all()
-
-
-def _check_spacing(stamps) -> None:
-    """Raise EpisodeFailed if frames are missing: all but the last are evenly spaced."""
-    gaps = {b - a for a, b in zip(stamps[:-1], stamps[1:-1])}
-    if len(gaps) > 1:
-        raise EpisodeFailed(f'whip_state frames were lost during the throw (gaps of '
-                            f'{sorted(gaps)} ns)')
 
 
 def result_of(message, controller_sha256: str) -> EpisodeResult:

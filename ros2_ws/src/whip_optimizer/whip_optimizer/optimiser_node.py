@@ -69,12 +69,14 @@ class OptimiserNode(Node):
         """Return the parameters a search reads when it starts."""
         return values(self, names(PARAMETERS))
 
-    def pair_episodes(self, settings: dict, control_period: float) -> NodeEpisodes:
+    def pair_episodes(self, settings: dict, control_period: float,
+                      realtime_factor: float = -1.0) -> NodeEpisodes:
         """
         Return the episodes of the first plant and controller pair, checked active.
 
         EpisodeFailed naming the node that is not; the control period is the one asked
-        for, else the plant's, read once.
+        for, else the plant's, read once. `realtime_factor` -1 runs them in lockstep (a
+        search's), 0 on the plant's own clock (a strike's throws, as a robot's are).
         """
         namespace = next((n for n in settings['worker_namespaces'] if n), '')
         key = (namespace, settings['episode_timeout'])
@@ -85,6 +87,7 @@ class OptimiserNode(Node):
         episodes = self._episode_clients[key]
         episodes.check_active()
         episodes.restart_timeout = settings['restart_timeout']
+        episodes.realtime_factor = realtime_factor
         episodes.control_period = control_period
         episodes.resolve_control_period()
         return episodes

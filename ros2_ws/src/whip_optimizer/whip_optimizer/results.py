@@ -7,6 +7,8 @@ returned (`*_into`); a client turns the result it receives back into that object
 work ran in-process or over the nodes (nav2_simple_commander's thin client: the goal and
 result cross ROS, the library's types are what users script against).
 """
+import math
+
 from whip_common.movement import Movement
 from whip_common.movement_message import from_message, to_message
 from whip_msgs.msg import TargetResult
@@ -39,13 +41,28 @@ def strike_into(outcome: StrikeResult, result) -> None:
     result.simulated_episodes = outcome.simulated_episodes
     result.planning_s, result.wall_s = outcome.planning_s, outcome.wall_s
     result.log_path = outcome.log
+    result.sensing, result.clock = outcome.sensing, outcome.clock
+    result.out_of_reach = outcome.out_of_reach
+    result.reach_margin_m = math.nan if outcome.reach_margin_m is None \
+        else outcome.reach_margin_m
+    result.deadline_misses = [d['deadline_misses'] for d in outcome.deadlines]
+    result.longest_miss_run = [d['longest_miss_run'] for d in outcome.deadlines]
+    result.guard_tripped = [d['guard_tripped'] for d in outcome.deadlines]
 
 
 def strike_from(result, target_xyz) -> StrikeResult:
     """Return the strike outcome a Strike action result carries (at `target_xyz`)."""
     params = list(from_message(result.movement).params) if result.throws else []
+    deadlines = [{'throw': k + 1, 'deadline_misses': m, 'longest_miss_run': r,
+                  'guard_tripped': g} for k, (m, r, g) in enumerate(zip(
+                      result.deadline_misses, result.longest_miss_run, result.guard_tripped))]
+    margin = None if math.isnan(result.reach_margin_m) else result.reach_margin_m
     return StrikeResult(target=list(target_xyz), hit=result.hit, throws=result.throws,
                         l_star=result.l_star, params=params,
                         simulated_episodes=result.simulated_episodes,
                         planning_s=result.planning_s, wall_s=result.wall_s,
-                        log=result.log_path, whip={}, stopped=not result.success)
+                        log=result.log_path, whip={}, stopped=not result.success,
+                        sensing=result.sensing, clock=result.clock,
+                        out_of_reach=result.out_of_reach, reach_margin_m=margin,
+                        deadlines=deadlines,
+                        reach_why=result.message if result.out_of_reach else '')

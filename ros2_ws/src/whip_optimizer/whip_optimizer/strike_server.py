@@ -16,7 +16,7 @@ from whip_strike.atlas import Atlas, default_atlas_path
 from whip_strike.strike import MAX_THROWS, Strike, THROW_LIMIT
 
 from .goal_server import cancelled, GoalServer, requested_log, requested_period
-from .node_episodes import NodeThrows
+from .node_throws import NodeThrows
 from .results import strike_into
 
 ATLAS_SUFFIX = '.npz'
@@ -42,7 +42,8 @@ def run_strike(node, goal_handle, result) -> None:
         xyz, max_throws = _check(request)
         log_path = requested_log(request, settings['output_dir'], 'strike')
         atlas = Atlas.read(_atlas_path(request.atlas, settings['output_dir']))
-        throws = NodeThrows(node.pair_episodes(settings, request.control_period))
+        throws = NodeThrows(node.pair_episodes(settings, request.control_period,
+                                               realtime_factor=0.0))
     except (ValueError, EpisodeFailed) as error:
         result.success, result.message = False, f'request refused: {error}'
         return
@@ -67,6 +68,8 @@ def run_strike(node, goal_handle, result) -> None:
     result.message = (f'{"canceled" if outcome.stopped else "done"}: {ending} after '
                       f'{outcome.throws} throws, {outcome.simulated_episodes} simulated '
                       'episodes')
+    if outcome.out_of_reach:
+        result.message = f'out of reach: {outcome.reach_why}'
     node.get_logger().info(result.message)
 
 

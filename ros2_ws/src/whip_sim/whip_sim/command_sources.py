@@ -23,7 +23,7 @@ import os
 import time
 from typing import NamedTuple
 
-from whip_common.episodes import EpisodeFailed
+from whip_common.episodes import EpisodeFailed, GUARD_TRIPPED, GuardTripped
 from whip_common.inbox import Drops, effort_problem
 from whip_common.study import N_JOINTS
 
@@ -379,9 +379,9 @@ class RealtimeCommands:
     def _missed(self):
         run = self.stats.miss()
         if run > self._max_run:
-            raise EpisodeFailed(f'{run} consecutive torque commands from {self._controller} '
-                                f'missed their deadline (more than max_consecutive_misses = '
-                                f'{self._max_run}): the episode stopped, as a robot does')
+            raise GuardTripped(f'{GUARD_TRIPPED}{run} consecutive torque commands from '
+                               f'{self._controller} missed their deadline (more than '
+                               f'max_consecutive_misses = {self._max_run}), as a robot does')
         if self._clock() - self._answers.heard > self._command_timeout:
             raise EpisodeFailed(f'no torque command for {self._command_timeout} s of wall '
                                 f'time: is {self._controller} running?')

@@ -23,7 +23,7 @@ import time
 
 from rclpy.lifecycle import TransitionCallbackReturn
 from whip_common import study
-from whip_common.episodes import EpisodeFailed
+from whip_common.episodes import EpisodeFailed, GuardTripped
 from whip_common.limits import (
     check_control_period,
     check_realtime_factor,
@@ -173,6 +173,8 @@ class PlantNode(ServingNode):
         except (ValueError, EpisodeFailed) as error:
             response.success, response.message = False, str(error)
             self.get_logger().error(f'episode failed: {error}')
+            if isinstance(error, GuardTripped):         # what the episode was, up to it
+                self._fill_tripped(response.result, error.stats, schedule, delay)
             return response
         except Exception as error:         # answer the caller whatever went wrong
             response.success, response.message = False, f'episode failed: {error!r}'
@@ -182,6 +184,13 @@ class PlantNode(ServingNode):
         response.result.wall_s = time.perf_counter() - start
         response.success, response.message = True, 'hit' if approach.hit else 'miss'
         return response
+
+    def _fill_tripped(self, result, stats, schedule, delay) -> None:
+        """Write a tripped episode's provenance and missed deadlines into its result."""
+        for key, value in self.plant.provenance(schedule.duration, schedule.period,
+                                                delay).items():
+            setattr(result, key, value)
+        result.deadline_misses, result.longest_miss_run = stats.misses, stats.longest_run
 
     def _fill_result(self, result, approach, stats, schedule, ticks, delay) -> None:
         """Write an episode's outcome, provenance and (real time) timing into its result."""
@@ -247,6 +256,9 @@ class PlantNode(ServingNode):
                 delay_ticks=delay, controller=transport.controller_name())
         try:
             approach, ticks = run_ticks(plant, schedule, source, transport.after_step)
+        except GuardTripped as error:
+            error.stats = source.stats
+            raise
         finally:
             self._dropped = source.drops.total
         transport.end_episode(ticks)

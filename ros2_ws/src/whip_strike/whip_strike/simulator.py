@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from whip_common.movement import Movement
 from whip_common.study import EPISODE_DURATION, VIEWING_RATE
+from whip_mocap.capture import FEED_RATE, MotionCapture
 from whip_search.episode import EpisodeRunner
 from whip_sim.model import ModelParams, WhipParams
 from whip_sim.plant import WhipPlant
@@ -231,19 +232,34 @@ class SimulatedPlant:
     """
     The in-process stand-in of the plant node: a whip the planner does not know, a camera.
 
-    `throw(movement, xyz)` returns (EpisodeResult, Frames) as the plant node's episode and
-    its whip_state at the study's viewing rate do.
+    `throw(movement, xyz)` returns (EpisodeResult, frames) as the plant node's episode
+    does with what the strike sees of it: the plant's whip_state at the study's viewing
+    rate (Frames), or, with `mocap` (CaptureSettings), the motion capture stand-in's
+    markers (MarkerFrames): the same model as the mocap node's, fed the same states (the
+    plant's whip_state at the mocap's feed rate), so the two give the same frames.
     """
 
     backend = 'inprocess'
+    clock = 'lockstep'
 
     def __init__(self, whip: WhipParams = None, control_period: float = None,
-                 duration: float = EPISODE_DURATION):
+                 duration: float = EPISODE_DURATION, mocap=None):
         """Return a plant with `whip` (the study's by default) and episodes of `duration` s."""
         self._simulator = Simulator(whip, control_period, duration)
         self.control_period, self.duration = self._simulator.control_period, duration
-        self._every = self._simulator.runner.schedule.ticks_per(VIEWING_RATE)
+        self.whip = self._simulator.whip
+        self.mocap = mocap
+        rate = FEED_RATE if mocap is not None else VIEWING_RATE
+        self._every = self._simulator.runner.schedule.ticks_per(rate)
+
+    @property
+    def sensing(self) -> str:
+        """Return what the strike sees: 'mocap' or 'whip_state'."""
+        return 'whip_state' if self.mocap is None else 'mocap'
 
     def throw(self, movement: Movement, xyz):
         """One throw: its result and what the camera saw."""
-        return self._simulator.throw(movement, xyz, self._every)
+        result, frames = self._simulator.throw(movement, xyz, self._every)
+        if self.mocap is None:
+            return result, frames
+        return result, MotionCapture(self.mocap).frames(frames.stamps_ns, frames.nodes)

@@ -1,40 +1,43 @@
 """
 A strike at any target: planned in simulation, then adapted throw by throw on a plant.
 
-1. Plan on the model (planner.py): the atlas's nearest passes, then Newton steps, until
+1. Judge the reach: a target the model cannot strike at all (beyond its full stretch, or
+   beyond what the atlas's strikes reach in its direction) ends the strike before any
+   throw, out of reach (reach.py).
+2. Plan on the model (planner.py): the atlas's nearest passes, then Newton steps, until
    the study's whip passes within AIM of the target.
-2. Throw on the plant. A hit ends the strike. A miss is seen: its L*, closest node and
-   time, and the motion capture's frames of the whole throw (whip_state).
-3. Identify the whip from the throws' frames (identify.py), plan again on the identified
-   whip from the last movement thrown (and the atlas's passes), and throw that; again
-   until a hit or `max_throws`. Where the throws confirm the whip the last plan was made
-   on (the fit moves no field by more than its tolerance), or a plan repeats a movement
-   thrown, planning again would redo a search already made: the throws left are BOBYQA's
-   about the best throw.
-The planner never reads the plant's whip: it sees only what a robot with a motion
-capture sees. Without frames (a plant with whip_state off) the throws after the first
-are BOBYQA's about the best throw, as `whip adapt` does.
+3. Throw on the plant. A hit ends the strike. A miss is seen: its L*, closest node and
+   time, and what the plant's sensing saw of the whole throw: its whip_state (every node,
+   exactly) or a motion capture's markers (a few nodes, noisy, with gaps). On the wall
+   clock a throw the plant's real-time guard stopped is kept as such and not fitted.
+4. Identify the whip from the throws (identify.py); a target the identified whip cannot
+   reach ends the strike, out of reach. Else plan again on the identified whip from the
+   last movement thrown (and the atlas's passes), and throw that; again until a hit or
+   `max_throws`. Where the throws confirm the whip the last plan was made on (the fit
+   moves no field by more than its tolerance), or a plan repeats a movement thrown,
+   planning again would redo a search already made: the throws left are BOBYQA's about
+   the best throw.
+The planner never reads the plant's whip: it sees only what a robot with a motion capture
+sees. Without frames (a plant with whip_state off) the throws after the first are BOBYQA's
+about the best throw, as `whip adapt` does.
 
-One log holds both kinds of episode, numbered in order (`evaluation`), each with its
-`kind`: `simulated` (the planner's, on its model: `model`, `purpose`, `params`, `l_star`,
-`hit`, `distance`) and `throw` (on the plant: `throw`, `params`, `l_star`, `hit`,
-`closest_node`, `closest_time`, `end_time`, `wall_s`, `frames`, `provenance`, and
-`planned_on`: the whip it was planned on). A throw on the in-process plant keeps
-`frames_sha256` instead of `frames`: that plant is deterministic, and a resume throws the
-movement again for its frames and checks the digest. Resuming replays the throws (a real
-plant's are never thrown again). A plan that a logged throw followed is taken from the log
-(the throw records the movement and the whip it was planned on: all the strike carries from
-one throw to the next); the planner's episodes after the last logged throw are simulated
-again (deterministic) and checked against the log.
+The log (strike_log.py) holds both kinds of episode in order. A throw on the in-process
+plant keeps `frames_sha256` instead of `frames`: that plant is deterministic, and a resume
+throws the movement again for its frames and checks the digest. Resuming replays the
+throws (a real plant's are never thrown again). A plan that a logged throw followed is
+taken from the log (the throw records the movement and the whip it was planned on: all
+the strike carries from one throw to the next); the planner's episodes after the last
+logged throw are simulated again (deterministic) and checked against the log.
 """
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 import math
+from pathlib import Path
 import time
 
-from whip_common.episodes import difference, digest
+from whip_common.episodes import difference, digest, GuardTripped
 from whip_common.movement import Movement
 from whip_common.targets import target_position
-from whip_search.evaluation_log import EvaluationLog, log_exists, LogError, read_log
+from whip_search.evaluation_log import LogError
 from whip_search.pool import Pool
 from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from whip_search.search import optimise, SearchStopped
@@ -42,80 +45,22 @@ from whip_search.target_search import default_log_path
 
 from .identify import identify, same_whip
 from .planner import Planner, PlannerSettings
-from .simulator import Frames, HIT_DISTANCE, Simulator, whip_of
+from .reach import reach
+from .simulator import HIT_DISTANCE, Simulator, whip_of
+from .strike_log import (
+    deadlines_of,
+    frames_of,
+    MODEL,
+    read_strike,
+    strike_settings,
+    StrikeLog,
+    StrikeResult,
+)
 
-STRIKE_FORMAT = 1
 MAX_THROWS = 10
 THROW_LIMIT = 1000
 MAX_WORKERS = 64               # planning processes
 FALLBACK_STEP = 0.02           # BOBYQA about the best throw, when no frames are seen
-MODEL = {'node_mass': 1.0, 'link_length': 1.0, 'stiffness': 1.0, 'damping': 1.0}
-
-
-@dataclass
-class StrikeResult:
-    """What a strike found: the best throw, throws and simulated episodes, times."""
-
-    target: list
-    hit: bool
-    throws: int
-    l_star: float
-    params: list
-    simulated_episodes: int
-    planning_s: float
-    wall_s: float
-    log: str
-    whip: dict                   # the whip the last throw was planned on (factors)
-    stopped: bool = False
-    replayed: int = 0            # throws taken from a resumed log
-
-    def as_dict(self) -> dict:
-        """Return `whip strike --json`'s object."""
-        return {'target': self.target, 'hit': self.hit, 'throws': self.throws,
-                'l_star': self.l_star, 'params': self.params,
-                'simulated_episodes': self.simulated_episodes,
-                'planning_s': self.planning_s, 'wall_s': self.wall_s, 'log': self.log}
-
-
-class StrikeLog:
-    """The strike's log: episodes written in order, or replayed from a resumed log."""
-
-    def __init__(self, path, settings: dict, resume: bool):
-        """Open `path` (refused if it exists, unless resumed with the same settings)."""
-        self.path, self.logged, self.count = path, [], 0
-        if path.is_dir():
-            raise ValueError(f'{path} is a directory, not a log file')
-        if resume:
-            if not log_exists(path):
-                raise LogError(f'{path}: no such log to resume')
-            logged, self.logged = read_log(path)
-            if logged != settings:
-                changed = sorted(k for k in set(settings) | set(logged or {})
-                                 if (logged or {}).get(k) != settings.get(k))
-                raise LogError(f'{path} was made with other settings ({", ".join(changed)} '
-                               'differ): resume it with the settings it records')
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self._log = EvaluationLog(path, settings, append=resume)
-
-    def next_logged(self, kind: str, params):
-        """Return the logged record of the next episode, or None past the log's end."""
-        if self.count >= len(self.logged):
-            return None
-        record = self.logged[self.count]
-        if record.get('kind') != kind or record['params'] != list(params):
-            raise LogError(f'{self.path}: evaluation {self.count + 1} differs from what the '
-                           'strike asks now; the log is not of this strike')
-        return record
-
-    def write(self, record: dict) -> None:
-        """Count an episode; log it unless it was replayed."""
-        self.count += 1
-        if self.count > len(self.logged):
-            self._log.write({'evaluation': self.count, **record})
-
-    def close(self) -> None:
-        """Close the file."""
-        self._log.close()
 
 
 class Strike:
@@ -139,12 +84,7 @@ class Strike:
         self.plant, self.atlas, self.max_throws = plant, atlas, max_throws
         self.planner = planner.check()
         self.control_period, self.duration = float(plant.control_period), float(plant.duration)
-        settings = {'strike': STRIKE_FORMAT, 'target': self.xyz, 'atlas': atlas.sha256,
-                    'backend': plant.backend, 'control_period': self.control_period,
-                    'duration': self.duration,
-                    'max_throws': max_throws,
-                    'planner': asdict(self.planner)}
-        from pathlib import Path
+        settings = strike_settings(self.xyz, plant, atlas, max_throws, asdict(self.planner))
         self.log_path = Path(log_path or default_log_path('strike'))
         self.log = StrikeLog(self.log_path, settings, resume)
 
@@ -154,53 +94,73 @@ class Strike:
         self._on_throw, self._on_episode = on_throw, on_episode
         self._should_stop = should_stop or (lambda: False)
         self._thrown, self._planning_s, self._replayed = [], 0.0, 0
-        self._provenance, self._simulated = None, 0
-        whip, stopped = dict(MODEL), False
+        self._provenance, self._simulated, self._fit_rms = None, 0, None
+        self._whip, self._reach = dict(MODEL), None
         finished = self._finished()
         if finished is not None:
             self.log.close()
             return finished
+        stopped = False
         self._pool = Pool(self.workers) if self.workers > 1 else None
         try:
-            whip, movement = self._logged_plan() or (whip, self._plan(whip, []))
-            while len(self._thrown) < self.max_throws:
-                result, frames = self._throw(movement, whip)
-                if result['hit']:
-                    break
-                if len(self._thrown) >= self.max_throws:
-                    break
-                if len(frames.stamps_ns) < 2:
-                    self._search_without_frames(whip)
-                    break
-                logged = self._logged_plan()
-                if logged is not None:
-                    whip, movement = logged
-                    continue
-                identified = self._identify(whip)
-                if same_whip(identified, whip):
-                    # The throws confirm the whip the last plan was made on: planning
-                    # on it again would only go on with the search already made.
-                    self._search_without_frames(whip)
-                    break
-                whip = identified
-                movement = self._plan(whip, [self._thrown[-1][0]])
-                if list(movement) in [params for params, _, _ in self._thrown]:
-                    self._search_without_frames(whip)
-                    break
+            self._strike()
         except SearchStopped:
             stopped = True
         finally:
             self.log.close()
             if self._pool is not None:
                 self._pool.close()
-        return self._result(time.perf_counter() - start, whip, stopped)
+        return self._result(time.perf_counter() - start, stopped)
+
+    def _strike(self) -> None:
+        """Throw until a hit, the throws are spent, or the target proves out of reach."""
+        if self._beyond(None):
+            return
+        whip, movement = self._logged_plan() or (self._whip, self._plan(self._whip, []))
+        self._whip = whip
+        while len(self._thrown) < self.max_throws:
+            record, frames = self._throw(movement, self._whip)
+            if record['hit'] or len(self._thrown) >= self.max_throws:
+                return
+            if len(frames.stamps_ns) < 2 and not record.get('guard_tripped'):
+                return self._search_without_frames(self._whip)
+            logged = self._logged_plan()
+            if logged is not None:
+                self._whip, movement = logged
+                continue
+            identified = self._identify(self._whip)
+            if self._beyond(identified):
+                return
+            if same_whip(identified, self._whip):
+                # The throws confirm the whip the last plan was made on: planning on it
+                # again would only go on with the search already made.
+                return self._search_without_frames(self._whip)
+            self._whip = identified
+            movement = self._plan(self._whip, [self._thrown[-1][0]])
+            if list(movement) in [params for params, _, _ in self._thrown]:
+                return self._search_without_frames(self._whip)
+
+    def _beyond(self, identified) -> bool:
+        """
+        Judge the target's reach: on the model and its atlas, or on the identified whip.
+
+        Out of reach, the verdict is the log's last record and the strike ends.
+        """
+        if identified is None:
+            self._reach = reach(self.xyz, atlas=self.atlas)
+        else:
+            self._reach = reach(self.xyz, whip_of(identified))
+        if not self._reach.out_of_reach:
+            return False
+        self.log.write({'kind': 'out_of_reach', 'margin_m': self._reach.margin_m,
+                        'why': self._reach.why})
+        return True
 
     @property
     def simulated_episodes(self) -> int:
         """Return the planner's episodes so far."""
         return self._simulated
 
-    # -- planning -----------------------------------------------------------------------
     def _plan(self, whip: dict, starts) -> tuple:
         """Plan on a model of `whip` (factors); return the movement's params."""
         t0 = time.perf_counter()
@@ -246,9 +206,10 @@ class Strike:
         return throw['planned_on'], tuple(throw['params'])
 
     def _identify(self, whip: dict) -> dict:
-        """Fit the whip to the throws' frames; return its factors."""
+        """Fit the whip to the throws seen (not those the guard stopped); its factors."""
         t0 = time.perf_counter()
-        throws = [(Movement.from_params(p), frames) for p, _, frames in self._thrown]
+        throws = [(Movement.from_params(p), frames) for p, record, frames in self._thrown
+                  if not record.get('guard_tripped')]
 
         def heard(factors, movement):
             self._simulated_episode({'kind': 'simulated', 'model': 'fit', 'whip': factors,
@@ -257,6 +218,7 @@ class Strike:
         found = identify(throws, self.control_period, self.duration, start=whip,
                          on_episode=heard, pool=self._pool)
         self._planning_s += time.perf_counter() - t0
+        self._fit_rms = found.rms_m
         return found.factors
 
     def _simulated_episode(self, record: dict) -> None:
@@ -274,7 +236,7 @@ class Strike:
 
     # -- throwing -----------------------------------------------------------------------
     def _throw(self, params, whip: dict):
-        """Throw a movement on the plant (or replay it from the log): (record, Frames)."""
+        """Throw a movement on the plant (or replay it from the log): (record, frames)."""
         if self._should_stop():
             raise SearchStopped()
         params = tuple(float(v) for v in params)
@@ -284,23 +246,38 @@ class Strike:
             self._replayed += 1
             self._planning_s = logged['planning_s']      # not the time replaying took
         else:
-            t0 = time.perf_counter()
-            result, frames = self.plant.throw(Movement.from_params(params), self.xyz)
-            self._check_provenance(result.provenance)
-            record = {'kind': 'throw', 'throw': len(self._thrown) + 1, 'params': list(params),
-                      'l_star': result.l_star, 'hit': result.hit,
-                      'closest_node': result.closest_node,
-                      'closest_time': result.closest_time, 'end_time': result.end_time,
-                      'wall_s': time.perf_counter() - t0, 'planned_on': whip,
-                      'planning_s': self._planning_s, **self._frames_record(frames),
-                      'provenance': result.provenance}
+            record, frames = self._thrown_now(params, whip)
         self._thrown.append((list(params), record, frames))
         self.log.write(record)
         if self._on_throw:
             self._on_throw(record, self._best())
         return record, frames
 
-    def _frames_record(self, frames: Frames) -> dict:
+    def _thrown_now(self, params, whip: dict):
+        """Throw a movement on the plant: (its record, what was seen)."""
+        t0 = time.perf_counter()
+        try:
+            result, frames = self.plant.throw(Movement.from_params(params), self.xyz)
+            tripped = None
+        except GuardTripped as error:
+            result, frames, tripped = error.result, error.frames, str(error)
+        self._check_provenance(result.provenance)
+        record = {'kind': 'throw', 'throw': len(self._thrown) + 1, 'params': list(params),
+                  'l_star': math.inf if tripped else result.l_star,
+                  'hit': bool(result.hit and not tripped),
+                  'closest_node': result.closest_node, 'closest_time': result.closest_time,
+                  'end_time': result.end_time, 'wall_s': time.perf_counter() - t0,
+                  'planned_on': whip, 'planning_s': self._planning_s}
+        if self._fit_rms is not None:
+            record['fit_rms_m'] = self._fit_rms
+        if self.plant.clock == 'wall':
+            record.update(deadline_misses=result.deadline_misses,
+                          longest_miss_run=result.longest_miss_run,
+                          guard_tripped=tripped is not None)
+        record.update(**self._frames_record(frames), provenance=result.provenance)
+        return record, frames
+
+    def _frames_record(self, frames) -> dict:
         """
         Return what the log keeps of a throw's frames: all of them, or their digest.
 
@@ -311,10 +288,10 @@ class Strike:
             return {'frames_sha256': digest(frames.as_dict())}
         return {'frames': frames.as_dict()}
 
-    def _logged_frames(self, logged: dict) -> Frames:
+    def _logged_frames(self, logged: dict):
         """Return a logged throw's frames: from the log, or the in-process plant again."""
         if 'frames' in logged:
-            return Frames.from_dict(logged['frames'])
+            return frames_of(logged)
         _, frames = self.plant.throw(Movement.from_params(logged['params']), self.xyz)
         if digest(frames.as_dict()) != logged.get('frames_sha256'):
             raise LogError(f'{self.log_path}: throw {logged["throw"]} thrown again does not '
@@ -324,7 +301,8 @@ class Strike:
     def _finished(self):
         """Return the StrikeResult of a resumed log that holds a whole strike, else None."""
         throws = [r for r in self.log.logged if r.get('kind') == 'throw']
-        if not throws or not (throws[-1]['hit'] or len(throws) >= self.max_throws):
+        ended = any(r.get('kind') == 'out_of_reach' for r in self.log.logged)
+        if not ended and not (throws and (throws[-1]['hit'] or len(throws) >= self.max_throws)):
             return None
         return read_strike(self.log_path, replayed=len(throws))
 
@@ -356,33 +334,22 @@ class Strike:
         index = min(range(len(self._thrown)), key=lambda i: self._thrown[i][1]['l_star'])
         return index, self._thrown[index][1]
 
-    def _result(self, wall_s: float, whip: dict, stopped: bool) -> StrikeResult:
+    def _result(self, wall_s: float, stopped: bool) -> StrikeResult:
+        found = {'sensing': self.plant.sensing, 'clock': self.plant.clock,
+                 'out_of_reach': bool(self._reach and self._reach.out_of_reach),
+                 'reach_margin_m': self._reach.margin_m if self._reach else None,
+                 'reach_why': self._reach.why if self._reach else '',
+                 'deadlines': [deadlines_of(record) for _, record, _ in self._thrown]
+                 if self.plant.clock == 'wall' else []}
         if not self._thrown:
             return StrikeResult(self.xyz, False, 0, math.inf, [], self._simulated,
-                                self._planning_s, wall_s, str(self.log_path), whip, stopped)
+                                self._planning_s, wall_s, str(self.log_path), self._whip,
+                                stopped, **found)
         _, best = self._best()
         return StrikeResult(self.xyz, bool(best['hit']), len(self._thrown),
                             float(best['l_star']), list(best['params']), self._simulated,
-                            self._planning_s, wall_s, str(self.log_path), whip, stopped,
-                            self._replayed)
-
-
-def read_strike(log_path, replayed: int = 0) -> StrikeResult:
-    """Return a strike's result from its log (LogError if it is not a strike's)."""
-    settings, records = read_log(log_path)
-    if not settings or 'strike' not in settings:
-        raise LogError(f'{log_path} is not a strike log')
-    throws = [r for r in records if r.get('kind') == 'throw']
-    simulated = sum(r.get('kind') == 'simulated' for r in records)
-    planning_s = throws[-1]['planning_s'] if throws else 0.0
-    wall_s = planning_s + sum(r['wall_s'] for r in throws)
-    if not throws:
-        return StrikeResult(settings['target'], False, 0, math.inf, [], simulated, planning_s,
-                            wall_s, str(log_path), dict(MODEL), replayed=replayed)
-    best = min(throws, key=lambda r: r['l_star'])
-    return StrikeResult(settings['target'], bool(best['hit']), len(throws),
-                        float(best['l_star']), list(best['params']), simulated, planning_s,
-                        wall_s, str(log_path), throws[-1]['planned_on'], replayed=replayed)
+                            self._planning_s, wall_s, str(self.log_path), self._whip, stopped,
+                            self._replayed, **found)
 
 
 def _same(a, b) -> bool:

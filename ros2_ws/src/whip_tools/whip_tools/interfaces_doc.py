@@ -18,6 +18,7 @@ MARKER = '<!-- parameters -->'
 def schemas():
     """Return (node name, executable, its schema's module, its Specs) of the system's nodes."""
     from whip_controller import controller_node
+    from whip_mocap import mocap_node
     from whip_optimizer import optimiser_node
     from whip_sim import plant_node
     return [('whip_plant', 'whip_sim plant_node', 'whip_sim/plant_node.py',
@@ -25,7 +26,9 @@ def schemas():
             ('impedance_controller', 'whip_controller impedance_controller',
              'whip_controller/controller_node.py', controller_node.PARAMETERS),
             ('whip_optimizer', 'whip_optimizer optimiser_node',
-             'whip_optimizer/optimiser_node.py', optimiser_node.PARAMETERS)]
+             'whip_optimizer/optimiser_node.py', optimiser_node.PARAMETERS),
+            ('whip_mocap', 'whip_mocap mocap_node', 'whip_mocap/mocap_node.py',
+             mocap_node.PARAMETERS)]
 
 
 @contextmanager

@@ -31,6 +31,7 @@ class SystemNode:
     parameters: str          # file name in whip_bringup/config
     lockstep: bool           # the plant/controller pair that alternates tick by tick
     managed: bool            # a lifecycle node: configured and activated after its start
+    optional: bool = False   # started only when asked for (the motion capture stand-in)
 
 
 def bringup_config() -> Path:
@@ -44,7 +45,7 @@ def system_table() -> dict:
 
 
 def system_nodes() -> tuple:
-    """Return the system's nodes."""
+    """Return every node of the system table, the optional ones too."""
     return tuple(SystemNode(**entry) for entry in system_table()['nodes'])
 
 
@@ -54,7 +55,9 @@ def system_nodes() -> tuple:
 DISCOVERY_WAIT = 1.5
 ANSWER_WITHIN = 2.0        # s a node found there has to answer, or it is a dead one
 
-NODES = system_nodes()
+ALL_NODES = system_nodes()
+NODES = tuple(node for node in ALL_NODES if not node.optional)     # the system by default
+MOCAP = next(node for node in ALL_NODES if node.name == 'whip_mocap')
 LOCKSTEP_PAIR = tuple(node for node in NODES if node.lockstep)
 
 
@@ -123,9 +126,13 @@ def refuse_duplicates(namespace: str = '', nodes=NODES):
 
 
 def node_parameters(control_period: float = None, realtime: float = None,
-                    command_delay: int = None, whip=None, respawn: bool = False) -> dict:
+                    command_delay: int = None, whip=None, respawn: bool = False,
+                    mocap: bool = False) -> dict:
     """
     Parameter overrides per node for the options of `whip up` and `whip demo`.
+
+    `mocap` (the motion capture stand-in is up) has the plant publish whip_state at the
+    rate the stand-in samples (FEED_RATE of plant time).
 
     `realtime` (a factor) also turns on the real-time setup of plant and controller, each
     on a CPU of its own where there are two; `respawn` makes the optimiser wait for a
@@ -136,6 +143,9 @@ def node_parameters(control_period: float = None, realtime: float = None,
         optimiser['restart_timeout'] = system_table()['respawn']['restart_timeout']
     if control_period:
         plant['control_period'] = control_period
+    if mocap:
+        from whip_mocap.capture import FEED_RATE
+        plant['viewing_rate'] = FEED_RATE
     if command_delay is not None:
         plant['command_delay_ticks'] = command_delay
     if whip is not None:

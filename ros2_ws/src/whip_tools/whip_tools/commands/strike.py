@@ -35,13 +35,23 @@ def add_arguments(parser) -> None:
                         help="planning processes: a gradient's simulated episodes, and the "
                         'throws a whip is fitted to, side by side (default 1; the plans, '
                         'throws and log are the same with any number, in-process only)')
-    parser.add_argument('--json', action='store_true', help='end with one JSON line')
+    parser.add_argument('--mocap', action='store_true',
+                        help='see the in-process throws through the motion capture stand-in '
+                        '(markers at 240 Hz with its default noise, dropouts and seed, as '
+                        '`whip up --mocap` does over the nodes) instead of every node')
+    parser.add_argument('--json', action='store_true', help='end with one JSON line (target, '
+                        'hit, throws, l_star, params, simulated_episodes, planning_s, wall_s, '
+                        'log, sensing, clock, out_of_reach, reach_margin_m; deadlines on the '
+                        'wall clock)')
 
 
 def main(args) -> int:
     """Strike and print the outcome."""
     arguments.check_log(args, 'strike')
     summary = arguments.summary_of(args, _in_process, _over_the_nodes)
+    if summary['out_of_reach']:
+        print(f'whip strike: out of reach: {summary["reach_why"]}', file=sys.stderr)
+        return 1
     if not args.json:
         ending = 'hit' if summary['hit'] else f'no hit (best L* {summary["l_star"]:.4f} m)'
         print(f'target {args.target}: {ending} after {summary["throws"]} throws and '
@@ -52,11 +62,13 @@ def main(args) -> int:
 
 
 def _in_process(args) -> dict:
+    from whip_mocap.capture import CaptureSettings
     from whip_strike.atlas import Atlas, default_atlas_path
     from whip_strike.simulator import SimulatedPlant
     from whip_strike.strike import Strike
     atlas = Atlas.read(args.atlas or default_atlas_path())
-    plant = SimulatedPlant(arguments.whip_of(args), args.control_period)
+    plant = SimulatedPlant(arguments.whip_of(args), args.control_period,
+                           mocap=CaptureSettings() if args.mocap else None)
     strike = Strike(target=args.target, plant=plant, atlas=atlas, max_throws=args.max_throws,
                     log_path=args.log, resume=args.resume, workers=args.workers)
     return strike.run(on_throw=lambda record, best: _print_throw(
@@ -75,6 +87,9 @@ def _over_the_nodes(args) -> dict:
     if args.workers != 1:
         raise UsageError('--workers is for the in-process strike; the optimiser node plans '
                          'on its planning_workers parameter')
+    if args.mocap:
+        raise UsageError('--mocap is for the in-process plant; over the nodes a strike sees '
+                         'the motion capture whenever one is up (whip up --mocap)')
     for option, value in (('--atlas', args.atlas), ('--log', args.log)):
         if value and Path(value).name != value:
             raise UsageError(f"{option} with --backend nodes names a file in the optimiser's "
@@ -98,7 +113,7 @@ def _over_the_nodes(args) -> dict:
                 action.destroy()
     except ServiceFailed as error:
         raise RuntimeError(str(error)) from None
-    if not answer.success and not answer.throws:
+    if not answer.success and not answer.throws and not answer.out_of_reach:
         raise RuntimeError(answer.message)
     if not answer.success:
         print(f'whip strike: {answer.message}', file=sys.stderr)

@@ -11,9 +11,9 @@ import sys
 
 from . import view
 from .. import arguments
-from ..launcher import NODES
+from ..launcher import ALL_NODES, MOCAP, NODES
 
-NODE_NAMES = tuple(n.name for n in NODES)
+NODE_NAMES = tuple(n.name for n in ALL_NODES)
 
 HELP = 'start the plant, controller and optimiser nodes until Ctrl-C'
 
@@ -35,6 +35,11 @@ def add_arguments(parser) -> None:
                         'port 8765)')
     parser.add_argument('--lockstep-cpu', type=arguments.cpu, metavar='CPU',
                         help='run plant and controller on this one CPU (faster lockstep on VMs)')
+    parser.add_argument('--mocap', action='store_true',
+                        help='also start the motion capture stand-in (whip_mocap: markers on '
+                        "the whip as PointCloud2 on mocap/markers, as a lab's driver "
+                        'publishes them), with the plant publishing whip_state at 1 kHz for '
+                        'it; strikes then see the throws through it')
     parser.add_argument('--respawn', action='store_true',
                         help='start a node that died again and bring it back to active (as '
                         "launch_ros's respawn): a search waits for it and goes on")
@@ -73,13 +78,17 @@ def main(args) -> int:
     from ..launcher import node_parameters, NodeProcesses, refuse_duplicates, supervise
     parameters = node_parameters(control_period=args.control_period, realtime=args.realtime,
                                  command_delay=args.command_delay,
-                                 whip=arguments.whip_of(args), respawn=args.respawn)
+                                 whip=arguments.whip_of(args), respawn=args.respawn,
+                                 mocap=args.mocap)
     for node, name, value in args.overrides:
         parameters.setdefault(node, {})[name] = value
     for path in args.params_files:
         if not Path(path).is_file():
             raise arguments.UsageError(f'--params-file {path}: no such file')
-    chosen = tuple(n for n in NODES if not args.nodes or n.name in args.nodes)
+    if args.nodes:
+        chosen = tuple(n for n in ALL_NODES if n.name in args.nodes)
+    else:
+        chosen = NODES + ((MOCAP,) if args.mocap else ())
     lock = refuse_duplicates(nodes=chosen)            # held while the nodes run
     cpu = None if args.lockstep_cpu in (None, -1) else args.lockstep_cpu
     nodes = NodeProcesses(parameters, lockstep_cpu=cpu, nodes=chosen,

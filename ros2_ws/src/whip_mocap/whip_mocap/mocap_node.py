@@ -1,0 +1,160 @@
+"""
+whip_mocap: a motion capture stand-in, as a lab's driver publishes one.
+
+Samples the plant's whip_state (1 kHz of plant time when `whip up --mocap` starts it) with
+the model of capture.py and publishes what the cameras see on `mocap/markers`:
+sensor_msgs/PointCloud2, one point per marker seen (fields x, y, z: float32, m, in the
+whip_state's frame; id: uint32, the whip node the marker is on), stamped with the time of
+the state it shows, delivered `latency_s` of wall time late, as drivers such as
+motion_capture_tracking or vicon_stream publish markers. A throw (an episode: the plant's
+time starts again) is seen with the settings as they were when it began.
+"""
+from collections import deque
+import threading
+import time
+
+import numpy as np
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import PointCloud2, PointField
+from whip_common.inbox import all_finite, Drops
+from whip_common.liveliness import announce
+from whip_common.node_main import run_node
+from whip_common.parameters import (
+    accept,
+    check_declared,
+    declare_all,
+    names,
+    refuse,
+    Spec,
+    values,
+)
+from whip_common.study import WHIP_NODES
+from whip_common.timing import to_nanoseconds
+from whip_msgs.msg import WhipState
+
+from .capture import Capture, CaptureSettings, MotionCapture
+
+TOPIC = 'mocap/markers'
+POINT = np.dtype([('x', '<f4'), ('y', '<f4'), ('z', '<f4'), ('id', '<u4')])
+FIELDS = [PointField(name='x', offset=0, datatype=PointField.FLOAT32, count=1),
+          PointField(name='y', offset=4, datatype=PointField.FLOAT32, count=1),
+          PointField(name='z', offset=8, datatype=PointField.FLOAT32, count=1),
+          PointField(name='id', offset=12, datatype=PointField.UINT32, count=1)]
+# Every frame of a throw kept until taken: 240 Hz for a 10 s episode, and the states it
+# samples at 1 kHz.
+QOS = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST,
+                 reliability=ReliabilityPolicy.RELIABLE)
+DEFAULTS = CaptureSettings()
+
+PARAMETERS = (
+    Spec('marker_nodes', list(DEFAULTS.marker_nodes), 'the whip nodes (1: at the hand, 25: '
+         'the tip) that carry a marker; applies from the next throw'),
+    Spec('rate', DEFAULTS.rate, 'camera frames per second of plant time (the plant publishes '
+         'whip_state at 1 kHz for them); applies from the next throw', (1.0, 1000.0)),
+    Spec('noise_m', DEFAULTS.noise_m, 'standard deviation of each coordinate (m); applies '
+         'from the next throw', (0.0, 0.1)),
+    Spec('latency_s', DEFAULTS.latency_s, 'wall time (s) a frame is delivered after the state '
+         'it shows arrives; applies from the next throw', (0.0, 1.0)),
+    Spec('dropout', DEFAULTS.dropout, 'chance that a marker is lost in a frame; applies from '
+         'the next throw', (0.0, 0.99)),
+    Spec('max_marker_speed', DEFAULTS.max_marker_speed, 'a marker faster than this (m/s) '
+         'blurs and is lost; applies from the next throw', (0.01, 1000.0)),
+    Spec('seed', DEFAULTS.seed, "the draws' seed (noise, dropouts); applies from the next "
+         'throw', (1, 2**31 - 1)),
+)
+
+
+def settings_of(given: dict) -> CaptureSettings:
+    """Return CaptureSettings from parameter values (checked: ValueError naming one)."""
+    return CaptureSettings(marker_nodes=tuple(int(n) for n in given['marker_nodes']),
+                           rate=given['rate'], noise_m=given['noise_m'],
+                           latency_s=given['latency_s'], dropout=given['dropout'],
+                           max_marker_speed=given['max_marker_speed'],
+                           seed=given['seed']).check()
+
+
+class MocapNode(Node):
+    """whip_state in, the cameras' marker frames out, late by the latency."""
+
+    def __init__(self, **node_options):
+        """Declare the parameters; subscribe to whip_state; start the delivery thread."""
+        super().__init__('whip_mocap', **node_options)
+        declare_all(self, PARAMETERS)
+        self.add_on_set_parameters_callback(self._check)
+        check_declared(self, self._check)
+        self._publisher = self.create_publisher(PointCloud2, TOPIC, QOS)
+        self._drops = Drops(lambda line: self.get_logger().warning(line))
+        self._capture, self._last_ns = None, None
+        self._due, self._ready = deque(), threading.Condition()
+        self._stop = threading.Event()
+        self._delivery = threading.Thread(target=self._deliver, name='delivery', daemon=True)
+        self._delivery.start()
+        self.create_subscription(WhipState, 'whip_state', self._on_state, QOS)
+        self._alive = announce(self)
+
+    def _check(self, parameters):
+        given = values(self, names(PARAMETERS))
+        given.update({p.name: p.value for p in parameters})
+        try:
+            settings_of(given)
+        except ValueError as error:
+            return refuse(str(error))
+        return accept()
+
+    def _on_state(self, message) -> None:
+        stamp = to_nanoseconds(message.header.stamp)
+        state = [(p.x, p.y, p.z) for p in message.nodes]
+        if len(state) != WHIP_NODES or not all_finite(v for p in state for v in p):
+            self._drops.drop(('malformed whip_state', f'{len(state)} nodes, or one not finite'))
+            return
+        if self._capture is None or stamp <= self._last_ns:      # a new throw
+            camera = MotionCapture(settings_of(values(self, names(PARAMETERS))))
+            self._capture = Capture(camera)
+        self._last_ns = stamp
+        latency = self._capture.camera.settings.latency_s
+        for frame_stamp, positions in self._capture.add(stamp, state):
+            cloud = self._cloud(message.header.frame_id, frame_stamp, positions)
+            with self._ready:
+                self._due.append((time.monotonic() + latency, cloud))
+                self._ready.notify()
+
+    def _cloud(self, frame_id: str, stamp_ns: int, positions) -> PointCloud2:
+        seen = ~np.isnan(positions[:, 0])
+        points = np.zeros(int(seen.sum()), POINT)
+        for axis, name in enumerate('xyz'):
+            points[name] = positions[seen, axis]
+        points['id'] = np.asarray(self._capture.camera.settings.marker_nodes)[seen]
+        cloud = PointCloud2(height=1, width=len(points), fields=FIELDS, is_bigendian=False,
+                            point_step=POINT.itemsize, row_step=POINT.itemsize * len(points),
+                            is_dense=True, data=points.tobytes())
+        cloud.header.frame_id = frame_id
+        cloud.header.stamp.sec, cloud.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        return cloud
+
+    def _deliver(self) -> None:
+        while not self._stop.is_set():
+            with self._ready:
+                while not self._due and not self._stop.is_set():
+                    self._ready.wait(0.1)
+                if self._stop.is_set():
+                    return
+                due, cloud = self._due[0]
+                wait = due - time.monotonic()
+                if wait > 0:
+                    self._ready.wait(wait)
+                    continue
+                self._due.popleft()
+            self._publisher.publish(cloud)
+
+    def stop(self) -> None:
+        """End the delivery thread (frames still due are dropped)."""
+        self._stop.set()
+        with self._ready:
+            self._ready.notify()
+        self._delivery.join(timeout=1.0)
+
+
+def main(args=None):
+    """Run the motion capture stand-in until Ctrl-C or SIGTERM."""
+    return run_node(MocapNode, args, stop=MocapNode.stop)

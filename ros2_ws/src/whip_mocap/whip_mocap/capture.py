@@ -108,7 +108,6 @@ class MotionCapture:
         """Return a motion capture with `settings` (checked)."""
         self.settings = settings.check()
         self._index = np.asarray(settings.marker_nodes) - 1
-        self._period_ns = 1e9 / settings.rate
 
     def frames(self, stamps_ns, nodes) -> MarkerFrames:
         """Return what the camera saw of a throw whose whip states are (stamps, nodes)."""
@@ -118,13 +117,35 @@ class MotionCapture:
         return capture.frames()
 
 
+class Shutter:
+    """When the camera takes a frame: at the first state at or after each k / rate."""
+
+    def __init__(self, rate: float):
+        """Open at time 0, then every 1 / rate s of plant time."""
+        self._period_ns, self._next_ns = 1e9 / rate, 0.0
+
+    def takes(self, stamp_ns: int) -> bool:
+        """Whether the state at `stamp_ns` (states come in time order) gives a frame."""
+        if stamp_ns < self._next_ns:
+            return False
+        while self._next_ns <= stamp_ns:
+            self._next_ns += self._period_ns
+        return True
+
+
+def frame_stamps(state_stamps, rate: float) -> list:
+    """Return the stamps of the frames a camera at `rate` takes of states at these stamps."""
+    shutter = Shutter(rate)
+    return [stamp for stamp in state_stamps if shutter.takes(stamp)]
+
+
 class Capture:
     """One throw seen state by state (the node feeds it whip_state as it comes)."""
 
     def __init__(self, camera: MotionCapture):
         """Start a throw: no frame yet, the draws seeded at the first state."""
         self.camera, self._rng = camera, None
-        self._next_ns, self._last = 0.0, None
+        self._shutter, self._last = Shutter(camera.settings.rate), None
         self.stamps, self.positions = [], []
 
     def add(self, stamp_ns: int, state) -> list:
@@ -132,10 +153,8 @@ class Capture:
         settings, state = self.camera.settings, np.asarray(state, float)
         if self._rng is None:
             self._rng = np.random.default_rng([settings.seed, zlib.crc32(state.tobytes())])
-        if stamp_ns < self._next_ns:
+        if not self._shutter.takes(stamp_ns):
             return []
-        while self._next_ns <= stamp_ns:
-            self._next_ns += self.camera._period_ns
         true = state[self.camera._index]
         seen = (true + self._rng.normal(0.0, settings.noise_m, true.shape)).astype(np.float32)
         lost = self._rng.random(len(true)) < settings.dropout

@@ -21,9 +21,9 @@ from whip_common.episodes import EpisodeFailed, GuardTripped
 from whip_common.inbox import all_finite, Drops
 from whip_common.lockstep import wait_until
 from whip_common.services import call, resolve, ServiceFailed
-from whip_common.study import WHIP_NODES
-from whip_common.timing import to_nanoseconds
-from whip_mocap.capture import CaptureSettings, FEED_RATE, MarkerFrames
+from whip_common.study import TIMESTEP, WHIP_NODES
+from whip_common.timing import TickSchedule, to_nanoseconds
+from whip_mocap.capture import CaptureSettings, FEED_RATE, frame_stamps, MarkerFrames
 from whip_msgs.msg import WhipState
 from whip_strike.simulator import Frames
 
@@ -102,10 +102,11 @@ class NodeThrows:
     def _seen(self, end_time: float, wait_s: float):
         """Return the frames up to a throw's end, waiting up to `wait_s` for the last."""
         end_ns = round(end_time * 1e9)
+        final = self._last_frame_ns(end_ns)
         now = time.monotonic()
         first, last = now + min(FIRST_FRAME_TIMEOUT, wait_s), now + wait_s
         with self._lock:
-            while not self._have_last(end_ns) and time.monotonic() < last:
+            while final not in self._frames and time.monotonic() < last:
                 if not self._frames and time.monotonic() > first:
                     break           # no frames come (the plant's whip_state is off)
                 self._arrived.wait(0.05)
@@ -122,12 +123,21 @@ class NodeThrows:
         shape = (len(stamps), len(rows[0]) if rows else 0, 3)
         return Frames(tuple(stamps), np.asarray(rows, float).reshape(shape))
 
-    def _have_last(self, end_ns: int) -> bool:
-        """Whether the throw's last frame has come: its end's, or the camera's last before."""
+    def _last_frame_ns(self, end_ns: int) -> int:
+        """
+        Return the stamp of a throw's last frame: its end, or the stand-in camera's last.
+
+        The stand-in takes its frames from the plant's whip_state at FEED_RATE (every few
+        ticks and the last); a lab's camera would not, and its wait ends at its timeout.
+        """
         if self.mocap is None:
-            return end_ns in self._frames
-        last = end_ns - 1e9 / self.mocap.rate - 1e9 / FEED_RATE
-        return any(s >= last for s in self._frames)
+            return end_ns
+        schedule = TickSchedule.for_episode(self.duration, self.control_period, TIMESTEP)
+        every = schedule.ticks_per(FEED_RATE)
+        ticks = next(k for k in range(schedule.count) if schedule.end_stamp_ns(k) >= end_ns) + 1
+        states = [schedule.end_stamp_ns(k) for k in range(ticks)
+                  if schedule.view_due(k, every, ticks)]
+        return frame_stamps(states, self.mocap.rate)[-1]
 
     def _check_writers(self) -> None:
         if self._subscription.get_publisher_count() <= 1:

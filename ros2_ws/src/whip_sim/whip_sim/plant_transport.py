@@ -9,7 +9,7 @@ wait for the time a tick leaves (`idle`), so they never make a tick late.
 import time
 
 from geometry_msgs.msg import Point
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
@@ -30,6 +30,10 @@ NAMES_WITHIN = 1.0           # s for the graph to name a newly discovered writer
 UNKNOWN = '_NODE_NAME_UNKNOWN_'   # what the graph says of a node not yet (or never) named
 DESCRIPTION_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
+# whip_state kept for a subscriber that falls behind (a motion capture sampling it at
+# 1 kHz, an optimiser fitting a throw to it): every frame of a 10 s episode, none lost.
+VIEW_QOS = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.RELIABLE)
 
 
 class PlantTransport:
@@ -45,7 +49,7 @@ class PlantTransport:
         self._clean = (1, 1)        # writer counts last found to be the system's own
         self._forward_writers = 0   # the forward commands' writers, as last counted
         self._clock_pub = node.create_publisher(Clock, '/clock', 10)
-        self._whip_pub = node.create_publisher(WhipState, 'whip_state', 10)
+        self._whip_pub = node.create_publisher(WhipState, 'whip_state', VIEW_QOS)
         self._marker_pub = node.create_publisher(MarkerArray, 'whip_markers', 10)
         self._description_pub = node.create_publisher(String, 'robot_description',
                                                       DESCRIPTION_QOS)

@@ -1,0 +1,103 @@
+"""
+The motion capture stand-in over the real nodes: what a strike sees when a mocap is up.
+
+`whip up --mocap`'s four processes (the plant publishing whip_state at the stand-in's feed
+rate): the markers on `mocap/markers` are PointCloud2 as a lab's driver publishes them, and
+a strike over the nodes, seeing the throws through them and fitting the whip to them,
+throws and logs exactly what the in-process strike seeing the in-process plant through
+the same model throws and logs (lockstep, the same seed).
+"""
+import json
+import subprocess
+
+import numpy as np
+import pytest
+from sensor_msgs.msg import PointCloud2
+from whip_common.episodes import digest
+from whip_common.lockstep import wait_until
+from whip_common.movement import Movement
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
+from whip_mocap.capture import CaptureSettings, FEED_RATE
+from whip_search.evaluation_log import read_log
+from whip_strike.atlas import Atlas, summarise
+from whip_strike.simulator import SimulatedPlant, Simulator, whip_of
+from whip_strike.strike import Strike
+from whip_tools.launcher import MOCAP, NODES
+
+PERIOD = 0.001            # s: 1 kHz keeps the episodes short
+DURATION = 1.2            # s: Table 1's target 3 strike passes its target before
+FACTORS = {'link_length': 1.04, 'node_mass': 1.1}    # the plant's whip, not the model
+TARGET = (1.05, 0.92, 1.42)
+ATLAS = 'tiny-atlas.npz'
+UNTIMED = ('wall_s', 'planning_s')
+STARTED_NODES = NODES + (MOCAP,)
+
+
+def node_parameters(output_dir):
+    whip = whip_of(FACTORS)
+    return {'whip_plant': {'control_period': PERIOD, 'episode_duration': DURATION,
+                           'viewing_rate': FEED_RATE, 'whip_node_mass': whip.node_mass,
+                           'whip_link_length': whip.link_length}}
+
+
+@pytest.fixture(scope='module')
+def atlas(output_dir):
+    """Return an atlas of one movement (Table 1's target 3), in the optimiser's output_dir."""
+    atlas = Atlas({'primitive': 'single', 'control_period': PERIOD})
+    sweep = Simulator(control_period=PERIOD, duration=DURATION).sweep(
+        Movement.from_params(TABLE1[3]))
+    atlas.add(TABLE1[3], 0, summarise(sweep.positions, False))
+    atlas.write(output_dir / ATLAS)
+    return atlas
+
+
+def untimed(records):
+    found = []
+    for record in records:
+        record = {k: v for k, v in record.items() if k not in UNTIMED}
+        if 'frames' in record:                  # over the nodes: the markers themselves
+            record['frames_sha256'] = digest(record.pop('frames'))
+        found.append(record)
+    return found
+
+
+def test_the_markers_are_point_clouds_of_the_marker_nodes(nodes, client):
+    clouds = []
+    client.create_subscription(PointCloud2, '/mocap/markers', clouds.append, 1000)
+    assert wait_until(lambda: client.count_publishers('/mocap/markers') == 1, 10.0)
+    from whip_optimizer.node_episodes import NodeEpisodes
+    NodeEpisodes(client, control_period=PERIOD).run(Movement.from_params(TABLE1[3]),
+                                                    target_position(3))
+    assert wait_until(lambda: len(clouds) > 100, 10.0), len(clouds)
+    cloud = clouds[50]
+    assert [f.name for f in cloud.fields] == ['x', 'y', 'z', 'id']
+    points = np.frombuffer(bytes(cloud.data), [('x', '<f4'), ('y', '<f4'), ('z', '<f4'),
+                                               ('id', '<u4')])
+    assert set(points['id']) <= set(CaptureSettings().marker_nodes) and len(points) >= 4
+    stamps = [c.header.stamp.sec * 10**9 + c.header.stamp.nanosec for c in clouds[:60]]
+    assert set(np.diff(stamps)) <= {4_000_000, 5_000_000}          # 240 Hz in plant time
+
+
+def test_a_strike_over_the_nodes_sees_what_the_in_process_one_sees(nodes, client, atlas,
+                                                                    output_dir, tmp_path):
+    plant = SimulatedPlant(whip_of(FACTORS), PERIOD, DURATION, mocap=CaptureSettings())
+    here = Strike(target=TARGET, plant=plant, atlas=atlas, max_throws=4,
+                  log_path=tmp_path / 'here.jsonl').run()
+    assert here.throws >= 2 and here.sensing == 'mocap'
+    run = subprocess.run(['whip', 'strike', '--backend', 'nodes', '--target',
+                          ','.join(map(str, TARGET)), '--atlas', ATLAS, '--max-throws', '4',
+                          '--log', 'there.jsonl', '--json'],
+                         capture_output=True, text=True, timeout=280)
+    assert run.returncode == 0, run.stderr
+    there = json.loads(run.stdout.splitlines()[-1])
+    for key in ('hit', 'throws', 'l_star', 'params', 'simulated_episodes', 'sensing', 'clock',
+                'out_of_reach', 'reach_margin_m'):
+        assert there[key] == here.as_dict()[key], key
+    assert (there['sensing'], there['clock']) == ('mocap', 'lockstep')
+    settings_here, records_here = read_log(tmp_path / 'here.jsonl')
+    settings_there, records_there = read_log(output_dir / 'there.jsonl')
+    assert {**settings_there, 'backend': 'inprocess'} == settings_here
+    assert untimed(records_there) == untimed(records_here)    # markers, fits, provenance
+    fitted = [r for r in records_there if r['kind'] == 'throw'][-1]['planned_on']
+    assert fitted['link_length'] == pytest.approx(1.04, rel=0.02)      # from the markers

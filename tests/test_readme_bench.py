@@ -15,7 +15,7 @@ import readme
 PRINTS = {
     'episode': r'in-process episode / bare physics: median ratio [0-9.]+ over 1 runs',
     'nodes': r'distributed / in-process at 1\.0 ms \(both on CPU \d\): median ratio [0-9.]+',
-    'realtime': r'\| real-time setup \| 1 \| system \| \d+ \| \d+ \|',
+    'realtime': r'\| real-time setup, mocap \| 1 \| system \| \d+ \| \d+ \|',
     'atlas': r'atlas build, local Ray \(2 CPUs\) +[0-9.]+',
     'checks': r'a tick, all of them +[0-9.]+ us',
 }

@@ -2,7 +2,8 @@
 # parameters: the node's file in this package's config/; lockstep: the plant/controller
 # pair that alternates tick by tick (`whip up --lockstep-cpu` pins these to one CPU);
 # managed: a lifecycle node, configured and activated after it starts; optional: started
-# only when asked for (`whip up --mocap`, `ros2 launch ... mocap:=true`).
+# only when asked for (`whip up --mocap`, `ros2 launch ... mocap:=true`); nice: its niceness,
+# a sensor's driver that yields the CPU to the control loop beside it.
 nodes:
   - name: whip_plant
     package: whip_sim
@@ -29,6 +30,7 @@ nodes:
     lockstep: false
     managed: false
     optional: true
+    nice: 10
 # Respawn (`whip up --respawn`, `ros2 launch ... respawn:=true`): a node that dies is started
 # again after `delay` s, and the optimiser waits `restart_timeout` s for it before it ends
 # its search (its restart_timeout parameter, 0 without respawn).

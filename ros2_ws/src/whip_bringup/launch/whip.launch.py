@@ -78,6 +78,8 @@ def generate_launch_description():
                    'respawn': respawn, 'respawn_delay': system['respawn']['delay']}
         if entry.get('optional'):
             options['condition'] = IfCondition(mocap)
+        if entry.get('nice'):
+            options['prefix'] = f"nice -n {entry['nice']}"
         if entry['managed']:
             actions += _managed(LifecycleNode(namespace='', **options))
         else:

@@ -195,7 +195,8 @@ def _node_workers_speedup(jobs, report, period=1e-3) -> float:
 
 
 REALTIME_PERIOD = 1e-3         # s: a robot's 1 kHz
-SETUPS = ('plain', 'real-time setup')
+SETUPS = ('plain', 'real-time setup', 'real-time setup, mocap')
+MOCAP_SETUP = SETUPS[2]       # the four processes of whip up --realtime --mocap
 
 
 def realtime(repeats: int = 1, report=print) -> dict:
@@ -204,7 +205,9 @@ def realtime(repeats: int = 1, report=print) -> dict:
 
     For each setup (plain; a driver's: plant and controller on CPUs of their own, each
     polling for the other's message, the plant at SCHED_FIFO, locked memory, a frozen
-    collector: whip up --realtime's) and command delay (0, 1): the system's real-time
+    collector: whip up --realtime's; the same with the motion capture stand-in up beside
+    them, sampling whip_state at 1 kHz: whip up --realtime --mocap's four processes on the
+    machine's CPUs) and command delay (0, 1): the system's real-time
     episodes over the six Table 1 movements, then the floor (whip_tools.floor: a bare rclpy
     ping-pong with the same messages, scheduling, polling, deadline and miss accounting, the
     plant burning the physics time the system measured) for as many ticks. Prints one row
@@ -261,13 +264,14 @@ def _system_realtime(setup, delay):
     """Return the six Table 1 movements in real time: a summary row and the episode results."""
     from whip_optimizer.node_episodes import NodeEpisodes
 
-    from .launcher import LOCKSTEP_PAIR, node_parameters, NodeProcesses
+    from .launcher import LOCKSTEP_PAIR, MOCAP, node_parameters, NodeProcesses
     from .ros_client import ros_node
     parameters = node_parameters(realtime=1.0 if setup != 'plain' else None,
-                                 command_delay=delay)
+                                 command_delay=delay, mocap=setup == MOCAP_SETUP)
     parameters.setdefault('whip_plant', {}).update(max_consecutive_misses=100000)
+    nodes = LOCKSTEP_PAIR + ((MOCAP,) if setup == MOCAP_SETUP else ())
     results, diagnostics = {}, []
-    with NodeProcesses(parameters, nodes=LOCKSTEP_PAIR), ros_node('whip_bench_realtime') as node:
+    with NodeProcesses(parameters, nodes=nodes), ros_node('whip_bench_realtime') as node:
         watch = node.create_subscription(DiagnosticArray, '/diagnostics',
                                          diagnostics.append, 10)
         episodes = NodeEpisodes(node, control_period=REALTIME_PERIOD, realtime_factor=1.0,

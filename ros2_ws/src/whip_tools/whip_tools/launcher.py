@@ -32,6 +32,7 @@ class SystemNode:
     lockstep: bool           # the plant/controller pair that alternates tick by tick
     managed: bool            # a lifecycle node: configured and activated after its start
     optional: bool = False   # started only when asked for (the motion capture stand-in)
+    nice: int = 0            # its niceness: a sensor's driver yields to the control loop
 
 
 def bringup_config() -> Path:
@@ -300,6 +301,8 @@ class NodeProcesses:
             signal.signal(signal.SIGINT, signal.SIG_DFL)
             # Before exec, so that every thread of the node (DDS's too) inherits them.
             set_scheduling(priority, -1 if cpu is None else cpu, all_threads=False)
+            if node.nice:
+                os.nice(node.nice)
         self.processes[name] = subprocess.Popen(
             node_command(node, self.parameters.get(name), self.namespace, self.params_files),
             stdout=output, stderr=subprocess.STDOUT if output else None,

@@ -12,7 +12,8 @@ BENCHMARKS = {
     'workers': 'speedup of a pool of episode workers, 1 vs 2 (and more)',
     'realtime': 'the real-time loop beside its floor (a bare rclpy ping-pong): misses, '
                 'longest miss run, latency percentiles, per-tick costs, over the Table 1 '
-                'movements at 1 kHz, with command delay 0 and 1',
+                "movements at 1 kHz, with command delay 0 and 1, plain, with a driver's "
+                'setup, and with the motion capture stand-in up beside it',
     'cma': 'a CMA-ES search serial and with its generations over 2 workers',
     'checks': "the per-message checks' cost a tick (shape, names, finiteness, writers) on the "
               "system's own messages, beside the tick's messaging",

@@ -41,14 +41,21 @@ class EpisodeRunner:
                                                    command_delay_ticks),
                            'controller_sha256': self.controller.gains_sha256}
 
-    def run(self, movement: Movement, target, observer=None, after_step=None) -> EpisodeResult:
+    def run(self, movement: Movement, target, observer=None, after_step=None,
+            steps: int = None) -> EpisodeResult:
         """
         One episode; `observer(t, q, dq)` if given sees the state at every control tick.
 
         `after_step(tick)`, if given, runs after each tick's physics (a motion capture).
+        `steps` ends the episode after that many physics steps (the whole tick that holds
+        the last of them), where only its beginning is wanted.
         """
         start = time.perf_counter()
         controller, schedule = self.controller, self.schedule
+        if steps is not None and steps < schedule.steps:
+            ticks = -(-steps // schedule.hold)
+            schedule = TickSchedule(min(ticks * schedule.hold, schedule.steps), schedule.hold,
+                                    schedule.timestep_ns, schedule.duration, schedule.period)
         controller.set_movement(movement)
         self.plant.reset(movement.initial, target)
         times = [schedule.time(i) for i in range(schedule.count)]

@@ -19,8 +19,11 @@ a margin for a whip that is not the model).
 The planner starts from the movements given (e.g. the best throw so far) and the atlas's
 nearest passes, simulated in turn until one is within AIM (then it is the plan) or all
 are; Newton steps then go from the nearest, and a start whose steps stall gives way to
-the next. Every episode is simulated on the planner's own model (a Simulator): a plan never
-looks at a plant.
+the next, for DESCENT_SHARE of the budget. Where they end short of the aim (near the edge
+of the reach the sweep is no smooth surface), BOBYQA polishes the nearest movement found,
+on the model's nearest pass, with the budget left. Every episode is simulated on the
+planner's own model (a Simulator): a plan never looks at a plant. A forward difference
+runs only as far as the pass it moves (the rest of its sweep is not read).
 """
 from dataclasses import dataclass, field
 import math
@@ -28,7 +31,7 @@ import math
 import numpy as np
 from whip_common.movement import Movement
 from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
-from whip_search.search import SearchStopped
+from whip_search.search import optimise, SearchStopped
 
 from .simulator import HIT_DISTANCE
 
@@ -39,6 +42,8 @@ TRUST_START = 0.1          # trust region (largest change of any scaled paramete
 TRUST_MIN = 0.005
 TRUST_MAX = 0.3
 PLAN_BUDGET = 200          # simulated episodes a plan may take
+DESCENT_SHARE = 0.4        # of the budget the Newton steps may take before the polish
+POLISH_STEP = 0.02         # BOBYQA's initial step (a share of each range); 0: no polish
 STALL_GAIN = 0.1           # a step that brings the pass less than this share nearer is weak
 STALL_STEPS = 2            # weak steps in a row end a start
 LOW, HIGH = np.asarray(LOWER_BOUNDS), np.asarray(UPPER_BOUNDS)
@@ -54,11 +59,14 @@ class PlannerSettings:
     budget: int = PLAN_BUDGET
     difference_step: float = DIFFERENCE_STEP
     trust_start: float = TRUST_START
+    descent_share: float = DESCENT_SHARE
+    polish_step: float = POLISH_STEP
 
     def check(self) -> 'PlannerSettings':
         """Return self, or raise ValueError naming a setting out of its range."""
         ranges = {'aim': (1e-4, 0.05), 'candidates': (1, 64), 'budget': (10, 10_000),
-                  'difference_step': (1e-5, 0.1), 'trust_start': (TRUST_MIN, TRUST_MAX)}
+                  'difference_step': (1e-5, 0.1), 'trust_start': (TRUST_MIN, TRUST_MAX),
+                  'descent_share': (0.05, 1.0), 'polish_step': (0.0, 0.5)}
         for name, (low, high) in ranges.items():
             value = getattr(self, name)
             if not low <= value <= high:
@@ -122,7 +130,7 @@ class Planner:
         """Return the best movement found for the target (a hit within AIM if one was)."""
         xyz = np.asarray(xyz, float)
         self._plan = Plan((), math.inf, 0)
-        self._xyz = xyz
+        self._xyz, self._limit = xyz, self.budget
         pool = [tuple(float(v) for v in s) for s in starts]
         if self.atlas is not None:
             pool += [c.params for c in self.atlas.nearest(xyz, self.settings.candidates)]
@@ -132,12 +140,27 @@ class Planner:
                 break                               # a start within the aim: the plan
             tried.append((self._sweep('start', params), params))
         tried.sort(key=lambda item: item[0][1].distance)
+        self._limit = round(self.settings.descent_share * self.budget)
         for (sweep, nearest), params in tried:
             if self._plan.distance <= self.aim or self._left() <= 0:
                 break
             self._plan.starts += 1
             self._descend(np.asarray(params), sweep, nearest)
+        self._limit = self.budget
+        if self._plan.distance > self.aim and self.settings.polish_step and self._left() > 0:
+            self._polish()
         return self._plan
+
+    def _polish(self) -> None:
+        """BOBYQA on the model's nearest pass from the nearest movement found, until the aim."""
+        def evaluate(params):
+            _, nearest = self._sweep('polish', params)
+            return max(nearest.distance - self.aim, 0.0), nearest.distance <= self.aim
+        optimise(evaluate, 'bobyqa', lower=LOWER_BOUNDS, upper=UPPER_BOUNDS,
+                 max_evaluations=self._left(), should_stop=self._should_stop,
+                 start=list(self._plan.params), step=self.settings.polish_step)
+        if self._should_stop():
+            raise SearchStopped()
 
     # -- Newton steps -------------------------------------------------------------------
     def _descend(self, theta, sweep, nearest) -> None:
@@ -219,4 +242,5 @@ class Planner:
         self._on_episode(purpose, params, distance)
 
     def _left(self) -> int:
-        return self.budget - self._plan.episodes
+        """Return the episodes left: of the descents' share while they run, else the budget."""
+        return self._limit - self._plan.episodes

@@ -148,9 +148,9 @@ class Simulator:
         self.episodes = 0
         self._pool, self._key = pool, (self.whip, control_period, duration)
 
-    def sweep(self, movement: Movement) -> Sweep:
-        """Simulate a movement with no target near: its sweep."""
-        result = self.runner.run(movement, NO_TARGET)
+    def sweep(self, movement: Movement, steps: int = None) -> Sweep:
+        """Simulate a movement with no target near; return what it swept (`steps`: so far)."""
+        result = self.runner.run(movement, NO_TARGET, steps=steps)
         self.episodes += 1
         return Sweep(self.runner.plant.sensor.samples().copy(), result.unstable)
 
@@ -166,9 +166,10 @@ class Simulator:
         Return (the pass nearest `xyz`, the centre of scored node `node` after `step`).
 
         The centre is None past the sweep's end: what the planner reads of an episode that
-        moves a pass (a forward difference).
+        moves a pass (a forward difference). The episode runs only as far as that step
+        (the rest of the sweep is not read): its nearest pass is the nearest up to it.
         """
-        sweep = self.sweep(movement)
+        sweep = self.sweep(movement, steps=step + 1)
         point = sweep.point(step, node)
         return sweep.nearest(xyz), None if point is None else tuple(float(v) for v in point)
 

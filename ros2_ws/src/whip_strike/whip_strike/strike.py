@@ -317,17 +317,28 @@ class Strike:
                                   f'({changed}): start a new strike')
 
     def _search_without_frames(self, whip: dict) -> None:
-        """BOBYQA about the best throw on the plant, for the throws left."""
+        """
+        BOBYQA about the best throw on the plant, for the throws left.
+
+        A movement already thrown (BOBYQA's first point is the best throw) is answered
+        from its throw, not thrown again: each throw left is a new movement.
+        """
         left = self.max_throws - len(self._thrown)
         if left <= 0:
             return
+        thrown = {tuple(params): record for params, record, _ in self._thrown}
 
         def evaluate(params):
-            record, _ = self._throw(params, whip)
+            record = thrown.get(tuple(float(v) for v in params))
+            if record is None:
+                record, _ = self._throw(params, whip)
             return record['l_star'], record['hit']
         optimise(evaluate, 'bobyqa', lower=LOWER_BOUNDS, upper=UPPER_BOUNDS,
-                 max_evaluations=left, should_stop=self._should_stop,
-                 start=self._best()[1]['params'], step=FALLBACK_STEP)
+                 max_evaluations=left + 1, start=self._best()[1]['params'],
+                 step=FALLBACK_STEP, should_stop=lambda: self._should_stop() or len(
+                     self._thrown) >= self.max_throws)
+        if self._should_stop():
+            raise SearchStopped()
 
     def _best(self):
         """Return (index, record) of the best throw so far."""

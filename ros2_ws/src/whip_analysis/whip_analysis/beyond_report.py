@@ -23,7 +23,7 @@ from .beyond_robustness import (
     robustness_section,
     strikes_section,
 )
-from .beyond_strike import strike_section
+from .beyond_strike_report import strike_section
 from .cells import first_hit_median, hits_of, numbers, OPTIMISER_LABELS
 from .file_formats import FORMAT_SECTION, STRIKE_FORMAT_SECTION
 from .job_log import logged_results

@@ -1,44 +1,51 @@
 """
-`whip beyond`'s strike study: the judged cases of docs/beyond/strike-protocol.md, and tuning.
+`whip beyond`'s strike studies: their cases run (or read) into logs, and tuning runs.
 
-Every case is a strike into its own log (logs/strike/ for the judged set,
-logs/strike-tuning/RUN/ for a tuning run), run as a Ray task; a finished log is read, not
-run again, and an interrupted one is resumed. The report is computed from the logs.
+Every case is a strike into its own log; a finished log is read, not run again, and an
+interrupted one is resumed. The first study (docs/beyond/strike-protocol.md, logs/strike/)
+is finished and read as it stands. The second (strike-protocol-2.md) has three columns:
+ideal sensing and the motion capture in lockstep, run here in-process (logs/strike2/,
+logs/strike2-mocap/), one case after another with planning on two processes; and the
+motion capture on the wall clock over the nodes, run by `whip beyond --wall-clock`
+(whip_tools) into logs/strike2-wall/ and read here. Tuning runs go to
+logs/strike-tuning/RUN/ (and RUN-mocap/). The report (beyond_strike_report.py) is computed
+from the logs.
 """
 from dataclasses import asdict
 import json
-import math
 from pathlib import Path
-import statistics
 
 from whip_search.evaluation_log import compress_logs, log_exists, logs_in
 from whip_strike.planner import PlannerSettings
 
 from . import strike_cases
-from .beyond import full_reach, HIT_DISTANCE
 
 STRIKE_DIR = 'strike'
+STUDY2_DIRS = {'whip_state': 'strike2', 'mocap': 'strike2-mocap', 'wall': 'strike2-wall'}
 TUNING_DIR = 'strike-tuning'
 REFERENCE_FILE = 'reference.json'
 MODEL = 'model'
-WITHIN = (1, 3, 5, 10)
+PLANNING_WORKERS = 2           # the second study plans on both cores, one case at a time
 
 _atlases = {}
 
 
-def strike_job(job) -> dict:
+def strike_job(job: dict) -> dict:
     """Task: one strike case into its log (resumed); the result's JSON object."""
+    from whip_mocap.capture import CaptureSettings
     from whip_strike.atlas import Atlas
     from whip_strike.simulator import SimulatedPlant, whip_of
     from whip_strike.strike import Strike
-    xyz, factors, atlas_path, log_path, settings, max_throws = job
-    if atlas_path not in _atlases:
-        _atlases[atlas_path] = Atlas.read(atlas_path)
-    plant = SimulatedPlant(whip_of(factors) if factors else None)
-    log_path = Path(log_path)
-    strike = Strike(target=xyz, plant=plant, atlas=_atlases[atlas_path],
-                    max_throws=max_throws, log_path=log_path,
-                    resume=log_exists(log_path), planner=PlannerSettings(**settings))
+    if job['atlas'] not in _atlases:
+        _atlases[job['atlas']] = Atlas.read(job['atlas'])
+    plant = SimulatedPlant(whip_of(job['factors']) if job['factors'] else None,
+                           job.get('period'), mocap=CaptureSettings() if job.get('mocap')
+                           else None)
+    log_path = Path(job['log'])
+    strike = Strike(target=job['xyz'], plant=plant, atlas=_atlases[job['atlas']],
+                    max_throws=job['max_throws'], log_path=log_path,
+                    resume=log_exists(log_path), planner=PlannerSettings(**job['planner']),
+                    workers=job.get('workers', 1))
     return strike.run().as_dict()
 
 
@@ -65,251 +72,132 @@ def cases(targets, whips, cells) -> list:
     return found
 
 
+def unreachable(targets, whips, cells) -> list:
+    """[(target, whip label)]: the pairs the whip cannot reach, listed and not run."""
+    return [(t, label) for t in targets for label, factors in whips
+            if not strike_cases.reachable(t, factors, cells)]
+
+
+def case_log(directory: Path, target, label: str) -> Path:
+    """Return the log of one case."""
+    return directory / f'{label}-{target.name}.jsonl'
+
+
 def run_cases(directory: Path, case_list, atlas_path, settings: PlannerSettings,
-              map_jobs, report_only: bool = False) -> list:
+              map_jobs, report_only: bool = False, **options) -> list:
     """
     Run (or read) every case's strike; [(target, whip label, result)] in order.
 
-    With `report_only` nothing runs: a case whose log is not finished has result None.
+    `options` go into each job (`period`, `mocap`, `workers`). With `report_only` nothing
+    runs: a case whose log is not finished has result None.
     """
     directory.mkdir(parents=True, exist_ok=True)
-    jobs = [(list(t.xyz), factors, str(atlas_path), str(directory / f'{label}-{t.name}.jsonl'),
-             asdict(settings), strike_cases.MAX_THROWS) for t, label, factors in case_list]
+    jobs = [{'xyz': list(t.xyz), 'factors': factors, 'atlas': str(atlas_path),
+             'log': str(case_log(directory, t, label)), 'planner': asdict(settings),
+             'max_throws': strike_cases.MAX_THROWS, **options}
+            for t, label, factors in case_list]
     if report_only:
-        results = [finished_result(Path(job[3]), strike_cases.MAX_THROWS) for job in jobs]
+        results = [finished_result(Path(job['log']), strike_cases.MAX_THROWS) for job in jobs]
     else:
         results = map_jobs(strike_job, jobs)
     return [(t, label, r) for (t, label, _), r in zip(case_list, results)]
 
 
+def read_cases(directory: Path, case_list) -> list:
+    """[(target, whip label, result or None)] of cases run elsewhere (or not yet)."""
+    return [(t, label, finished_result(case_log(directory, t, label), strike_cases.MAX_THROWS))
+            for t, label, _ in case_list]
+
+
 def finished_result(log_path: Path, max_throws: int):
     """Return the result (JSON object) of a finished strike's log, else None."""
-    from whip_strike.strike import read_strike
+    from whip_strike.strike_log import read_strike
     if not log_exists(log_path):
         return None
     result = read_strike(log_path)
-    return result.as_dict() if result.hit or result.throws >= max_throws else None
+    finished = result.hit or result.throws >= max_throws or result.out_of_reach
+    return result.as_dict() if finished else None
+
+
+def first_study(log_dir: Path, map_jobs) -> tuple:
+    """Read the first judged study as it stands; (results, cells, targets, whips)."""
+    cells = reference(log_dir, map_jobs)
+    targets = strike_cases.judged_targets(cells)
+    whips = strike_cases.judged_whips()
+    return read_cases(log_dir / STRIKE_DIR, cases(targets, whips, cells)), cells, targets, whips
+
+
+def study2_cases(cells) -> tuple:
+    """Return the second study's (targets, whips, cases), or None before its draw."""
+    if strike_cases.STUDY2_TARGET_SEED is None:
+        return None
+    targets, whips = strike_cases.study2_targets(cells), strike_cases.study2_whips()
+    return targets, whips, cases(targets, whips, cells)
+
+
+def wall_cases(case_list) -> list:
+    """Return the cases of the wall-clock column: the first STUDY2_WALL_CASES on whips."""
+    return [c for c in case_list if c[1] != MODEL][:strike_cases.STUDY2_WALL_CASES]
+
+
+def study2(log_dir: Path, atlas_path, map_jobs, report_only: bool = False):
+    """Run (or read) the second study's lockstep columns, read its wall-clock one; or None."""
+    cells = reference(log_dir, map_jobs)
+    drawn = study2_cases(cells)
+    if drawn is None:
+        return None
+    targets, whips, case_list = drawn
+    options = {'period': strike_cases.STUDY2_PERIOD, 'workers': PLANNING_WORKERS}
+    columns = {sensing: run_cases(log_dir / STUDY2_DIRS[sensing], case_list, atlas_path,
+                                  PlannerSettings(), _one_by_one, report_only,
+                                  mocap=sensing == 'mocap', **options)
+               for sensing in ('whip_state', 'mocap')}
+    columns['wall'] = read_cases(log_dir / STUDY2_DIRS['wall'], wall_cases(case_list))
+    return columns, cells, targets, whips
+
+
+def _one_by_one(function, jobs) -> list:
+    """Run jobs in this process in turn (each plans on its own pool of processes)."""
+    return [function(job) for job in jobs]
 
 
 def tune(log_dir: Path, name: str, atlas_path, settings: PlannerSettings, map_jobs,
          note: str = '', report=print) -> dict:
     """
-    Run the tuning set with `settings` into strike-tuning/NAME; return its summary.
+    Run the tuning set with `settings` into strike-tuning/NAME and NAME-mocap; summaries.
 
-    `note` says what else differs from the run before (a change of method, not a setting).
+    The second study's two lockstep columns, at its control period. `note` says what else
+    differs from the run before (a change of method, not a setting).
     """
+    from .beyond_strike_report import summarise
     cells = reference(log_dir, map_jobs)
     case_list = cases(strike_cases.tuning_targets(cells), strike_cases.tuning_whips(), cells)
-    directory = log_dir / TUNING_DIR / name
-    directory.mkdir(parents=True, exist_ok=True)
-    (directory / 'settings.json').write_text(json.dumps({**asdict(settings),
-                                                        'note': note}) + '\n')
-    results = run_cases(directory, case_list, atlas_path, settings, map_jobs)
-    compress_logs(directory)
-    summary = summarise(results)
-    report(json.dumps({'run': name, 'settings': asdict(settings), **summary}))
-    return summary
-
-
-def summarise(results) -> dict:
-    """Return the study's measures of [(target, whip label, result)] (see the protocol)."""
-    model = [r for _, label, r in results if label == MODEL]
-    whips = [r for _, label, r in results if label != MODEL]
-    limit = strike_cases.MAX_THROWS
-
-    def throws(r):
-        return r['throws'] if r['hit'] else limit + 1
-    return {
-        'model_cases': len(model), 'model_hits': sum(r['hit'] for r in model),
-        'model_one_throw': sum(r['hit'] and r['throws'] == 1 for r in model),
-        'model_median_episodes': _median([_episodes_to_hit(r) for r in model]),
-        'whip_cases': len(whips), 'whip_hits': sum(r['hit'] for r in whips),
-        'whip_median_throws': _median([throws(r) for r in whips]),
-        'whip_within': {n: sum(throws(r) <= n for r in whips) for n in WITHIN},
-        'whip_median_episodes': _median([_episodes_to_hit(r) for r in whips]),
-        'whip_median_planning_s': _median([r['planning_s'] for r in whips]),
-        'largest_planning_s': max([r['planning_s'] for r in model + whips], default=0.0),
-    }
-
-
-def _episodes_to_hit(result) -> float:
-    """Return a case's simulated episodes to its hit; a miss counts as more than any."""
-    return result['simulated_episodes'] if result['hit'] else math.inf
-
-
-def _median(values):
-    return statistics.median(values) if values else None
-
-
-def judged(log_dir: Path, atlas_path, map_jobs, report_only: bool = False) -> tuple:
-    """Run (or read) the judged cases; (results, cells, targets, whips)."""
-    cells = reference(log_dir, map_jobs)
-    targets = strike_cases.judged_targets(cells)
-    whips = strike_cases.judged_whips()
-    results = run_cases(log_dir / STRIKE_DIR, cases(targets, whips, cells), atlas_path,
-                        PlannerSettings(), map_jobs, report_only)
-    return results, cells, targets, whips
+    summaries = {}
+    for run, mocap in ((name, False), (f'{name}-mocap', True)):
+        directory = log_dir / TUNING_DIR / run
+        directory.mkdir(parents=True, exist_ok=True)
+        (directory / 'settings.json').write_text(json.dumps(
+            {**asdict(settings), 'note': note, 'sensing': 'mocap' if mocap else 'whip_state',
+             'control_period': strike_cases.STUDY2_PERIOD}) + '\n')
+        results = run_cases(directory, case_list, atlas_path, settings, _one_by_one,
+                            period=strike_cases.STUDY2_PERIOD, mocap=mocap,
+                            workers=PLANNING_WORKERS)
+        compress_logs(directory)
+        summaries[run] = summarise(results)
+        report(json.dumps({'run': run, 'settings': asdict(settings), **summaries[run]}))
+    return summaries
 
 
 def tuning_runs(log_dir: Path) -> list:
     """Return [(run name, settings, summary)] of every logged tuning run, by name."""
-    from whip_strike.strike import read_strike
+    from whip_strike.strike_log import read_strike
+
+    from .beyond_strike_report import summarise
     runs = []
     for directory in sorted((log_dir / TUNING_DIR).glob('*/')):
         settings = json.loads((directory / 'settings.json').read_text())
         settings.setdefault('note', '')
-        results = []
-        for path in logs_in(directory):
-            label = path.stem.split('-')[0]
-            results.append((None, label, read_strike(path).as_dict()))
+        results = [(None, path.stem.split('-')[0], read_strike(path).as_dict())
+                   for path in logs_in(directory)]
         runs.append((directory.name, settings, summarise(results)))
     return runs
-
-
-def strike_section(log_dir: Path, atlas_path, map_jobs, report_only: bool = False) -> list:
-    """Return the report's section on `whip strike` (see the protocol)."""
-    results, cells, targets, whips = judged(log_dir, atlas_path, map_jobs, report_only)
-    pending = [(t, label) for t, label, r in results if r is None]
-    results = [(t, label, r) for t, label, r in results if r is not None]
-    summary = summarise(results)
-    study = [(t, label, r) for t, label, r in results if t.kind == 'study']
-    lines = ['## Strike any point (`whip strike`)', '',
-             'Judged as [strike-protocol.md](strike-protocol.md) says, written before any '
-             f'setting was tuned: {len(targets)} targets (the six study targets, '
-             f'{strike_cases.JUDGED_INSIDE} inside the workspace, {strike_cases.JUDGED_EDGE} '
-             f'at its edge), {len(whips)} whips with each field within '
-             f"{strike_cases.WHIP_SPREAD:.0%} of the model's, at most "
-             f'{strike_cases.MAX_THROWS} throws; the workspace has {len(cells)} of its '
-             f'{_sector_cells()} direction cells. Logs: logs/strike/.', '']
-    if pending:
-        lines += [f'**The study is not finished**: {len(results)} of '
-                  f'{len(results) + len(pending)} cases are, and the figures below are '
-                  f'theirs alone ({sum(label == MODEL for _, label in pending)} cases on the '
-                  f'model and {sum(label != MODEL for _, label in pending)} on whips not the '
-                  'model to come; `whip beyond` resumes it).', '']
-    margins = [_margin(t, dict(whips).get(label)) for t, label, _ in results]
-    lines += _summary_lines(summary, study)
-    lines += _margin_lines(results, margins)
-    lines += _planning_lines(results)
-    lines += _case_table(results, margins)
-    lines += _tuning_lines(log_dir)
-    return lines
-
-
-def _sector_cells() -> int:
-    width = strike_cases.SECTOR_CELL_DEG
-    return round((strike_cases.SECTOR_AZIMUTH[1] - strike_cases.SECTOR_AZIMUTH[0]) / width) * \
-        round((strike_cases.SECTOR_ELEVATION[1] - strike_cases.SECTOR_ELEVATION[0]) / width)
-
-
-def _summary_lines(summary, study) -> list:
-    limit = strike_cases.MAX_THROWS
-    model_study = [r for _, label, r in study if label == MODEL]
-    within = summary['whip_within']
-    cases_n = summary['whip_cases']
-    return [
-        '| | cases | hit | median | within 1 / 3 / 5 / 10 throws | simulated episodes '
-        '(median) | planning (median, s) |', '|---|---|---|---|---|---|---|',
-        f'| on the model | {summary["model_cases"]} | {summary["model_hits"]} | '
-        f'{summary["model_one_throw"]} in one throw | | '
-        f'{_fmt(summary["model_median_episodes"])} | |',
-        f'| on whips not the model | {cases_n} | {summary["whip_hits"]} | '
-        f'{_throws(summary["whip_median_throws"], limit)} throws | '
-        + ' / '.join(f'{within[n]} ({100 * within[n] / max(cases_n, 1):.0f}%)'
-                     for n in WITHIN) +
-        f' | {_fmt(summary["whip_median_episodes"])} | '
-        f'{_fmt(summary["whip_median_planning_s"])} |', '',
-        _study_targets_line(model_study) +
-        f' Longest planning of a case: {summary["largest_planning_s"]:.0f} s (a case resumed '
-        'after a stop counts in its planning the episodes it simulated again to resume).', '']
-
-
-def _study_targets_line(model_study) -> str:
-    """Return what the study targets on the model took: episodes in all, first-throw hits."""
-    done = len(model_study)
-    which = 'The six study targets on the model' if done == 6 else \
-        f'The {done} of the six study targets finished on the model'
-    return (f'{which}: {sum(r["simulated_episodes"] for r in model_study)} simulated episodes '
-            f'in all, {sum(r["hit"] and r["throws"] == 1 for r in model_study)} of {done} '
-            'hit at the first throw.')
-
-
-def _margin(target, factors) -> float:
-    """Return how far inside its whip's full reach a target lies (m; < 0 beyond it)."""
-    return full_reach(factors) - math.dist((0, 0, 0), target.xyz)
-
-
-def _margin_lines(results, margins) -> list:
-    """Return the whip cases' hits split by the target's margin inside the full reach."""
-    near = HIT_DISTANCE
-    bins = {'beyond': [0, 0], 'near': [0, 0], 'inside': [0, 0]}       # [cases, hits]
-    for (_, label, r), margin in zip(results, margins):
-        if label != MODEL:
-            kind = 'beyond' if margin < 0 else 'near' if margin < near else 'inside'
-            bins[kind][0] += 1
-            bins[kind][1] += bool(r['hit'])
-    return [f'The reach the protocol admits is a necessary condition: a target up to a hit '
-            f"distance ({near:.2f} m) beyond the whip's full reach (arm and whip stretched in "
-            'a line) counts as reachable. On whips not the model, by the margin of the target '
-            "inside its whip's full reach (each case's is in the table): beyond it, "
-            f'{bins["beyond"][1]} of {bins["beyond"][0]} cases hit; less than {near:.2f} m '
-            f'inside, {bins["near"][1]} of {bins["near"][0]}; {near:.2f} m or more inside, '
-            f'{bins["inside"][1]} of {bins["inside"][0]}.', '']
-
-
-def _planning_lines(results) -> list:
-    """Return the spread of planning time per simulated episode (what contention adds)."""
-    per_episode = sorted(r['planning_s'] / r['simulated_episodes'] for _, _, r in results
-                         if r['simulated_episodes'])
-    if not per_episode:
-        return []
-    quartile = per_episode[min(len(per_episode) - 1, math.ceil(0.75 * len(per_episode)) - 1)]
-    return [f'Planning time per simulated episode over the cases: median '
-            f'{statistics.median(per_episode):.1f} s, 75th percentile {quartile:.1f} s, largest '
-            f'{per_episode[-1]:.1f} s. The study plans on one core at the lowest priority, on a '
-            "machine it shares with other work: a case's planning time counts the time it "
-            'waited for that core.', '']
-
-
-def _case_table(results, margins) -> list:
-    lines = ['| target | kind | whip | margin to full reach (m) | hit | throws | simulated '
-             'episodes | planning (s) |', '|---|---|---|---|---|---|---|---|']
-    for (target, label, r), margin in zip(results, margins):
-        lines.append(f'| {target.name} | {target.kind} | {label} | {margin:.3f} | '
-                     f'{"yes" if r["hit"] else "no"} | {r["throws"]} | '
-                     f'{r["simulated_episodes"]} | {r["planning_s"]:.0f} |')
-    return lines + ['']
-
-
-def _tuning_lines(log_dir: Path) -> list:
-    runs = tuning_runs(log_dir)
-    adopted = asdict(PlannerSettings())
-    lines = ['### How the settings were chosen', '',
-             'On the tuning set only (strike-protocol.md): every run below is logged in '
-             'logs/strike-tuning/RUN/.', '',
-             '| run | settings (those not adopted) | what else changed | model: planned hits, '
-             'median episodes | whips: cases hit, median throws, median episodes |',
-             '|---|---|---|---|---|']
-    for name, settings, summary in runs:
-        note = settings.pop('note')
-        changed = {k: v for k, v in settings.items() if adopted.get(k) != v}
-        lines.append(f'| {name} | {json.dumps(changed) if changed else "the adopted"} | '
-                     f'{note} | {summary["model_hits"]}/{summary["model_cases"]}, '
-                     f'{_fmt(summary["model_median_episodes"])} | '
-                     f'{summary["whip_hits"]}/{summary["whip_cases"]}, '
-                     f'{_fmt(summary["whip_median_throws"])}, '
-                     f'{_fmt(summary["whip_median_episodes"])} |')
-    return lines + ['']
-
-
-def _throws(median, limit: int) -> str:
-    """Return a median of throws, misses counted as more than `limit`."""
-    if median is None:
-        return '-'
-    return f'> {limit}' if median > limit else f'{median:g}'
-
-
-def _fmt(value) -> str:
-    if value is None:
-        return '-'
-    return 'a miss' if math.isinf(value) else f'{round(value, 1):g}'

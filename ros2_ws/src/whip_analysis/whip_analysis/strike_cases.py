@@ -17,6 +17,12 @@ docs/beyond/strike-protocol.md states this protocol in words; these are its numb
 - Tuning: the same laws with TUNING_TARGET_SEED (TUNING_INSIDE + TUNING_EDGE targets) and
   TUNING_WHIP_SEED (TUNING_WHIPS whips), seeds used nowhere else; every setting of the
   planner and identification is chosen on these alone.
+
+The second study (docs/beyond/strike-protocol-2.md, the STUDY2_ constants): the same laws,
+STUDY2_INSIDE + STUDY2_EDGE targets and STUDY2_WHIPS whips, with seeds read off the commit
+that froze the method; three columns (ideal sensing, the motion capture, the motion capture
+on the wall clock), at STUDY2_PERIOD, the wall clock on the first STUDY2_WALL_CASES whip
+cases.
 """
 from dataclasses import dataclass
 import math
@@ -47,6 +53,13 @@ TUNING_WHIP_SEED = 30002
 TUNING_WHIPS = 4
 MAX_THROWS = 10
 STUDY_TARGETS = tuple(TARGETS)   # the study's six, judged with the drawn targets
+STUDY2_TARGET_SEED = None        # read off the commit that froze the method, then recorded
+STUDY2_WHIP_SEED = None
+STUDY2_INSIDE = 5
+STUDY2_EDGE = 5
+STUDY2_WHIPS = 5
+STUDY2_PERIOD = 0.001            # s: a robot's 1 kHz, for all three columns
+STUDY2_WALL_CASES = 30
 
 
 @dataclass(frozen=True)
@@ -111,6 +124,18 @@ def judged_targets(cells: set) -> list:
     study = [Target(f'T{t}', tuple(float(v) for v in target_position(t)), 'study')
              for t in STUDY_TARGETS]
     return study + draw_targets(cells, JUDGED_TARGET_SEED, JUDGED_INSIDE, JUDGED_EDGE)
+
+
+def study2_targets(cells: set) -> list:
+    """Return the second study's judged targets: the six study targets, then the drawn ones."""
+    study = [Target(f'T{t}', tuple(float(v) for v in target_position(t)), 'study')
+             for t in STUDY_TARGETS]
+    return study + draw_targets(cells, STUDY2_TARGET_SEED, STUDY2_INSIDE, STUDY2_EDGE)
+
+
+def study2_whips() -> list:
+    """Return the second study's judged whips."""
+    return draw_whips(STUDY2_WHIP_SEED, STUDY2_WHIPS, 'v')
 
 
 def tuning_targets(cells: set) -> list:

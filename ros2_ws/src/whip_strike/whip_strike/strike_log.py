@@ -134,7 +134,7 @@ def read_strike(log_path, replayed: int = 0) -> StrikeResult:
     throws = [r for r in records if r.get('kind') == 'throw']
     reach = next((r for r in records if r.get('kind') == 'out_of_reach'), None)
     simulated = sum(r.get('kind') == 'simulated' for r in records)
-    planning_s = throws[-1]['planning_s'] if throws else 0.0
+    planning_s = planning_total(throws)
     wall_s = planning_s + sum(r['wall_s'] for r in throws)
     found = {'sensing': settings.get('sensing', 'whip_state'),
              'clock': settings.get('clock', 'lockstep'), 'out_of_reach': reach is not None,
@@ -150,6 +150,20 @@ def read_strike(log_path, replayed: int = 0) -> StrikeResult:
                         float(best['l_star']), list(best['params']), simulated, planning_s,
                         wall_s, str(log_path), throws[-1]['planned_on'], replayed=replayed,
                         **found)
+
+
+def planning_total(throws) -> float:
+    """
+    Return a strike's planning time from its throws' running totals (`planning_s`).
+
+    A strike resumed before its replayed throws restored their totals counted again from
+    0 after the stop: a total smaller than the one before starts a new count.
+    """
+    total = last = 0.0
+    for record in throws:
+        total += record['planning_s'] - (last if record['planning_s'] >= last else 0.0)
+        last = record['planning_s']
+    return total
 
 
 def deadlines_of(record: dict) -> dict:

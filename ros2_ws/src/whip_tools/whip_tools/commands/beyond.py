@@ -38,6 +38,9 @@ def add_arguments(parser) -> None:
                         'with its settings)')
     parser.add_argument('--report-only', action='store_true', help='write the report from '
                         'the logs as they stand, in this process, running no strike case')
+    parser.add_argument('--wall-clock', action='store_true', help="run the second strike "
+                        "study's wall-clock column over the nodes (whip up --realtime --mocap "
+                        'per whip), into OUT/logs/strike2-wall/, then write the report')
     parser.add_argument('--set', metavar='KEY=VALUE', action='append', default=[],
                         type=_setting, help='a planner setting of the tuning run: ' +
                         ', '.join(_planner_fields()))
@@ -78,6 +81,10 @@ def main(args) -> int:
         return 0
     if args.set:
         raise arguments.UsageError('--set is for a tuning run (--tune NAME)')
+    if args.wall_clock:
+        from ..wall_clock_study import run_wall_clock
+        run_wall_clock(Path(args.out) / 'logs',
+                       report=lambda line: print(line, file=sys.stderr, flush=True))
     from whip_analysis.beyond_report import write_report
     write_report(args.out, args.paper_logs, workers=args.workers, address=args.address,
                  atlas=atlas, report=lambda line: print(line, file=sys.stderr),

@@ -11,6 +11,7 @@
   <exec_depend>whip_sim</exec_depend>
   <exec_depend>whip_controller</exec_depend>
   <exec_depend>whip_search</exec_depend>
+  <exec_depend>whip_mocap</exec_depend>
   <exec_depend>whip_strike</exec_depend>
   <exec_depend>whip_bag</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -135,7 +135,7 @@ def test_an_episode_and_a_search_in_process(home):
 def test_strikes_in_process_on_a_whip_the_planner_does_not_know(home):
     atlas = str(home / 'runs' / ATLAS)
     summary = last_json(run(home, readme.argv(
-        'whip strike --target 1.6,1.0,0.3 --whip whip.json --json', '--atlas', atlas,
+        'whip strike --target 1.6,1.0,0.3 --whip whip.json --mocap --json', '--atlas', atlas,
         '--max-throws', '2', *SHORT, replace={'1.6,1.0,0.3': NEAR})))
     assert 1 <= summary['throws'] <= 2 and summary['simulated_episodes'] > 0
     done = run(home, readme.argv('whip strike --target 4 --workers 2', '--atlas', atlas,

@@ -16,7 +16,7 @@ PRINTS = {
     'episode': r'in-process episode / bare physics: median ratio [0-9.]+ over 1 runs',
     'nodes': r'distributed / in-process at 1\.0 ms \(both on CPU \d\): median ratio [0-9.]+',
     'realtime': r'\| real-time setup, mocap \| 1 \| system \| \d+ \| \d+ \|',
-    'atlas': r'atlas build, local Ray \(2 CPUs\) +[0-9.]+',
+    'atlas': r'atlas build, 2 worker processes +[0-9.]+',
     'checks': r'a tick, all of them +[0-9.]+ us',
 }
 
@@ -27,9 +27,9 @@ def benchmarks() -> list:
     return [name for name in words[2:] if name != '|']
 
 
-def bench(name: str) -> str:
-    done = subprocess.run(['whip', 'bench', name, '--repeats', '1'], capture_output=True,
-                          text=True, timeout=400)
+def bench(name: str, *options) -> str:
+    done = subprocess.run(['whip', 'bench', name, '--repeats', '1', *options],
+                          capture_output=True, text=True, timeout=400)
     assert done.returncode == 0, done.stderr[-3000:]
     return done.stdout + done.stderr
 
@@ -46,5 +46,14 @@ def test_a_benchmark_prints_its_figures(isolated_ros_domain, name):
 
 @pytest.mark.alone
 def test_the_real_time_benchmark_prints_its_table(isolated_ros_domain):
-    printed = bench('realtime')
+    """The setup with the motion capture alone (the three take about 150 s)."""
+    printed = bench('realtime', '--setup', 'mocap')
     assert re.search(PRINTS['realtime'], printed), printed[-3000:]
+    assert 'real-time setup |' not in printed and '| plain |' not in printed
+
+
+def test_a_setup_is_refused_for_another_benchmark():
+    done = subprocess.run(['whip', 'bench', 'checks', '--setup', 'mocap'],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and done.stderr.strip() == \
+        'whip bench: --setup is for the realtime benchmark, not checks', done.stderr

@@ -22,9 +22,12 @@ def small_study(monkeypatch):
                         ('ROBUST_BUDGET', 2), ('ONE_AT_A_TIME', (1.2,)),
                         ('RICHER_PRIMITIVES', ('double',))):
         monkeypatch.setattr(beyond, name, value)
-    # The strike study: target 3 on the model, from a reference of 4 movements.
+    # The strike studies: target 3 on the model, from a reference of 4 movements; the
+    # second study drawn, so that its two lockstep columns run.
     for name, value in (('STUDY_TARGETS', (3,)), ('JUDGED_INSIDE', 0), ('JUDGED_EDGE', 0),
-                        ('JUDGED_WHIPS', 0), ('REFERENCE_MOVEMENTS', 4)):
+                        ('JUDGED_WHIPS', 0), ('REFERENCE_MOVEMENTS', 4),
+                        ('STUDY2_TARGET_SEED', 1), ('STUDY2_WHIP_SEED', 1),
+                        ('STUDY2_INSIDE', 0), ('STUDY2_EDGE', 0), ('STUDY2_WHIPS', 0)):
         monkeypatch.setattr(strike_cases, name, value)
 
 
@@ -81,13 +84,18 @@ def test_beyond_searches_reports_and_then_reuses_its_logs(small_study, tmp_path)
     assert readme.read_text() == text
     assert {p: p.read_bytes() for p in sorted((out / 'logs').rglob('*'))
             if p.is_file()} == logs
+    # The second strike study ran target 3 on the model in both lockstep columns.
+    assert [len(logs_in(out / 'logs' / d, 'model-*')) for d in ('strike2', 'strike2-mocap')] \
+        == [1, 1]
+    assert '### The second study: as a robot would throw and see' in text
     # A strike case not finished is counted apart, not run.
-    for log in logs_in(out / 'logs' / 'strike', 'model-*'):
+    for log in logs_in(out / 'logs' / 'strike2', 'model-*'):
         log_file(log).unlink()
     text = beyond_report.write_report(out, tmp_path / 'paper-logs', report=said.append,
                                       report_only=True).read_text()
-    assert '**The study is not finished**: 0 of 1 cases are' in text
-    assert not logs_in(out / 'logs' / 'strike', 'model-*')
+    assert '**The study is not finished**: cases still to come, ideal sensing, lockstep 1;' \
+        in text
+    assert not logs_in(out / 'logs' / 'strike2', 'model-*')
 
 
 def test_the_verdicts_follow_the_rows_they_judge():

@@ -306,4 +306,3 @@ def _fmt(value) -> str:
     if value is None:
         return '-'
     return 'a miss' if math.isinf(value) else f'{round(value, 1):g}'
-

@@ -60,6 +60,16 @@ def check_gains(matrix, what: str) -> None:
                          f"{bound:.3g} ({MAX_GAIN_FACTOR:g} times the study's stiffness)")
 
 
+MIN_RATE = 1e-3                    # Hz: a message rate's least (0 turns it off)
+
+
+def check_rate(rate: float, what: str) -> float:
+    """Return a message rate: 0 (off) or at least MIN_RATE; ValueError otherwise."""
+    if rate != 0.0 and not (math.isfinite(rate) and rate >= MIN_RATE):
+        raise ValueError(f'{what} must be 0 (off) or at least {MIN_RATE:g} Hz, got {rate}')
+    return rate
+
+
 def check_seed(seed: int) -> int:
     """Return a seed, or raise ValueError unless it is in 1..MAX_SEED."""
     if not 1 <= seed <= MAX_SEED:

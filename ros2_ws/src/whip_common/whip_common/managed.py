@@ -1,12 +1,15 @@
 """The lifecycle both managed nodes share: serve while active, release on cleanup/shutdown."""
 import threading
+import time
 
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
+from .node_main import SHUT_DOWN_STATUS
 from .parameters import accept, check_declared, declare_all, refused_while_configured
 from .rclpy_internals import own_lifecycle_state, refuse_unavailable_transitions
 
 CONFIGURED = ('inactive', 'active')
+SHUTDOWN_AFTER = 0.5          # s a shut-down node spins on, so that its answer is sent
 
 
 class ServingNode(LifecycleNode):
@@ -25,6 +28,7 @@ class ServingNode(LifecycleNode):
         super().__init__(name, **node_options)
         self._active = False
         self.failure = None          # why a thread of the node failed, once one has
+        self.ends_at = None          # when a shut-down node's process ends (node_main)
         refuse_unavailable_transitions(self)      # a bad transition: refused, the node lives
         self._specs = parameters
         declare_all(self, parameters)
@@ -95,8 +99,10 @@ class ServingNode(LifecycleNode):
 
     @property
     def exit_status(self) -> int:
-        """Return the process's exit status: 1 after a failure, else 0."""
-        return 1 if self.failure else 0
+        """Return the process's exit status: 1 after a failure, 3 after a shutdown, else 0."""
+        if self.failure:
+            return 1
+        return SHUT_DOWN_STATUS if self.ends_at is not None else 0
 
     def on_cleanup(self, state) -> TransitionCallbackReturn:
         """Release what configure built."""
@@ -104,9 +110,17 @@ class ServingNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def on_shutdown(self, state) -> TransitionCallbackReturn:
-        """Release everything, from whatever state."""
+        """
+        Release everything, from whatever state; then end the process.
+
+        A finalized node serves nothing again: its process ends (status SHUT_DOWN_STATUS)
+        once the transition is answered, so that its supervisor (whip up, launch) says so
+        and a respawn starts it again.
+        """
         self._active = False
         self._release()
+        self.get_logger().warning('shut down by a lifecycle transition: the process ends')
+        self.ends_at = time.monotonic() + SHUTDOWN_AFTER
         return TransitionCallbackReturn.SUCCESS
 
     def destroy_node(self) -> None:

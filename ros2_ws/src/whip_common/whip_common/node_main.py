@@ -11,6 +11,7 @@ thread leaves the executor's wait), and on Ctrl-C, SIGTERM or a failure the node
 destroyed, and only then the context.
 """
 import signal
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -20,6 +21,7 @@ from .parameters import make_node
 
 # s: how soon a node spun in slices, without rclpy's signal handler, sees a signal
 WAKE_EVERY = 0.2
+SHUT_DOWN_STATUS = 3            # the exit status of a node ended by its lifecycle's shutdown
 
 
 def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -> int:
@@ -28,7 +30,9 @@ def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -
 
     `make_executor()` makes the executor once rclpy is initialised; `stop(node)` runs
     before the node is destroyed. The status is the node's `exit_status` (1 after a
-    failure; 0 for a node without one), or 2 when its parameters are refused.
+    failure, SHUT_DOWN_STATUS after a lifecycle shutdown; 0 for a node without one), or 2
+    when its parameters are refused. A node with an `ends_at` (time.monotonic) is spun
+    until then.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     signal.signal(signal.SIGTERM, signal.default_int_handler)
@@ -43,8 +47,8 @@ def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -
     executor = make_executor()
     executor.add_node(node)
     try:
-        while rclpy.ok(context=node.context):       # a failure shuts the context down
-            executor.spin_once(timeout_sec=WAKE_EVERY)
+        while rclpy.ok(context=node.context) and not _ended(node):   # a failure shuts
+            executor.spin_once(timeout_sec=WAKE_EVERY)               # the context down
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -56,3 +60,8 @@ def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -
             node.destroy_node()
             rclpy.try_shutdown()
     return getattr(node, 'exit_status', 0)
+
+
+def _ended(node) -> bool:
+    ends_at = getattr(node, 'ends_at', None)
+    return ends_at is not None and time.monotonic() >= ends_at

@@ -80,6 +80,9 @@ class NodeEpisodes:
                 state = lifecycle_state(self._node, name, timeout_s)
             except ServiceFailed as error:
                 raise EpisodeFailed(f'{name} is not running ({error})') from None
+            if state == 'finalized':
+                raise EpisodeFailed(f'{name} is finalized (shut down): start it again '
+                                    '(`whip up --respawn` does)')
             if state != 'active':
                 raise EpisodeFailed(f'{name} is {state}, not active: activate it (`whip up` '
                                     f'does; or ros2 lifecycle set {name} activate)')

@@ -102,6 +102,7 @@ class OptimiseServer:
         except Exception as error:         # answer the caller whatever went wrong
             node.get_logger().error(f'search stopped: {error}')
             answer.success, answer.message = False, f'search stopped: {error}'
+            _logged_so_far(answer, log_path)
             return
         answer.params, answer.l_star, answer.hit = result.params, result.l_star, result.hit
         answer.evaluations, answer.wall_s = result.evaluations, result.wall_s
@@ -193,3 +194,16 @@ class _Progress:
             best_l_star=self._best.l_star, best_params=self._best.params))
         if self._feedback is not None:
             self._feedback(evaluation, self._best, self._budget)
+
+
+def _logged_so_far(answer, log_path) -> None:
+    """Fill a failed search's answer with the evaluations its log holds, and the best."""
+    from whip_search.evaluation_log import log_exists, LogError, read_log
+    try:
+        records = read_log(log_path)[1] if log_exists(log_path) else []
+    except LogError:
+        return
+    if records:
+        best = min(records, key=lambda r: r['l_star'])
+        answer.evaluations = len(records)
+        answer.params, answer.l_star, answer.hit = best['params'], best['l_star'], best['hit']

@@ -26,6 +26,7 @@ from whip_common import study
 from whip_common.episodes import EpisodeFailed, GuardTripped
 from whip_common.limits import (
     check_control_period,
+    check_rate,
     check_realtime_factor,
     check_target_distance,
     MAX_CONTROL_PERIOD,
@@ -139,13 +140,15 @@ class PlantNode(ServingNode):
         self.plant = None
 
     def check_parameters(self, parameters):
-        """Refuse a control period off the physics step, a real-time factor out of bounds."""
+        """Refuse a control period off the physics step; a factor or a rate out of bounds."""
         for parameter in parameters:
             try:
                 if parameter.name == 'control_period':
                     period_steps(parameter.value, study.TIMESTEP)
                 elif parameter.name == 'realtime_factor' and parameter.value != 0.0:
                     check_realtime_factor(parameter.value)
+                elif parameter.name in ('viewing_rate', 'clock_rate'):
+                    check_rate(parameter.value, parameter.name)
             except ValueError as error:
                 return refuse(str(error))
         return accept()

@@ -26,7 +26,9 @@ TORQUE_TOPIC = 'torque_command'
 FORWARD_TOPIC = 'effort_controller/commands'     # ros2_control's forward effort controller
 STAMPED_ONLY = (0,)          # the command subscriptions lockstep reads: TorqueCommand
 WRITERS_EVERY = 100          # ticks between counts of the joint states' writers
-NAMES_WITHIN = 1.0           # s for the graph to name a newly discovered writer's node
+# s for the graph to name a newly discovered writer's node: 1 s was too short on a
+# loaded 2-core host (the writer then named by its GID alone)
+NAMES_WITHIN = 3.0
 UNKNOWN = '_NODE_NAME_UNKNOWN_'   # what the graph says of a node not yet (or never) named
 DESCRIPTION_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)

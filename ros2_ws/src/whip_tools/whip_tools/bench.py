@@ -196,10 +196,11 @@ def _node_workers_speedup(jobs, report, period=1e-3) -> float:
 
 REALTIME_PERIOD = 1e-3         # s: a robot's 1 kHz
 SETUPS = ('plain', 'real-time setup', 'real-time setup, mocap')
+SETUP_NAMES = dict(zip(('plain', 'driver', 'mocap'), SETUPS))    # whip bench --setup
 MOCAP_SETUP = SETUPS[2]       # the four processes of whip up --realtime --mocap
 
 
-def realtime(repeats: int = 1, report=print) -> dict:
+def realtime(repeats: int = 1, setups=SETUPS, report=print) -> dict:
     """
     Return the real-time loop beside its floor, at 1 kHz and factor 1, in one sitting.
 
@@ -211,11 +212,12 @@ def realtime(repeats: int = 1, report=print) -> dict:
     episodes over the six Table 1 movements, then the floor (whip_tools.floor: a bare rclpy
     ping-pong with the same messages, scheduling, polling, deadline and miss accounting, the
     plant burning the physics time the system measured) for as many ticks. Prints one row
-    per setup, delay and path, then L* per movement against lockstep; returns the rows.
+    per setup, delay and path, then L* per movement (the first of `setups` with a driver's
+    setup, else the first) against lockstep; returns the rows.
     """
     rows = {}
     for _ in range(repeats):
-        for setup in SETUPS:
+        for setup in setups:
             for delay in (0, 1):
                 system, episodes = _system_realtime(setup, delay)
                 floor = _floor_realtime(setup, delay, system)
@@ -226,16 +228,17 @@ def realtime(repeats: int = 1, report=print) -> dict:
            '| latency p50 / p99 / p99.9 / max (us) | plant physics / publish (us/tick) '
            '| controller take / law / publish (us/answer) |')
     report('|---|---|---|---|---|---|---|---|---|---|')
-    for setup in SETUPS:
+    for setup in setups:
         for delay in (0, 1):
             for path in ('floor', 'system'):
                 report(_realtime_row(setup, delay, path, rows[(setup, delay, path)]))
     report('')
-    report('| target | delay | misses (system, real-time setup) | L* real time | L* lockstep |')
+    shown = next((s for s in setups if s != SETUPS[0]), setups[0])
+    report(f'| target | delay | misses (system, {shown}) | L* real time | L* lockstep |')
     report('|---|---|---|---|---|')
     for delay in (0, 1):
         lockstep = EpisodeRunner(control_period=REALTIME_PERIOD, command_delay_ticks=delay)
-        for target, real in rows[('episodes', SETUPS[1], delay)][-1].items():
+        for target, real in rows[('episodes', shown, delay)][-1].items():
             ideal = lockstep.run(Movement.from_params(TABLE1[target]), target_position(target))
             report(f'| {target} | {delay} | {real.deadline_misses} | {real.l_star:.4f} | '
                    f'{ideal.l_star:.4f} |')

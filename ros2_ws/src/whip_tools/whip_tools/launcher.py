@@ -15,6 +15,7 @@ import tempfile
 import time
 
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
+from whip_common.node_main import SHUT_DOWN_STATUS
 from whip_common.processes import die_with_parent
 from whip_common.realtime import set_scheduling
 from whip_common.services import ServiceFailed
@@ -333,6 +334,8 @@ class NodeProcesses:
             return 'running'
         if code < 0:
             return f'killed by {signal.Signals(-code).name}'
+        if code == SHUT_DOWN_STATUS:
+            return f'shut down by a lifecycle transition, exit status {code}'
         return f'exit status {code}'
 
     def __enter__(self):

@@ -70,4 +70,3 @@ def _run_whip(directory: Path, factors: dict, targets, label: str, report) -> No
                 action.destroy()
             report(f'  {target.name} on {label}: {"hit" if answer.hit else "no hit"} after '
                    f'{answer.throws} throws ({answer.message})')
-

@@ -18,7 +18,7 @@ BENCHMARKS = {
     'checks': "the per-message checks' cost a tick (shape, names, finiteness, writers) on the "
               "system's own messages, beside the tick's messaging",
     'atlas': "an atlas build's simulated episodes per second per core, in this process and "
-             'as Ray tasks, beside a bare mj_step loop',
+             'on 2 worker processes, beside a bare mj_step loop',
 }
 
 
@@ -28,17 +28,26 @@ def add_arguments(parser) -> None:
                         help='; '.join(f'{name}: {text}' for name, text in BENCHMARKS.items()))
     parser.add_argument('--repeats', type=arguments.budget, default=5,
                         help='runs per ratio (default 5)')
+    parser.add_argument('--setup', action='append', choices=('plain', 'driver', 'mocap'),
+                        help='realtime only: a setup to run (repeatable; default all three): '
+                        "plain; driver (a driver's setup: CPUs, SCHED_FIFO, locked memory); "
+                        "mocap (the driver's setup with the motion capture beside it)")
 
 
 def main(args) -> int:
     """Run the benchmark."""
     from .. import bench
+    if args.setup and args.what != 'realtime':
+        raise arguments.UsageError(f'--setup is for the realtime benchmark, not {args.what}')
     if args.what == 'episode':
         bench.episode_vs_bare(repeats=args.repeats)
     elif args.what == 'workers':
         bench.workers_speedup()
     elif args.what == 'realtime':
-        bench.realtime(repeats=args.repeats)
+        names = args.setup or list(bench.SETUP_NAMES)
+        bench.realtime(repeats=args.repeats,
+                       setups=tuple(bench.SETUP_NAMES[name] for name in bench.SETUP_NAMES
+                                    if name in names))
     elif args.what == 'cma':
         bench.cma_es_speedup()
     elif args.what == 'atlas':

@@ -38,7 +38,7 @@ def add_arguments(parser) -> None:
                         'with its settings)')
     parser.add_argument('--report-only', action='store_true', help='write the report from '
                         'the logs as they stand, in this process, running no strike case')
-    parser.add_argument('--wall-clock', action='store_true', help="run the second strike "
+    parser.add_argument('--wall-clock', action='store_true', help='run the second strike '
                         "study's wall-clock column over the nodes (whip up --realtime --mocap "
                         'per whip), into OUT/logs/strike2-wall/, then write the report')
     parser.add_argument('--set', metavar='KEY=VALUE', action='append', default=[],

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 from whip_bag.bag import decode_messages, typestore
+from whip_common.output import open_file, refuse_link
 from whip_common.study import N_JOINTS
 from whip_common.timing import seconds, to_nanoseconds
 from whip_controller.arm_model import ArmModel
@@ -168,6 +169,7 @@ def animate(episode: RecordedEpisode, out_gif, fps: int = 30) -> Path:
     movie = FuncAnimation(fig, draw, frames=range(0, last + 1, stride))
     out_gif = Path(out_gif)
     out_gif.parent.mkdir(parents=True, exist_ok=True)
+    refuse_link(out_gif, 'video')                  # Pillow opens it by name
     movie.save(out_gif, writer=PillowWriter(fps=rate / stride))
     plt.close(fig)
     return out_gif
@@ -177,7 +179,8 @@ def _save(fig, out_png) -> Path:
     out_png = Path(out_png)
     out_png.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(out_png, dpi=110)
+    with open_file(out_png, 'wb') as out:
+        fig.savefig(out, dpi=110, format='png')
     plt.close(fig)
     return out_png
 

@@ -23,7 +23,7 @@ from rosbags.interfaces import (
 )
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
-from whip_common.output import check_name
+from whip_common.output import check_name, open_file, refuse_link
 
 # The system's topics and their types: what a recorder records by default.
 SYSTEM_TOPICS = {
@@ -55,6 +55,7 @@ def bag_path(directory, name: str = None) -> Path:
     name = name or f'whip-{time.strftime("%Y%m%d-%H%M%S")}-{time.time_ns() % 10**6:06d}'
     check_name(name, 'bag name')
     path = Path(directory) / name
+    refuse_link(path, 'bag')
     if path.exists():
         raise ValueError(f'bag {path} exists already; choose another name')
     return path
@@ -141,7 +142,7 @@ def repair_bag(path, out=None) -> tuple:
     if out.exists():
         raise BagError(f'{out} exists already; choose another output (--out)')
     schemas, channels, messages = {}, {}, []
-    with open(recordings[0], 'rb') as stream:
+    with open_file(recordings[0], 'rb') as stream:
         try:
             for record in StreamReader(stream, skip_magic=False).records:
                 if isinstance(record, Schema):

@@ -37,6 +37,7 @@ from whip_common.parameters import (
 )
 from whip_common.realtime import apply_setup, FrozenCollector, SETUP
 from whip_common.study import JOINT_NAMES, N_JOINTS, STIFFNESS
+from whip_common.system_key import command_tag, signature_problem, system_key, SystemKeyError
 from whip_common.timing import seconds, StageTimes, to_nanoseconds
 from whip_msgs.msg import TorqueCommand
 from whip_msgs.srv import SetMovement
@@ -90,6 +91,12 @@ class ImpedanceControllerNode(ServingNode):
     # -- lifecycle ------------------------------------------------------------------------
     def on_configure(self, state) -> TransitionCallbackReturn:
         """Build the controller and its topics and service; start the answer loop."""
+        try:
+            self._key = system_key()
+        except SystemKeyError as error:
+            self.get_logger().error(f'configure failed: {error}')
+            return TransitionCallbackReturn.FAILURE
+        self._signed = (0, b'')              # the last set_movement taken: stamp, signature
         self.joint_names = list(self.get_parameter('joint_names').value)
         self._arm = ArmModel(**{n: self.get_parameter(n).value for n in ARM_PARAMETERS})
         self.controller = self._law()
@@ -170,6 +177,14 @@ class ImpedanceControllerNode(ServingNode):
         except ValueError as error:
             response.success, response.message = False, f'movement refused: {error}'
             return response
+        signed = (request.stamp_ns, bytes(request.signature))
+        problem = signature_problem(self._key, movement, *signed, self._signed)
+        if problem:
+            self.get_logger().warning(f'set_movement refused: {problem}',
+                                      throttle_duration_sec=1.0)
+            response.success, response.message = False, f'movement refused: {problem}'
+            return response
+        self._signed = signed
         self._publish_diagnostics()             # the last movement's answer times
         self._times.clear()
         self._reported = (0, self._drops.total)
@@ -213,16 +228,18 @@ class ImpedanceControllerNode(ServingNode):
         if q is None:
             return
         stamp = state.header.stamp
+        stamp_ns = to_nanoseconds(stamp)
         t0 = time.perf_counter()
-        effort = controller.torque(seconds(to_nanoseconds(stamp)), q, dq)
+        effort = controller.torque(seconds(stamp_ns), q, dq)
         t1 = time.perf_counter()
         command = self._command
         if self._forward:
             command.data = effort
         else:
             command.header.stamp = stamp
-            command.movement_id = controller.movement.movement_id
+            command.movement_id = movement_id = controller.movement.movement_id
             command.effort = effort
+            command.tag = command_tag(self._key, stamp_ns, movement_id, effort)
         if self._answer_delay:
             time.sleep(self._answer_delay)
         t2 = time.perf_counter()

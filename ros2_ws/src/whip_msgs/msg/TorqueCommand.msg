@@ -5,3 +5,4 @@ std_msgs/Header header
 uint32 movement_id
 string[] name         # joint names, in the order of effort
 float64[] effort      # N m
+uint32 tag            # keyed digest of stamp, movement_id and effort (whip_common.system_key)

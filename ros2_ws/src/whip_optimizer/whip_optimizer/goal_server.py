@@ -9,7 +9,8 @@ from pathlib import Path
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from whip_common.output import check_name
+from whip_common.output import check_name, refuse_link, shown
+from whip_search.evaluation_log import log_exists
 from whip_search.target_search import default_log_path
 
 # Requests queued per service (goals, cancels, results, the optimise service): a burst of
@@ -144,8 +145,10 @@ def requested_log(request, output_dir, default_name) -> Path:
     if not request.log_name:
         return default_log_path(default_name, output_dir)
     path = Path(output_dir) / request.log_name
-    if request.resume and not path.is_file():
-        raise ValueError(f'no log {request.log_name!r} in the output directory to resume')
+    for kept in (path, path.with_name(path.name + '.gz'), path.with_name(path.name + '.rewrite')):
+        refuse_link(kept, 'log')
+    if request.resume and not log_exists(path):
+        raise ValueError(f'no log {shown(request.log_name)} in the output directory to resume')
     return path
 
 

@@ -17,6 +17,7 @@ from whip_common.liveliness import CONFIRMED_WITHIN, PeerWatch
 from whip_common.movement import Movement
 from whip_common.movement_message import to_message
 from whip_common.services import call, lifecycle_state, resolve, ServiceFailed
+from whip_common.system_key import sign_movement, system_key, SystemKeyError
 from whip_msgs.srv import RunEpisode, SetMovement
 from whip_search.episode_result import EpisodeResult, l_star
 
@@ -131,6 +132,11 @@ class NodeEpisodes:
     def _run_once(self, movement, xyz) -> EpisodeResult:
         set_movement = SetMovement.Request()
         to_message(movement, set_movement.movement)
+        try:
+            stamp_ns, signature = sign_movement(system_key(), movement)
+        except SystemKeyError as error:
+            raise EpisodeFailed(str(error)) from None
+        set_movement.stamp_ns, set_movement.signature = stamp_ns, list(signature)
         answer = _call(self._controller, set_movement, SET_MOVEMENT_TIMEOUT, resend_every=0.5,
                        gone=self._gone)
         if not answer.success:

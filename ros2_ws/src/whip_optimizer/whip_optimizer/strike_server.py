@@ -9,7 +9,7 @@ strike learns of the whip.
 from pathlib import Path
 
 from whip_common.episodes import EpisodeFailed
-from whip_common.output import check_name
+from whip_common.output import check_name, refuse_link, shown
 from whip_common.targets import target_position
 from whip_msgs.action import Strike as StrikeAction
 from whip_strike.atlas import Atlas, default_atlas_path
@@ -90,6 +90,7 @@ def _atlas_path(name: str, output_dir) -> Path:
         return default_atlas_path()
     check_name(name, 'atlas', ATLAS_SUFFIX)
     path = Path(output_dir) / name
+    refuse_link(path, 'atlas')
     if not path.is_file():
-        raise ValueError(f'no atlas {name!r} in the output directory')
+        raise ValueError(f'no atlas {shown(name)} in the output directory')
     return path

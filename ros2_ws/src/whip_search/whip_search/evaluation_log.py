@@ -22,6 +22,7 @@ from pathlib import Path
 import shutil
 
 import nlopt
+from whip_common.output import open_file
 
 from .search import optimiser_named
 
@@ -81,9 +82,10 @@ def log_text(path) -> str:
     if found is None:
         raise LogError(f'{path}: no such log file')
     if found.suffix == GZIPPED:
-        with gzip.open(found, 'rt', encoding='utf-8') as stream:
-            return stream.read()
-    return found.read_text()
+        with open_file(found, 'rb') as raw, gzip.GzipFile(fileobj=raw) as stream:
+            return stream.read().decode('utf-8')
+    with open_file(found) as stream:
+        return stream.read()
 
 
 def unpacked(path) -> Path:
@@ -91,7 +93,8 @@ def unpacked(path) -> Path:
     path = Path(path)
     found = log_file(path)
     if found is not None and found != path:
-        with gzip.open(found, 'rb') as packed, open(path, 'wb') as plain:
+        with open_file(found, 'rb') as raw, gzip.GzipFile(fileobj=raw) as packed, \
+                open_file(path, 'wb') as plain:
             shutil.copyfileobj(packed, plain)
         found.unlink()
     return path
@@ -107,7 +110,7 @@ def compress_logs(directory) -> int:
     count = 0
     for path in sorted(Path(directory).rglob('*.jsonl')):
         packed = path.with_name(path.name + GZIPPED)
-        with open(path, 'rb') as plain, open(packed, 'wb') as raw, \
+        with open_file(path, 'rb') as plain, open_file(packed, 'wb') as raw, \
                 gzip.GzipFile(filename='', mode='wb', fileobj=raw, compresslevel=9,
                               mtime=0) as stream:
             shutil.copyfileobj(plain, stream)
@@ -184,7 +187,9 @@ def resumable_records(path, settings: dict) -> list:
 def _rewrite(path: Path, settings: dict, records: list) -> None:
     """Replace a log by `settings` and `records`, atomically."""
     temporary = path.with_name(path.name + '.rewrite')
-    with open(temporary, 'w', encoding='utf-8') as stream:
+    if os.path.lexists(temporary):          # a stale one, or a link left there: not ours
+        os.unlink(temporary)
+    with open_file(temporary, 'x') as stream:
         stream.write(json.dumps({'settings': settings}, allow_nan=False) + '\n')
         for record in records:
             stream.write(json.dumps(_strict(record), allow_nan=False) + '\n')
@@ -220,7 +225,7 @@ class EvaluationLog:
                 self.write({'settings': settings})
 
     def _open(self) -> None:
-        self._file = open(unpacked(self.path), 'a', encoding='utf-8')
+        self._file = open_file(unpacked(self.path), 'a')
 
     def write(self, record: dict) -> None:
         """Append one record (an L* that is not finite becomes null with a reason)."""

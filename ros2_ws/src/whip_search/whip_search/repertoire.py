@@ -19,9 +19,9 @@ candidate scores on that whip, 0 for a hit).
 from dataclasses import dataclass
 import json
 import math
-from pathlib import Path
 
 from whip_common.episodes import digest
+from whip_common.output import open_file
 
 REPERTOIRE_FORMAT = 1
 LIKENESS_M = 0.05       # L*s this far apart (m) make two whips seem alike by exp(-1/2)
@@ -99,13 +99,15 @@ class Repertoire:
 
     def write(self, path) -> None:
         """Write the repertoire file."""
-        Path(path).write_text(json.dumps(self.as_dict(), indent=1) + '\n')
+        with open_file(path, 'w') as out:
+            out.write(json.dumps(self.as_dict(), indent=1) + '\n')
 
     @classmethod
     def read(cls, path) -> 'Repertoire':
         """Read a repertoire file (ValueError with the reason if it is not one)."""
         try:
-            data = json.loads(Path(path).read_text())
+            with open_file(path) as stream:
+                data = json.loads(stream.read())
         except (OSError, json.JSONDecodeError) as error:
             raise ValueError(f'cannot read the repertoire {path}: {error}') from None
         return cls.from_dict(data, str(path))

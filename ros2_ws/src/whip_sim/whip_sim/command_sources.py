@@ -26,6 +26,7 @@ from typing import NamedTuple
 from whip_common.episodes import EpisodeFailed, GUARD_TRIPPED, GuardTripped
 from whip_common.inbox import Drops, effort_problem
 from whip_common.study import N_JOINTS
+from whip_common.system_key import command_tag
 
 RESEND_AFTER = 0.1     # s of wall time: a lockstep state unanswered this long is sent again
 
@@ -36,6 +37,7 @@ class Command(NamedTuple):
     stamp_ns: int          # the stamp of the joint state it answers (None: the latest)
     movement_id: int       # None for a forward command, which carries none
     effort: list
+    tag: int = 0           # its keyed digest (whip_common.system_key); a forward one has none
 
 
 class _Answers:
@@ -43,8 +45,9 @@ class _Answers:
     The commands of one episode: each checked, kept by the stamp they answer.
 
     A command that cannot be this episode's answer is dropped and counted (`drops`), never
-    raised: malformed, another movement's, or answering a state this plant has not sent
-    (a foreign peer's, or a stale one). Every tick also checks that no writer other than
+    raised: malformed, another movement's, not tagged with the system's key (`transport.key`:
+    a peer's), or answering a state this plant has not sent (a foreign peer's, or a stale
+    one). Every tick also checks that no writer other than
     the one controller publishes commands or joint states (`transport.check_writers`):
     a foreign writer fails the episode, named.
     """
@@ -52,6 +55,7 @@ class _Answers:
     def __init__(self, transport, movement_id: int):
         """Answers to the states sent (`sending` each), checked against the movement id."""
         self._transport, self._movement_id = transport, movement_id
+        self._key = transport.key
         self._sent = set()        # stamps of the states sent this episode
         self._early = {}          # answers to states after the one waited for
         self.heard = 0.0          # wall time of the last command received
@@ -96,6 +100,11 @@ class _Answers:
         if command.movement_id is not None and command.movement_id != self._movement_id:
             self.drops.drop(('another movement', f'movement id {command.movement_id}, not '
                              f"this episode's {self._movement_id}"))
+            return None
+        if command.movement_id is not None and command.tag != command_tag(
+                self._key, command.stamp_ns, command.movement_id, command.effort):
+            self.drops.drop(('not tagged with the key', "its tag does not verify with the "
+                             "system's key (a peer's command)"))
             return None
         if command.stamp_ns is not None and command.stamp_ns not in self._sent:
             self.drops.drop(('no state sent', f'it answers t = {command.stamp_ns / 1e9:.4f} s, '

@@ -45,6 +45,7 @@ from whip_common.parameters import (
     values,
 )
 from whip_common.realtime import apply_setup, FrozenCollector, SETUP
+from whip_common.system_key import system_key, SystemKeyError
 from whip_common.tick_loop import run_ticks
 from whip_common.timing import period_steps, seconds, TickSchedule
 from whip_description.urdf import build_urdf
@@ -126,8 +127,13 @@ class PlantNode(ServingNode):
         setup = values(self, names(PARAMETERS, at_configure=True))
         whip = WhipParams(**{name: setup[f'whip_{name}'] for name in WHIP_FIELDS
                              if name != 'nodes'})
+        try:
+            key = system_key()
+        except SystemKeyError as error:
+            self.get_logger().error(f'configure failed: {error}')
+            return TransitionCallbackReturn.FAILURE
         self.plant = WhipPlant(ModelParams(whip=whip), scored_nodes=setup['scored_nodes'])
-        self.transport = PlantTransport(self, self.plant, build_urdf())
+        self.transport = PlantTransport(self, self.plant, build_urdf(), key)
         self._service = self.create_service(RunEpisode, '~/run_episode', self._run_episode)
         apply_setup(self, self._collector)
         return TransitionCallbackReturn.SUCCESS

@@ -41,9 +41,10 @@ VIEW_QOS = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST,
 class PlantTransport:
     """Publishers and command subscriptions of a plant node, for one plant."""
 
-    def __init__(self, node, plant, robot_description: str = ''):
-        """Create the topics of `node` for `plant` (a WhipPlant)."""
+    def __init__(self, node, plant, robot_description: str = '', key: bytes = b''):
+        """Create the topics of `node` for `plant` (a WhipPlant); `key` checks commands."""
         self._node, self._plant = node, plant
+        self.key = key
         self._state = JointState(name=list(study.JOINT_NAMES))
         self._state_pub = node.create_publisher(JointState, 'joint_states', LOCKSTEP_QOS)
         self._states_topic = node.resolve_topic_name('joint_states')
@@ -88,7 +89,7 @@ class PlantTransport:
         index, message = found
         if index == 0:
             return Command(to_nanoseconds(message.header.stamp), message.movement_id,
-                           message.effort)
+                           message.effort, message.tag)
         return Command(None, None, message.data)
 
     def idle(self, until: float) -> None:

@@ -31,9 +31,11 @@ File (`.npz`, numpy's zip of arrays; `whip atlas info FILE` prints and draws it)
 from dataclasses import dataclass
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
+from whip_common.output import open_file
 
 ATLAS_FORMAT = 1
 DEFAULT_ATLAS = 'strike-atlas.npz'     # shipped in the package's atlas/ (make atlas)
@@ -264,8 +266,15 @@ class Atlas:
         path = Path(path)
         used = np.flatnonzero(self.movements[:, 0] >= 0)
         temporary = path.with_name(path.name + '.partial.npz')
+        if os.path.lexists(temporary):          # a stale one, or a link left there
+            os.unlink(temporary)
+        with open_file(temporary, 'xb') as out:
+            self._save(out, used)
+        temporary.replace(path)
+
+    def _save(self, out, used) -> None:
         np.savez_compressed(
-            temporary, meta=np.array(json.dumps(self.meta)),
+            out, meta=np.array(json.dumps(self.meta)),
             params=np.asarray(self.params, float).reshape(-1, 9),
             origin=np.asarray(self.origin, np.uint8), reach=np.asarray(self.reach, np.float32),
             unstable=np.asarray(self.unstable, bool),
@@ -273,13 +282,12 @@ class Atlas:
             cell_distances=self.distances[used], direction_reach=self.direction_reach.reshape(
                 AZIMUTH_BINS, ELEVATION_BINS),
             direction_elite=self.direction_elite.reshape(AZIMUTH_BINS, ELEVATION_BINS))
-        temporary.replace(path)
 
     @classmethod
     def read(cls, path) -> 'Atlas':
         """Read an atlas file; AtlasError with the reason if it is not one."""
         try:
-            with np.load(Path(path), allow_pickle=False) as data:
+            with open_file(path, 'rb') as stream, np.load(stream, allow_pickle=False) as data:
                 meta = json.loads(str(data['meta']))
                 if meta.get('atlas') != ATLAS_FORMAT:
                     raise AtlasError(f'{path} is not an atlas of format {ATLAS_FORMAT}')

@@ -331,7 +331,8 @@ def checks_cost(calls: int = 20000, report=print) -> dict:
     Return the per-message checks' cost a lockstep tick (us), each measured over `calls`.
 
     A tick's checks: the controller's of the joint state (names, lengths, finiteness), the
-    plant's of the torque command (length, finiteness) and its writer count (the
+    command's tag (whip_common.system_key: made by the controller, checked by the plant),
+    the plant's of the torque command (length, finiteness) and its writer count (the
     command subscription's matched publishers, asked each tick; the joint states' are
     asked every WRITERS_EVERY ticks), on the system's own messages and a live node.
     """
@@ -340,6 +341,7 @@ def checks_cost(calls: int = 20000, report=print) -> dict:
     from sensor_msgs.msg import JointState
     from whip_common.inbox import effort_problem, joint_state_problem
     from whip_common.study import JOINT_NAMES
+    from whip_common.system_key import command_tag, system_key
     from whip_msgs.msg import TorqueCommand
 
     from .ros_client import ros_node
@@ -354,13 +356,16 @@ def checks_cost(calls: int = 20000, report=print) -> dict:
             state.name, state.position, state.velocity, names)),
         'torque command (plant)': per_call(lambda: effort_problem(command.effort, 4)),
     }
+    key = system_key()
+    costs['command tag (controller, plant)'] = 2 * per_call(
+        lambda: command_tag(key, 123_400_000, 1, command.effort))
     with ros_node('whip_bench_checks') as node:
         subscription = node.create_subscription(TorqueCommand, 'torque_command',
                                                 lambda message: None, 10)
         costs['command writers (plant)'] = per_call(subscription.get_publisher_count)
     costs['a tick, all of them'] = sum(costs.values())
     for name, cost in costs.items():
-        report(f'  {name:<28} {cost:6.2f} us')
+        report(f'  {name:<32} {cost:6.2f} us')
     return costs
 
 

@@ -13,6 +13,7 @@ from sensor_msgs.msg import JointState
 from whip_bag.bag import BagWriter, SYSTEM_TOPICS
 from whip_common import study
 from whip_common.lockstep import set_stamp
+from whip_common.system_key import command_tag, system_key
 from whip_msgs.msg import TorqueCommand
 from whip_sim.plant_transport import SceneView
 
@@ -33,6 +34,7 @@ class EpisodeBag:
         self._state = JointState(name=list(study.JOINT_NAMES))
         self._state.header.frame_id = frame_id
         self._command = TorqueCommand(name=list(study.JOINT_NAMES), movement_id=movement_id)
+        self._key = system_key()         # tagged as the controller tags its commands
         self._clock = Clock()
         self._view_every = self._schedule.ticks_per(study.VIEWING_RATE)
         self._clock_every = self._schedule.ticks_per(study.CLOCK_RATE)
@@ -55,6 +57,7 @@ class EpisodeBag:
         self._effort = self._plant.data.ctrl.tolist()
         set_stamp(self._command.header.stamp, stamp)
         self._command.effort = self._effort
+        self._command.tag = command_tag(self._key, stamp, self._command.movement_id, self._effort)
         self._write('/torque_command', stamp, self._command)
         if self._schedule.clock_due(tick, self._clock_every):
             self._write_clock(self._schedule.stamp_ns(tick + 1))

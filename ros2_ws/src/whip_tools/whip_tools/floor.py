@@ -28,6 +28,7 @@ from sensor_msgs.msg import JointState
 from whip_common.lockstep import DirectSubscription, LOCKSTEP_QOS, set_stamp, wait_until
 from whip_common.realtime import FrozenCollector, lock_memory, set_scheduling
 from whip_common.study import JOINT_NAMES, N_JOINTS
+from whip_common.system_key import command_tag, system_key
 from whip_common.timing import TickSchedule, to_nanoseconds
 from whip_msgs.msg import TorqueCommand
 from whip_sim.command_sources import Command, LockstepCommands, RealtimeCommands
@@ -44,6 +45,7 @@ class BareTransport:
         self._state = JointState(name=list(JOINT_NAMES))
         self._publisher = node.create_publisher(JointState, 'joint_states', LOCKSTEP_QOS)
         self.commands = DirectSubscription(node, TorqueCommand, 'torque_command')
+        self.key = system_key()          # the plant's checks, the tag's among them
 
     def publish_state(self, stamp_ns, q, dq, effort):
         """Publish a tick's joint state."""
@@ -56,7 +58,8 @@ class BareTransport:
         message = self.commands.take(timeout_s, poll_s)
         if message is None:
             return None
-        return Command(to_nanoseconds(message.header.stamp), message.movement_id, message.effort)
+        return Command(to_nanoseconds(message.header.stamp), message.movement_id, message.effort,
+                       message.tag)
 
     def idle(self, until):
         """Nothing to do between ticks."""
@@ -118,7 +121,8 @@ def run_lockstep_plant(node, args) -> dict:
 
 
 def run_controller(node, stop, poll_s: float = 0.0) -> None:
-    """Answer every joint state at once with a torque command of its stamp."""
+    """Answer every joint state at once with a torque command of its stamp, tagged."""
+    key = system_key()
     states = DirectSubscription(node, JointState, 'joint_states')
     publisher = node.create_publisher(TorqueCommand, 'torque_command', LOCKSTEP_QOS)
     command = TorqueCommand(name=list(JOINT_NAMES), movement_id=MOVEMENT_ID,
@@ -127,6 +131,8 @@ def run_controller(node, stop, poll_s: float = 0.0) -> None:
         state = states.take(0.1, poll_s)
         if state is not None:
             command.header.stamp = state.header.stamp
+            command.tag = command_tag(key, to_nanoseconds(state.header.stamp), MOVEMENT_ID,
+                                      command.effort)
             publisher.publish(command)
 
 

@@ -1,4 +1,6 @@
 """
+Links left in the output directory by a peer: refused, and nothing goes through them.
+
 A peer that may write into the output directory leaves symbolic links there, named as the
 system's files are: each request naming one is refused, named, before any episode runs,
 and nothing is written or read through the link (logs, rewrites, strike logs, atlases,
@@ -19,7 +21,7 @@ def node_parameters(output_dir):
 
 @pytest.fixture
 def outside(tmp_path):
-    """A place outside the output directory that a link points at (nothing there yet)."""
+    """Return a place outside the output directory for a link to point at (empty)."""
     return tmp_path / 'outside'
 
 

@@ -9,6 +9,8 @@
 # takes the volume's owner; WHIP_UID:WHIP_GID, when set, run the containers as that user
 # instead). A container that dies is restarted, and the optimiser waits for
 # its node (restart_timeout), so a search goes on with the uninterrupted result.
+# The system's key (docs/faults.md) is runs/.whip-key, made by the first container: a
+# process on the host joins them with WHIP_KEY_FILE=runs/.whip-key.
 version: "3.8"
 
 x-whip: &whip
@@ -21,6 +23,7 @@ x-whip: &whip
     ROS_AUTOMATIC_DISCOVERY_RANGE: "${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
     HOME: /home/whip
     ROS_LOG_DIR: /tmp/ros-log
+    WHIP_KEY_FILE: /home/whip/runs/.whip-key   # one system's key for the three containers
   volumes:
     - ${WHIP_RUNS:-../runs}:/home/whip/runs
   restart: on-failure

@@ -8,8 +8,10 @@ from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
 import pytest
 from whip_common.movement import Movement
+from whip_common.movement_message import from_message
 from whip_common.services import call, ServiceFailed
 from whip_common.study import TABLE1
+from whip_common.system_key import sign_movement, system_key
 from whip_common.targets import target_position
 from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.msg import Movement as MovementMsg
@@ -54,12 +56,18 @@ def still_serving(client):
 @FUZZ
 @given(initial=postures, final=postures, duration=floats)
 def test_set_movement(services, initial, final, duration):
-    request = SetMovement.Request(movement=movement_message(initial, final, duration))
-    answer = call(services['set_movement'], request, 30.0)
-    assert_clear(answer)
+    message = movement_message(initial, final, duration)
     valid = len(initial) == len(final) == 4 and all(
         v == v and abs(v) != float('inf') for v in [*initial, *final, duration]) \
         and 0 < duration <= 60
+    request = SetMovement.Request(movement=message)
+    if valid:       # signed as the system's own client signs it; unsigned, it is refused
+        unsigned = call(services['set_movement'], request, 30.0)
+        assert not unsigned.success and 'not signed' in unsigned.message, unsigned.message
+        request.stamp_ns, signature = sign_movement(system_key(), from_message(message))
+        request.signature = list(signature)
+    answer = call(services['set_movement'], request, 30.0)
+    assert_clear(answer)
     assert answer.success == valid, (answer.message, initial, final, duration)
 
 

@@ -49,6 +49,17 @@ def all_finite(values) -> bool:
     return math.isfinite(sum(values)) or all(math.isfinite(v) for v in values)
 
 
+MAX_ELEMENTS = 1000     # values in a field of a message no robot of this kind sends more of
+
+
+def size_problem(**fields):
+    """Return (kind, detail) if a field holds more than MAX_ELEMENTS values, else None."""
+    for name, values in fields.items():
+        if len(values) > MAX_ELEMENTS:
+            return 'oversized', f"{len(values)} {name}, more than {MAX_ELEMENTS} (a peer's)"
+    return None
+
+
 def joint_state_problem(names, positions, velocities, expected):
     """Return (kind, detail) of why a joint state cannot be used, or None if it can."""
     if names != expected and (len(names) != len(expected) or set(names) != set(expected)):

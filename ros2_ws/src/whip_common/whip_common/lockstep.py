@@ -69,20 +69,36 @@ class DirectSubscriptions:
 
     def __init__(self, node, topics, qos=LOCKSTEP_QOS, raw: bool = False):
         """Subscribe `node` to `topics`, [(topic, message type)], outside its executor."""
-        group = NeverExecuted()
-        self.subscriptions = [node.create_subscription(msg_type, topic, lambda _: None, qos,
-                                                       callback_group=group, raw=raw)
-                              for topic, msg_type in topics]
+        self._group, self._qos, self._raw, self._node = NeverExecuted(), qos, raw, node
+        self.subscriptions = [self._subscribe(topic, msg_type) for topic, msg_type in topics]
         self.topics = [topic for topic, _ in topics]
-        self._raw = raw
-        self._node = node
         self._interrupt = SignalHandlerGuardCondition(context=node.context)
         self._wait_set = WaitSet(len(self.subscriptions), 1, 0, 0, 0, 0, node.context.handle)
+        self._every = tuple(range(len(self.subscriptions)))
+        self._index_handles()
+        self.last_take_s = 0.0
+
+    def _subscribe(self, topic, msg_type):
+        return self._node.create_subscription(msg_type, topic, lambda _: None, self._qos,
+                                              callback_group=self._group, raw=self._raw)
+
+    def _index_handles(self) -> None:
         self._handles = [sub.handle for sub in self.subscriptions]     # taken from each tick
         self._types = [sub.msg_type for sub in self.subscriptions]
         self._pointers = [handle.pointer for handle in self._handles]
-        self._every = tuple(range(len(self.subscriptions)))
-        self.last_take_s = 0.0
+
+    def renew(self, index: int = 0) -> None:
+        """
+        Subscribe to topic `index` again, dropping what its reader holds.
+
+        The middleware's reader keeps a buffer per slot of its history as large as the
+        largest message it has taken (rmw_fastrtps's PREALLOCATED_WITH_REALLOC history):
+        after an oversized message from a peer, a new reader is the way to free them.
+        """
+        old = self.subscriptions[index]
+        self._node.destroy_subscription(old)        # first: the topic's pool goes with it
+        self.subscriptions[index] = self._subscribe(self.topics[index], old.msg_type)
+        self._index_handles()
 
     def take_now(self, index: int = 0):
         """

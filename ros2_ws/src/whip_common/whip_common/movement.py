@@ -20,6 +20,8 @@ import zlib
 from .study import N_JOINTS
 
 MAX_DURATION = 60.0     # s: the longest movement accepted (an episode lasts 10 s at most)
+MAX_LATER = 8           # later submovements accepted (the largest primitive has 2)
+MAX_SCALE_KNOTS = 64    # stiffness scale values accepted (the primitives use a few)
 # The stiffness scale's range: Kq(t) stays positive definite and within 4x the study's, so
 # the impedance stays stable at the control periods the system runs (the plant's
 # instability guard ends an episode that still diverges).
@@ -149,11 +151,15 @@ class Movement:
         """
         Raise ValueError unless the numbers make a movement the controller can follow.
 
-        Every posture has 4 finite angles, durations are positive, onsets non-negative and
-        stiffness scales in range.
+        Every posture has 4 finite angles, durations are positive, onsets non-negative,
+        stiffness scales in range, and there are no more parts than any primitive uses.
         """
         if len(self.initial) != N_JOINTS or len(self.final) != N_JOINTS:
             raise ValueError(f'postures need {N_JOINTS} joint angles each')
+        if len(self.later) > MAX_LATER or len(self.stiffness_scale) > MAX_SCALE_KNOTS:
+            raise ValueError(f'a movement has at most {MAX_LATER} later submovements and '
+                             f'{MAX_SCALE_KNOTS} stiffness scale values, got '
+                             f'{len(self.later)} and {len(self.stiffness_scale)}')
         if any(len(s.target) != N_JOINTS for s in self.later):
             raise ValueError(f'a submovement target needs {N_JOINTS} joint angles')
         if not all(math.isfinite(v) for v in self.numbers):

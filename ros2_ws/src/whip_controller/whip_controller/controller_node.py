@@ -23,7 +23,7 @@ import rclpy
 from rclpy.lifecycle import TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Header
-from whip_common.inbox import Drops, joint_state_problem
+from whip_common.inbox import Drops, joint_state_problem, size_problem
 from whip_common.limits import check_gains
 from whip_common.liveliness import announce
 from whip_common.lockstep import DirectSubscription, LOCKSTEP_QOS
@@ -112,6 +112,7 @@ class ImpedanceControllerNode(ServingNode):
             self._publisher = self.create_publisher(TorqueCommand, 'torque_command',
                                                     LOCKSTEP_QOS)
         self._states = DirectSubscription(self, JointState, 'joint_states')
+        self._renew_states = False     # after an oversized state: free the reader's buffers
         self._service = self.create_service(SetMovement, '~/set_movement', self._set_movement)
         self._times, self._reported = StageTimes(('take', 'law', 'publish')), (0, 0)
         self._drops = Drops(lambda line: self.get_logger().warning(line))
@@ -198,8 +199,22 @@ class ImpedanceControllerNode(ServingNode):
     def _control_loop(self):
         while not self._stop.is_set() and rclpy.ok(context=self.context):
             state = self._states.take(0.1, self._poll_window)
-            if state is not None and self._active:
+            if state is None:
+                if self._renew_states:             # idle after an oversized state
+                    self._renew_states = False
+                    self._states.renew()
+            elif self._oversized(state):
+                self._renew_states = True
+            elif self._active:
                 self._answer(state)
+
+    def _oversized(self, state: JointState) -> bool:
+        """Drop (and count) a state too large for any arm: its reader is renewed when idle."""
+        problem = size_problem(names=state.name, positions=state.position,
+                               velocities=state.velocity)
+        if problem:
+            self._drops.drop(problem)
+        return problem is not None
 
     def _publish_diagnostics(self):
         """Return the answer loop's times per stage since the movement was set, on /diagnostics."""

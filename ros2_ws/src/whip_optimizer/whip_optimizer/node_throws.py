@@ -150,9 +150,11 @@ class NodeThrows:
                                 f'({", ".join(writers)}): its frames could be forged')
 
     def _on_state(self, message) -> None:
-        nodes = [(p.x, p.y, p.z) for p in message.nodes]
-        if len(nodes) != WHIP_NODES or not all_finite(v for n in nodes for v in n):
-            self.drops.drop(('malformed frame', f'{len(nodes)} nodes, or one not finite'))
+        nodes = [(p.x, p.y, p.z) for p in message.nodes] if len(message.nodes) == WHIP_NODES \
+            else ()
+        if not nodes or not all_finite(v for n in nodes for v in n):
+            self.drops.drop(('malformed frame', f'{len(message.nodes)} nodes, or one not '
+                             'finite'))
             return
         self._keep(to_nanoseconds(message.header.stamp), nodes)
 
@@ -161,6 +163,9 @@ class NodeThrows:
         if message.point_step != POINT.itemsize or len(message.data) != \
                 message.point_step * message.width * max(message.height, 1):
             self.drops.drop(('malformed markers', 'not x, y, z, id points'))
+            return
+        if message.width * max(message.height, 1) > len(markers):
+            self.drops.drop(('malformed markers', 'more points than markers'))
             return
         points = np.frombuffer(bytes(message.data), POINT)
         row = np.full((len(markers), 3), np.nan)

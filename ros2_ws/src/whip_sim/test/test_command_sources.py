@@ -9,6 +9,7 @@ import heapq
 
 import pytest
 from whip_common.episodes import EpisodeFailed
+from whip_common.system_key import command_tag
 from whip_common.timing import TickSchedule
 from whip_sim.command_sources import Command, DeadlineStats, LockstepCommands, RealtimeCommands
 
@@ -34,6 +35,8 @@ class VirtualClock:
 class FakeController:
     """A transport: `latency(tick)` s after a state is published its answer arrives."""
 
+    key = bytes(32)     # the system's key, as the plant's transport holds it
+
     def __init__(self, clock, latency, movement_id=MOVEMENT_ID):
         self.clock, self.latency, self.movement_id = clock, latency, movement_id
         self.queue, self.published = [], []
@@ -48,7 +51,9 @@ class FakeController:
         if self.queue and self.queue[0][0] <= self.clock.now + timeout_s:
             arrival, stamp_ns = heapq.heappop(self.queue)
             self.clock.now = max(self.clock.now, arrival)
-            return Command(stamp_ns, self.movement_id, [float(stamp_ns)] * 4)
+            effort = [float(stamp_ns)] * 4
+            tag = command_tag(self.key, stamp_ns, self.movement_id, effort)
+            return Command(stamp_ns, self.movement_id, effort, tag)
         self.clock.now += timeout_s
         return None
 

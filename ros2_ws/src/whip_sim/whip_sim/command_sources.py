@@ -103,7 +103,7 @@ class _Answers:
             return None
         if command.movement_id is not None and command.tag != command_tag(
                 self._key, command.stamp_ns, command.movement_id, command.effort):
-            self.drops.drop(('not tagged with the key', "its tag does not verify with the "
+            self.drops.drop(('not tagged with the key', 'its tag does not verify with the '
                              "system's key (a peer's command)"))
             return None
         if command.stamp_ns is not None and command.stamp_ns not in self._sent:

@@ -57,6 +57,7 @@ from .plant import WhipPlant
 from .plant_transport import PlantTransport
 
 MAX_EPISODE_DURATION = 10.0   # s of simulation: ~80 MB of sensor samples at 0.1 ms
+SWEEP_PERIOD = 1.0            # s between sweeps of the commands queued between episodes
 
 
 def _whip_specs() -> tuple:
@@ -135,12 +136,15 @@ class PlantNode(ServingNode):
         self.plant = WhipPlant(ModelParams(whip=whip), scored_nodes=setup['scored_nodes'])
         self.transport = PlantTransport(self, self.plant, build_urdf(), key)
         self._service = self.create_service(RunEpisode, '~/run_episode', self._run_episode)
+        # In the service's (default) group: never beside an episode, which takes its own.
+        self._sweeper = self.create_timer(SWEEP_PERIOD, self.transport.sweep)
         apply_setup(self, self._collector)
         return TransitionCallbackReturn.SUCCESS
 
     def _release(self):
         if self.plant is None:
             return
+        self.destroy_timer(self._sweeper)
         self.transport.destroy()
         self.destroy_service(self._service)
         self.plant = None

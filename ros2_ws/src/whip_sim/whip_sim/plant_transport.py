@@ -16,6 +16,7 @@ from std_msgs.msg import Float64MultiArray, String
 from visualization_msgs.msg import Marker, MarkerArray
 from whip_common import study
 from whip_common.episodes import EpisodeFailed
+from whip_common.inbox import MAX_ELEMENTS
 from whip_common.lockstep import DirectSubscriptions, LOCKSTEP_QOS, set_stamp
 from whip_common.timing import to_nanoseconds
 from whip_msgs.msg import TorqueCommand, WhipState
@@ -60,6 +61,7 @@ class PlantTransport:
             self._description_pub.publish(String(data=robot_description))
         self._commands = DirectSubscriptions(node, [(TORQUE_TOPIC, TorqueCommand),
                                                     (FORWARD_TOPIC, Float64MultiArray)])
+        self._oversized = set()     # command readers that took an oversized message
         self._clock = Clock()
         self._view = SceneView(plant)
         self._realtime = False
@@ -87,10 +89,29 @@ class PlantTransport:
         if found is None:
             return None
         index, message = found
+        effort = message.effort if index == 0 else message.data
+        if len(effort) > MAX_ELEMENTS:
+            self._oversized.add(index)      # a peer's: its reader is renewed after the episode
         if index == 0:
             return Command(to_nanoseconds(message.header.stamp), message.movement_id,
-                           message.effort, message.tag)
-        return Command(None, None, message.data)
+                           effort, message.tag)
+        return Command(None, None, effort)
+
+    def sweep(self) -> None:
+        """
+        Between episodes: drop the commands queued, renewing readers that held oversized ones.
+
+        A reader keeps a buffer as large as the largest message it took (the middleware's
+        history), so a peer's 100 MB command would pin 100 MB per slot of it until then.
+        """
+        def note(index, message):
+            effort = message.effort if index == 0 else message.data
+            if len(effort) > MAX_ELEMENTS:
+                self._oversized.add(index)
+        self._commands.take_all(note)
+        for index in sorted(self._oversized):
+            self._commands.renew(index)
+        self._oversized.clear()
 
     def idle(self, until: float) -> None:
         """Do pending viewing work that fits before wall time `until` (its cost measured)."""

@@ -16,6 +16,7 @@ import readme
 
 ROOT = Path(__file__).resolve().parents[1]
 REPORTS = ('paper', 'beyond')
+UNFINISHED = '**The study is not finished**'    # what `whip beyond --report-only` says
 
 
 def files(directory: Path, skip: str = None) -> dict:
@@ -32,12 +33,20 @@ def assert_same(written: Path, committed: Path, command: str) -> None:
         f'logs give: run {command}'
 
 
+def as_written(command: str) -> str:
+    """A report of a study still running was written from its logs as they stand: so again."""
+    report = ROOT / 'docs' / 'beyond' / 'README.md'
+    if command == 'whip beyond' and UNFINISHED in report.read_text():
+        return f'{command} --report-only'
+    return command
+
+
 def test_whip_paper_and_whip_beyond_write_the_committed_reports_from_their_logs(tmp_path):
     for report in REPORTS:
         shutil.copytree(ROOT / 'docs' / report, tmp_path / 'docs' / report)
     logs = {report: files(tmp_path / 'docs' / report / 'logs') for report in REPORTS}
     for command in readme.line('whip paper; whip beyond').split('; '):
-        done = subprocess.run(shlex.split(command), cwd=tmp_path, capture_output=True,
+        done = subprocess.run(shlex.split(as_written(command)), cwd=tmp_path, capture_output=True,
                               text=True, timeout=500)
         assert done.returncode == 0, (command, done.stderr[-3000:])
     for report in REPORTS:

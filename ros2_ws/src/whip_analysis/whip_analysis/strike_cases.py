@@ -53,8 +53,10 @@ TUNING_WHIP_SEED = 30002
 TUNING_WHIPS = 4
 MAX_THROWS = 10
 STUDY_TARGETS = tuple(TARGETS)   # the study's six, judged with the drawn targets
-STUDY2_TARGET_SEED = None        # read off the commit that froze the method, then recorded
-STUDY2_WHIP_SEED = None
+# Read off the commit that froze the method (64c6252 cde0e11...): its first 7 and next 7
+# hexadecimal digits (docs/beyond/strike-protocol-2.md).
+STUDY2_TARGET_SEED = 0x64c6252
+STUDY2_WHIP_SEED = 0xcde0e11
 STUDY2_INSIDE = 5
 STUDY2_EDGE = 5
 STUDY2_WHIPS = 5

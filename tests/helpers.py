@@ -1,4 +1,8 @@
 """What several test modules share that is not a fixture."""
+from pathlib import Path
+import subprocess
+import sys
+
 from whip_search.pool import in_process_episodes
 from whip_search.target_search import SearchSpec, TargetSearch
 
@@ -32,3 +36,28 @@ def wait_for_joint_states(client, count: int, timeout_s: float) -> None:
         assert wait_until(lambda: len(states) >= count, timeout_s), 'no episode running'
         assert wait_until(lambda: name in client.get_node_names(), 5.0)
     assert wait_until(lambda: name not in client.get_node_names(), 5.0), f'{name} lingers'
+
+
+PEER = Path(__file__).with_name('hostile_peer.py')
+
+
+class Peer:
+    """The hostile peer process, ended (and waited for) on leaving."""
+
+    def __init__(self, mode, *options):
+        self.process = subprocess.Popen([sys.executable, str(PEER), mode, *options],
+                                        stdout=subprocess.PIPE, text=True)
+
+    def __enter__(self):
+        assert self.process.stdout.readline().strip() == 'ready'
+        return self
+
+    def finish(self, timeout=60) -> int:
+        """Return how many it sent, once it ends (`said` holds all it printed)."""
+        self.said, _ = self.process.communicate(timeout=timeout)
+        return int(self.said.split()[-1])
+
+    def __exit__(self, *exc):
+        if self.process.poll() is None:
+            self.process.kill()
+        self.process.wait(10)

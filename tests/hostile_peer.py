@@ -10,22 +10,31 @@ Modes (each publishes as fast as it can for `seconds`, or `count` messages):
 - forged-commands: TorqueCommands carrying the movement id and stamps ahead, efforts of
   +-20 N m, on torque_command;
 - fuzz: random JointStates, TorqueCommands, Float64MultiArrays and WhipStates of random
-  shapes and values on every topic the nodes take.
+  shapes and values on every topic the nodes take;
+- huge-states, huge-commands: JointStates or TorqueCommands of `--size` values (100 MB at
+  13 M), on joint_states or torque_command;
+- description: a URDF of its own on robot_description (transient local, as the plant's);
+- forged-movements: set_movement calls to the controller, one every 20 ms, of the Table 1
+  row 3 movement made longer, stamped now and signed with a key of its own (prints
+  `refused N` of the answers, `sent N` of the calls).
 Prints `ready` once its publishers exist and `sent N` at the end; `--rate` paces it.
 """
 import argparse
+from functools import lru_cache
 import math
 import random
 import sys
+import threading
 import time
 
 from geometry_msgs.msg import Point
 import rclpy
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 from whip_common.lockstep import LOCKSTEP_QOS, to_stamp
 from whip_common.study import JOINT_NAMES
 from whip_msgs.msg import TorqueCommand, WhipState
+from whip_sim.plant_transport import DESCRIPTION_QOS
 
 VALUES = (0.0, 1.0, -1.0, 1e300, -1e300, math.inf, -math.inf, math.nan, 5e-324)
 
@@ -79,37 +88,98 @@ def fuzz(rng, k, movement_id):
     return 'whip_state', frame
 
 
+@lru_cache(maxsize=None)
+def huge(kind, size):
+    """One message of `size` values, built once (13 M values take a while)."""
+    if kind is JointState:
+        return JointState(name=list(JOINT_NAMES), position=[0.0] * size, velocity=[0.0] * 4)
+    return TorqueCommand(name=list(JOINT_NAMES), effort=[0.0] * size)
+
+
+def huge_state(rng, k, size):
+    return 'joint_states', huge(JointState, size)
+
+
+def huge_command(rng, k, size):
+    return 'torque_command', huge(TorqueCommand, size)
+
+
+def description(rng, k, size):
+    return 'robot_description', String(data='<robot name="not_the_plant"/>')
+
+
 MODES = {'bad-states': bad_state, 'future-states': future_state,
-         'forged-commands': forged_command, 'fuzz': fuzz}
+         'forged-commands': forged_command, 'fuzz': fuzz, 'huge-states': huge_state,
+         'huge-commands': huge_command, 'description': description}
 TYPES = {'joint_states': JointState, 'torque_command': TorqueCommand,
-         'effort_controller/commands': Float64MultiArray, 'whip_state': WhipState}
+         'effort_controller/commands': Float64MultiArray, 'whip_state': WhipState,
+         'robot_description': String}
+QOS = {'robot_description': DESCRIPTION_QOS}
+
+
+def forged_movements(node, args) -> int:
+    """Call set_movement every 20 ms with a movement signed by another key; the refused."""
+    from rclpy.executors import SingleThreadedExecutor
+    from whip_common.movement import Movement
+    from whip_common.movement_message import to_message
+    from whip_common.services import call, ServiceFailed
+    from whip_common.study import TABLE1
+    from whip_common.system_key import sign_movement
+    from whip_msgs.srv import SetMovement
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    threading.Thread(target=executor.spin, daemon=True).start()
+    client = node.create_client(SetMovement, '/impedance_controller/set_movement')
+    forged = Movement.from_params([*TABLE1[3][:-1], TABLE1[3][-1] * 1.2])
+    key = bytes(random.Random(args.seed).randrange(256) for _ in range(32))
+    print('ready', flush=True)
+    sent = refused = 0
+    deadline = time.monotonic() + args.seconds
+    while (args.count and sent < args.count) or (not args.count and time.monotonic() < deadline):
+        stamp_ns, signature = sign_movement(key, forged)
+        request = SetMovement.Request(movement=to_message(forged), stamp_ns=stamp_ns,
+                                      signature=list(signature))
+        try:
+            refused += not call(client, request, 5.0).success
+        except ServiceFailed:
+            pass
+        sent += 1
+        time.sleep(0.02)
+    print(f'refused {refused}', flush=True)
+    print(f'sent {sent}', flush=True)
+    executor.shutdown()
+    return 0
 
 
 def main() -> int:
     parser = argparse.ArgumentParser()
-    parser.add_argument('mode', choices=list(MODES))
+    parser.add_argument('mode', choices=[*MODES, 'forged-movements'])
     parser.add_argument('--movement-id', type=int, default=0)
     parser.add_argument('--count', type=int, default=0, help='messages (0: until --seconds)')
     parser.add_argument('--seconds', type=float, default=10.0)
     parser.add_argument('--seed', type=int, default=1)
     parser.add_argument('--rate', type=float, default=0.0, help='messages a second (0: fast)')
+    parser.add_argument('--size', type=int, default=13_000_000, help='values of a huge one')
     args = parser.parse_args()
     rclpy.init()
     node = rclpy.create_node('hostile_peer')
+    if args.mode == 'forged-movements':
+        return forged_movements(node, args)
     publishers = {}                      # only the topics the mode writes
 
     rng = random.Random(args.seed)
     make = MODES[args.mode]
-    extra = () if args.mode in ('bad-states', 'future-states') else (args.movement_id,)
+    extra = () if args.mode in ('bad-states', 'future-states') else (
+        (args.size,) if args.mode in ('huge-states', 'huge-commands', 'description')
+        else (args.movement_id,))
     for topic, message in (make(rng, k, *extra) for k in range(8)):   # every topic it writes
         if topic not in publishers:
-            publishers[topic] = node.create_publisher(TYPES[topic], topic, LOCKSTEP_QOS)
+            publishers[topic] = node.create_publisher(TYPES[topic], topic,
+                                                      QOS.get(topic, LOCKSTEP_QOS))
     print('ready', flush=True)
     sent, deadline = 0, time.monotonic() + args.seconds
     while (args.count and sent < args.count) or (not args.count and time.monotonic() < deadline):
         topic, message = make(rng, sent, *extra)
-        if topic not in publishers:
-            publishers[topic] = node.create_publisher(TYPES[topic], topic, LOCKSTEP_QOS)
         publishers[topic].publish(message)
         sent += 1
         if args.rate:

@@ -7,11 +7,11 @@ from action_msgs.srv import CancelGoal
 import pytest
 from rclpy.action import ActionClient
 from whip_common.lockstep import wait_until
+from whip_common.services import REQUEST_QOS as DEEP
 from whip_msgs.action import Optimise as OptimiseAction
 from whip_msgs.action import Strike as StrikeAction
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
-from whip_optimizer.goal_server import REQUEST_QOS as DEEP
 from whip_tools.launcher import NodeProcesses
 
 pytestmark = pytest.mark.alone     # SIGINT ends every node within two seconds: timed

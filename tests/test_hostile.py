@@ -4,10 +4,7 @@ A hostile peer on the domain can neither stop the system nor change a result.
 The peer (tests/hostile_peer.py) is a process of its own: what it sends is dropped, or
 fails the episode naming it.
 """
-from pathlib import Path
-import subprocess
-import sys
-
+from helpers import Peer
 import pytest
 from whip_common.episodes import EpisodeFailed
 from whip_common.lockstep import wait_until
@@ -18,7 +15,6 @@ from whip_optimizer.node_episodes import NodeEpisodes
 from whip_search.episode import EpisodeRunner
 
 PERIOD = 0.001
-PEER = Path(__file__).with_name('hostile_peer.py')
 MOVEMENT = Movement.from_params(TABLE1[3])
 TARGET = target_position(3)
 COMPARED = ('l_star', 'hit', 'closest_node', 'closest_time', 'steps', 'end_time')
@@ -44,27 +40,6 @@ def episodes(client):
 
 def same(result, expected) -> bool:
     return {k: getattr(result, k) for k in COMPARED} == expected
-
-
-class Peer:
-    """The hostile peer process, ended (and waited for) on leaving."""
-
-    def __init__(self, mode, *options):
-        self.process = subprocess.Popen([sys.executable, str(PEER), mode, *options],
-                                        stdout=subprocess.PIPE, text=True)
-
-    def __enter__(self):
-        assert self.process.stdout.readline().strip() == 'ready'
-        return self
-
-    def finish(self, timeout=60) -> int:
-        out, _ = self.process.communicate(timeout=timeout)
-        return int(out.split()[-1])
-
-    def __exit__(self, *exc):
-        if self.process.poll() is None:
-            self.process.kill()
-        self.process.wait(10)
 
 
 def test_malformed_joint_states_leave_the_controller_answering(nodes, episodes, in_process):

@@ -34,7 +34,7 @@ def assert_same(written: Path, committed: Path, command: str) -> None:
 
 
 def as_written(command: str) -> str:
-    """A report of a study still running was written from its logs as they stand: so again."""
+    """Return the command as the committed report was written (a study running: its logs)."""
     report = ROOT / 'docs' / 'beyond' / 'README.md'
     if command == 'whip beyond' and UNFINISHED in report.read_text():
         return f'{command} --report-only'

@@ -1,8 +1,8 @@
 """
 The rclpy internals this project reaches, in one place, each with the reason.
 
-Checked against rclpy 7.1.5 (ROS 2 Jazzy, the wheel requirements.txt pins);
-whip_common/test/test_rclpy_internals.py fails when one of them moves.
+Checked against rclpy 7.1.5 (ROS 2 Jazzy, the wheel requirements.txt pins); the tests
+that use each (tests/test_nodes.py, test_hostile.py, test_bursts.py) fail when one moves.
 
 - `WaitSet`: the C extension's wait set, to take a subscription's messages without an
   executor on the lockstep loop's hot path (whip_common.lockstep): an executor's wait and

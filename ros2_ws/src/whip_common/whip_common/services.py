@@ -12,6 +12,13 @@ from lifecycle_msgs.msg import State, Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 from rcl_interfaces.srv import GetParameters
 from rclpy.expand_topic_name import expand_topic_name
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+# Requests queued per service of the nodes (episodes, movements, goals, cancels, results):
+# a burst of 500 of each gets an answer each, taken or refused (rclpy's default depth, 10,
+# left all but 10-15 of a burst unanswered). A client sending bursts needs it too, or it
+# loses answers before it takes them.
+REQUEST_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 class ServiceFailed(RuntimeError):

@@ -36,6 +36,7 @@ from whip_common.parameters import (
     Spec,
 )
 from whip_common.realtime import apply_setup, FrozenCollector, SETUP
+from whip_common.services import REQUEST_QOS
 from whip_common.study import JOINT_NAMES, N_JOINTS, STIFFNESS
 from whip_common.system_key import command_tag, signature_problem, system_key, SystemKeyError
 from whip_common.timing import seconds, StageTimes, to_nanoseconds
@@ -113,7 +114,8 @@ class ImpedanceControllerNode(ServingNode):
                                                     LOCKSTEP_QOS)
         self._states = DirectSubscription(self, JointState, 'joint_states')
         self._renew_states = False     # after an oversized state: free the reader's buffers
-        self._service = self.create_service(SetMovement, '~/set_movement', self._set_movement)
+        self._service = self.create_service(SetMovement, '~/set_movement', self._set_movement,
+                                            qos_profile=REQUEST_QOS)
         self._times, self._reported = StageTimes(('take', 'law', 'publish')), (0, 0)
         self._drops = Drops(lambda line: self.get_logger().warning(line))
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)

@@ -8,14 +8,11 @@ search runs), ends the goal as canceled, succeeded or aborted, and frees the slo
 from pathlib import Path
 
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from whip_common.output import check_name, refuse_link, shown
+from whip_common.services import REQUEST_QOS
 from whip_search.evaluation_log import log_exists
 from whip_search.target_search import default_log_path
 
-# Requests queued per service (goals, cancels, results, the optimise service): a burst of
-# 50 of each gets an answer each, accepted or refused (the default depth, 10, lost some).
-REQUEST_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 AFTER_CANCEL_WAIT_S = 60.0     # s a goal sent after a cancel waits for the slot
 
 

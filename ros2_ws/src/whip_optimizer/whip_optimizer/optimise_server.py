@@ -9,6 +9,7 @@ import time
 
 from whip_bag.bag import bag_path
 from whip_bag.recorder import Recorder
+from whip_common.services import REQUEST_QOS
 from whip_common.study import TIMESTEP
 from whip_common.targets import target_position
 from whip_msgs.action import Optimise as OptimiseAction
@@ -21,7 +22,6 @@ from whip_search.target_search import PooledEpisodes, SearchFinished, SearchSpec
 from .goal_server import (
     cancelled,
     GoalServer,
-    REQUEST_QOS,
     requested_log,
     requested_period,
 )

@@ -45,6 +45,7 @@ from whip_common.parameters import (
     values,
 )
 from whip_common.realtime import apply_setup, FrozenCollector, SETUP
+from whip_common.services import REQUEST_QOS
 from whip_common.system_key import system_key, SystemKeyError
 from whip_common.tick_loop import run_ticks
 from whip_common.timing import period_steps, seconds, TickSchedule
@@ -134,8 +135,9 @@ class PlantNode(ServingNode):
             self.get_logger().error(f'configure failed: {error}')
             return TransitionCallbackReturn.FAILURE
         self.plant = WhipPlant(ModelParams(whip=whip), scored_nodes=setup['scored_nodes'])
+        self._service = self.create_service(RunEpisode, '~/run_episode', self._run_episode,
+                                            qos_profile=REQUEST_QOS)
         self.transport = PlantTransport(self, self.plant, build_urdf(), key)
-        self._service = self.create_service(RunEpisode, '~/run_episode', self._run_episode)
         # In the service's (default) group: never beside an episode, which takes its own.
         self._sweeper = self.create_timer(SWEEP_PERIOD, self.transport.sweep)
         apply_setup(self, self._collector)

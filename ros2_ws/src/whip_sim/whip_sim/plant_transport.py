@@ -57,6 +57,8 @@ class PlantTransport:
         self._marker_pub = node.create_publisher(MarkerArray, 'whip_markers', 10)
         self._description_pub = node.create_publisher(String, 'robot_description',
                                                       DESCRIPTION_QOS)
+        self._description_topic = node.resolve_topic_name('robot_description')
+        self._foreign_description = ()      # the other writers last named
         if robot_description:
             self._description_pub.publish(String(data=robot_description))
         self._commands = DirectSubscriptions(node, [(TORQUE_TOPIC, TorqueCommand),
@@ -112,6 +114,25 @@ class PlantTransport:
         for index in sorted(self._oversized):
             self._commands.renew(index)
         self._oversized.clear()
+        self._check_description()
+
+    def _check_description(self) -> None:
+        """
+        Name (once, as an error) a node other than this plant writing robot_description.
+
+        The topic keeps its last message for late subscribers (transient local), from every
+        writer: a peer's URDF would reach a robot_state_publisher or RViz beside this one.
+        None of the system's nodes reads it, so episodes go on.
+        """
+        if self._node.count_publishers(self._description_topic) <= 1:
+            self._foreign_description = ()
+            return
+        others = tuple(sorted(set(self._writers('robot_description')) - {self._me}))
+        if others and others != self._foreign_description:
+            self._node.get_logger().error(
+                f'a node other than this plant writes robot_description ({", ".join(others)}):'
+                " a late subscriber may get its URDF, not the plant's")
+        self._foreign_description = others
 
     def idle(self, until: float) -> None:
         """Do pending viewing work that fits before wall time `until` (its cost measured)."""

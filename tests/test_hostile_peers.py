@@ -1,0 +1,123 @@
+"""
+A peer on the domain against the nodes' own surfaces: services, lifecycle, the URDF.
+
+Each attack is a process of its own (tests/hostile_peer.py) or calls from the test's node,
+against the system's nodes as `whip up` starts them; after each, an episode's result is
+the in-process one, or the attack is refused and named, and the nodes live.
+"""
+import os
+import signal
+import subprocess
+import threading
+
+from helpers import Peer
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState
+import pytest
+from whip_common.lockstep import wait_until
+from whip_common.movement import Movement
+from whip_common.services import call, lifecycle_state, ServiceFailed
+from whip_common.study import TABLE1
+from whip_common.targets import target_position
+from whip_optimizer.node_episodes import NodeEpisodes
+from whip_search.episode import EpisodeRunner
+from whip_tools.ros_client import ros_node
+
+PERIOD = 0.001
+MOVEMENT = Movement.from_params(TABLE1[3])
+TARGET = target_position(3)
+COMPARED = ('l_star', 'hit', 'closest_node', 'closest_time', 'steps', 'end_time')
+MANAGED = ('whip_plant', 'impedance_controller')
+
+
+def node_parameters(output_dir):
+    return {'whip_plant': {'control_period': PERIOD}}
+
+
+@pytest.fixture(scope='module')
+def in_process():
+    result = EpisodeRunner(control_period=PERIOD).run(MOVEMENT, TARGET)
+    return {k: getattr(result, k) for k in COMPARED}
+
+
+@pytest.fixture(scope='module')
+def episodes(client):
+    episodes = NodeEpisodes(client, timeout_s=120.0)
+    episodes.check_active()
+    episodes.resolve_control_period()
+    return episodes
+
+
+def outcome(result) -> dict:
+    return {k: getattr(result, k) for k in COMPARED}
+
+
+def test_forged_movements_every_20_ms_are_refused_and_change_no_result(nodes, episodes,
+                                                                       in_process):
+    with Peer('forged-movements', '--seconds', '8') as peer:
+        results = [outcome(episodes.run(MOVEMENT, TARGET)) for _ in range(3)]
+        sent = peer.finish()
+    refused = int(peer.said.split('refused ')[1].split()[0])
+    assert results == [in_process] * 3
+    assert sent > 100 and refused == sent, peer.said
+    assert not nodes.dead()
+
+
+@pytest.mark.parametrize('node', MANAGED)
+def test_an_unavailable_transition_is_refused_and_the_node_lives(nodes, client, episodes,
+                                                                 in_process, node):
+    change = client.create_client(ChangeState, f'/{node}/change_state')
+    try:
+        for transition in (99, Transition.TRANSITION_CONFIGURE):      # configure: active
+            answer = call(change, ChangeState.Request(transition=Transition(id=transition)),
+                          10.0)
+            assert not answer.success, transition
+    finally:
+        client.destroy_client(change)
+    assert lifecycle_state(client, f'/{node}') == 'active' and not nodes.dead()
+    assert outcome(episodes.run(MOVEMENT, TARGET)) == in_process
+
+
+def test_a_foreign_robot_description_is_named_by_the_plant(nodes):
+    log = NODE_LOGS / 'whip_plant.log'          # noqa: F821 (set by the nodes fixture)
+    with Peer('description', '--rate', '2', '--seconds', '10'):
+        assert wait_until(lambda: 'writes robot_description (/hostile_peer)' in
+                          log.read_text(), 8.0), log.read_text()[-2000:]
+
+
+def plant_state(client) -> str:
+    """Return the plant's lifecycle state, '' while it has none to tell (restarting)."""
+    try:
+        return lifecycle_state(client, '/whip_plant')
+    except ServiceFailed:
+        return ''
+
+
+def test_a_lifecycle_shutdown_is_reported_by_whip_up_and_respawned(isolated_ros_domain):
+    domain = str((int(isolated_ros_domain) + 60) % 101 + 1)
+    env = dict(os.environ, ROS_DOMAIN_ID=domain)
+    up = subprocess.Popen(['whip', 'up', '--respawn', '--control-period', str(PERIOD)],
+                          env=env, stderr=subprocess.PIPE, text=True)
+    said = []
+    try:
+        assert up.stderr.readline().startswith('running')
+        threading.Thread(target=lambda: said.extend(up.stderr), daemon=True).start()
+        os.environ['ROS_DOMAIN_ID'], saved = domain, os.environ['ROS_DOMAIN_ID']
+        try:
+            with ros_node('whip_test_shutdown') as client:
+                change = client.create_client(ChangeState, '/whip_plant/change_state')
+                answer = call(change, ChangeState.Request(transition=Transition(
+                    id=Transition.TRANSITION_ACTIVE_SHUTDOWN)), 10.0)
+                assert answer.success
+                assert wait_until(lambda: any('restarted' in line for line in said), 60.0), said
+                assert any('shut down by a lifecycle transition' in line for line in said)
+                assert wait_until(lambda: plant_state(client) == 'active', 30.0)
+        finally:
+            os.environ['ROS_DOMAIN_ID'] = saved
+    finally:
+        up.send_signal(signal.SIGINT)
+        try:
+            up.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            up.kill()
+            up.wait()

@@ -14,9 +14,9 @@ Modes (each publishes as fast as it can for `seconds`, or `count` messages):
 - huge-states, huge-commands: JointStates or TorqueCommands of `--size` values (100 MB at
   13 M), on joint_states or torque_command;
 - description: a URDF of its own on robot_description (transient local, as the plant's);
-- forged-movements: set_movement calls to the controller, one every 20 ms, of the Table 1
-  row 3 movement made longer, stamped now and signed with a key of its own (prints
-  `refused N` of the answers, `sent N` of the calls).
+- forged-movements: set_movement calls to the controller, one every 20 ms (`--rate`), of
+  the Table 1 row 3 movement made longer, stamped now and signed with a key of its own
+  (prints `refused N` of the answers, `sent N` of the calls).
 Prints `ready` once its publishers exist and `sent N` at the end; `--rate` paces it.
 """
 import argparse
@@ -115,6 +115,19 @@ TYPES = {'joint_states': JointState, 'torque_command': TorqueCommand,
          'effort_controller/commands': Float64MultiArray, 'whip_state': WhipState,
          'robot_description': String}
 QOS = {'robot_description': DESCRIPTION_QOS}
+CALL_RATE = 50.0               # forged-movements: a set_movement call every 20 ms
+
+
+def paced(args, rate: float):
+    """Yield 1, 2, ... for each message or call: `--count` of them, or for `--seconds`."""
+    sent, deadline = 0, time.monotonic() + args.seconds
+    while (args.count and sent < args.count) or (not args.count and time.monotonic() < deadline):
+        sent += 1
+        yield sent
+        if rate:
+            time.sleep(1.0 / rate)
+        elif sent % 50 == 0:
+            time.sleep(0.001)          # let the middleware deliver
 
 
 def forged_movements(node, args) -> int:
@@ -134,8 +147,7 @@ def forged_movements(node, args) -> int:
     key = bytes(random.Random(args.seed).randrange(256) for _ in range(32))
     print('ready', flush=True)
     sent = refused = 0
-    deadline = time.monotonic() + args.seconds
-    while (args.count and sent < args.count) or (not args.count and time.monotonic() < deadline):
+    for sent in paced(args, args.rate or CALL_RATE):
         stamp_ns, signature = sign_movement(key, forged)
         request = SetMovement.Request(movement=to_message(forged), stamp_ns=stamp_ns,
                                       signature=list(signature))
@@ -143,8 +155,6 @@ def forged_movements(node, args) -> int:
             refused += not call(client, request, 5.0).success
         except ServiceFailed:
             pass
-        sent += 1
-        time.sleep(0.02)
     print(f'refused {refused}', flush=True)
     print(f'sent {sent}', flush=True)
     executor.shutdown()
@@ -177,15 +187,10 @@ def main() -> int:
             publishers[topic] = node.create_publisher(TYPES[topic], topic,
                                                       QOS.get(topic, LOCKSTEP_QOS))
     print('ready', flush=True)
-    sent, deadline = 0, time.monotonic() + args.seconds
-    while (args.count and sent < args.count) or (not args.count and time.monotonic() < deadline):
-        topic, message = make(rng, sent, *extra)
+    sent = 0
+    for sent in paced(args, args.rate):
+        topic, message = make(rng, sent - 1, *extra)
         publishers[topic].publish(message)
-        sent += 1
-        if args.rate:
-            time.sleep(1.0 / args.rate)
-        elif sent % 50 == 0:
-            time.sleep(0.001)          # let the middleware deliver
     time.sleep(0.5)
     print(f'sent {sent}', flush=True)
     node.destroy_node()

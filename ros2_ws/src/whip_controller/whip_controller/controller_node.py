@@ -205,18 +205,16 @@ class ImpedanceControllerNode(ServingNode):
                 if self._renew_states:             # idle after an oversized state
                     self._renew_states = False
                     self._states.renew()
-            elif self._oversized(state):
-                self._renew_states = True
-            elif self._active:
-                self._answer(state)
+            elif not self._active or not self._answer(state):
+                self._set_aside(state)
 
-    def _oversized(self, state: JointState) -> bool:
-        """Drop (and count) a state too large for any arm: its reader is renewed when idle."""
+    def _set_aside(self, state: JointState) -> None:
+        """Drop an unanswered state too large for any arm, and renew its reader."""
         problem = size_problem(names=state.name, positions=state.position,
                                velocities=state.velocity)
         if problem:
             self._drops.drop(problem)
-        return problem is not None
+            self._renew_states = True
 
     def _publish_diagnostics(self):
         """Return the answer loop's times per stage since the movement was set, on /diagnostics."""
@@ -235,15 +233,16 @@ class ImpedanceControllerNode(ServingNode):
         self._diagnostics.publish(DiagnosticArray(header=Header(
             stamp=self.get_clock().now().to_msg()), status=[status]))
 
-    def _answer(self, state: JointState):
+    def _answer(self, state: JointState) -> bool:
+        """Publish the torque answering a state; False if there is no movement to follow."""
         controller = self.controller               # one read: a swap may happen meanwhile
         if controller is None or controller.movement is None:
             self.get_logger().warning('joint state received before any movement was set',
                                       throttle_duration_sec=5.0)
-            return
+            return False
         q, dq = self._arm_state(state)
         if q is None:
-            return
+            return True                            # dropped and counted
         stamp = state.header.stamp
         stamp_ns = to_nanoseconds(stamp)
         t0 = time.perf_counter()
@@ -265,6 +264,7 @@ class ImpedanceControllerNode(ServingNode):
         times.record('take', self._states.last_take_s)
         times.record('law', t1 - t0)
         times.record('publish', time.perf_counter() - t2)
+        return True
 
     def _arm_state(self, state: JointState):
         """
@@ -277,6 +277,8 @@ class ImpedanceControllerNode(ServingNode):
         problem = joint_state_problem(names, positions, velocities, self.joint_names)
         if problem:
             self._drops.drop(problem)
+            self._renew_states |= size_problem(names=names, positions=positions,
+                                               velocities=velocities) is not None
             return None, None
         if names != self._state_names:
             self._state_names = list(names)

@@ -75,6 +75,16 @@ def client(nodes):
         yield node
 
 
+@pytest.fixture(scope='module')
+def episodes(client):
+    """Return episodes over the module's nodes, checked active and at their control period."""
+    from whip_optimizer.node_episodes import NodeEpisodes
+    episodes = NodeEpisodes(client, timeout_s=120.0)
+    episodes.check_active()
+    episodes.resolve_control_period()
+    return episodes
+
+
 def pytest_collection_modifyitems(items):
     """Run the container test last: .ci/run builds its image in the background meanwhile."""
     items.sort(key=lambda item: item.path.name == 'test_docker.py')

@@ -1,5 +1,6 @@
 """What several test modules share that is not a fixture."""
 from pathlib import Path
+import signal
 import subprocess
 import sys
 
@@ -13,6 +14,76 @@ def local_search(target, budget, log_path, control_period=None, spec=SearchSpec(
     with in_process_episodes(control_period, workers) as episodes:
         return TargetSearch(target=target, episodes=episodes, budget=budget, spec=spec,
                             log_path=log_path, resume=resume).run(should_stop=should_stop)
+
+
+COMPARED = ('l_star', 'hit', 'closest_node', 'closest_time', 'steps', 'end_time')
+UNTIMED = ('wall_s', 'planning_s')
+
+
+def outcome(result) -> dict:
+    """Return what an episode's result says of the episode itself: no times, no ids."""
+    return {k: getattr(result, k) for k in COMPARED}
+
+
+def one_movement_atlas(path: Path, control_period: float, duration: float):
+    """Write and return an atlas of one movement, Table 1's target 3."""
+    from whip_common.movement import Movement
+    from whip_common.study import TABLE1
+    from whip_strike.atlas import Atlas, summarise
+    from whip_strike.simulator import Simulator
+    atlas = Atlas({'primitive': 'single', 'control_period': control_period})
+    sweep = Simulator(control_period=control_period, duration=duration).sweep(
+        Movement.from_params(TABLE1[3]))
+    atlas.add(TABLE1[3], 0, summarise(sweep.positions, False))
+    atlas.write(path)
+    return atlas
+
+
+def untimed(records):
+    """Return log records without times; a throw's frames as the in-process log keeps them."""
+    from whip_common.episodes import digest
+    found = []
+    for record in records:
+        record = {k: v for k, v in record.items() if k not in UNTIMED}
+        if 'frames' in record:                  # over the nodes: the frames themselves
+            record['frames_sha256'] = digest(record.pop('frames'))
+        found.append(record)
+    return found
+
+
+def strike_over_the_nodes(target, atlas: str, log: str, max_throws: int = 4):
+    """Return the JSON of `whip strike --backend nodes` at `target` (x, y, z), and its stderr."""
+    import json
+    run = subprocess.run(['whip', 'strike', '--backend', 'nodes', '--target',
+                          ','.join(map(str, target)), '--atlas', atlas, '--max-throws',
+                          str(max_throws), '--log', log, '--json'],
+                         capture_output=True, text=True, timeout=280)
+    assert run.returncode == 0, run.stderr
+    return json.loads(run.stdout.splitlines()[-1]), run.stderr
+
+
+def set_parameter(client, node: str, name: str, value):
+    """Set parameter `name` of node `node` (its name); return rcl's SetParametersResult."""
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    from whip_common.services import call
+    service = client.create_client(SetParameters, f'/{node}/set_parameters')
+    request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+    try:
+        return call(service, request, 10.0).results[0]
+    finally:
+        client.destroy_client(service)
+
+
+def interrupt(process, timeout_s: float = 15.0):
+    """Stop `process` with SIGINT, killed if it outlives `timeout_s`; return its exit code."""
+    process.send_signal(signal.SIGINT)
+    try:
+        return process.wait(timeout_s)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+        return None
 
 
 def wait_for_joint_states(client, count: int, timeout_s: float) -> None:

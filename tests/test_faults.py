@@ -16,7 +16,7 @@ import subprocess
 import threading
 import time
 
-from helpers import local_search, wait_for_joint_states
+from helpers import interrupt, local_search, wait_for_joint_states
 import pytest
 from whip_common.episodes import EpisodeFailed
 from whip_common.liveliness import CONFIRMED_WITHIN
@@ -111,7 +111,8 @@ def test_a_node_killed_mid_episode_is_reported_by_name_and_the_system_serves_aga
         # the goal waited for the action server: that is no report of a peer).
         peers = [line for _, line in search.reports if 'waiting for' not in line]
         assert all(victim in line for line in peers), search.reports
-        evaluations(log)                                   # complete, numbered, none torn
+        # Complete, numbered, none torn; the failed search reports what its log holds.
+        assert result.evaluations == len(evaluations(log)) >= 3, result.message
     finally:
         nodes.start_node(victim)
         nodes.activate([victim])
@@ -294,9 +295,4 @@ def test_with_respawn_a_search_survives_a_killed_node_with_the_uninterrupted_res
         assert (result.evaluations, list(result.params), result.l_star) == \
             (uninterrupted.evaluations, uninterrupted.params, uninterrupted.l_star)
     finally:
-        up.send_signal(signal.SIGINT)
-        try:
-            up.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            up.kill()
-            up.wait()
+        interrupt(up)

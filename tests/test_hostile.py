@@ -4,20 +4,18 @@ A hostile peer on the domain can neither stop the system nor change a result.
 The peer (tests/hostile_peer.py) is a process of its own: what it sends is dropped, or
 fails the episode naming it.
 """
-from helpers import Peer
+from helpers import outcome, Peer
 import pytest
 from whip_common.episodes import EpisodeFailed
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
-from whip_optimizer.node_episodes import NodeEpisodes
 from whip_search.episode import EpisodeRunner
 
 PERIOD = 0.001
 MOVEMENT = Movement.from_params(TABLE1[3])
 TARGET = target_position(3)
-COMPARED = ('l_star', 'hit', 'closest_node', 'closest_time', 'steps', 'end_time')
 
 
 def node_parameters(output_dir):
@@ -26,20 +24,11 @@ def node_parameters(output_dir):
 
 @pytest.fixture(scope='module')
 def in_process():
-    result = EpisodeRunner(control_period=PERIOD).run(MOVEMENT, TARGET)
-    return {k: getattr(result, k) for k in COMPARED}
-
-
-@pytest.fixture(scope='module')
-def episodes(client):
-    episodes = NodeEpisodes(client, timeout_s=120.0)
-    episodes.check_active()
-    episodes.resolve_control_period()
-    return episodes
+    return outcome(EpisodeRunner(control_period=PERIOD).run(MOVEMENT, TARGET))
 
 
 def same(result, expected) -> bool:
-    return {k: getattr(result, k) for k in COMPARED} == expected
+    return outcome(result) == expected
 
 
 def test_malformed_joint_states_leave_the_controller_answering(nodes, episodes, in_process):

@@ -46,11 +46,17 @@ def refused(status, result) -> bool:
         and result.message.startswith('request refused')
 
 
-def test_a_log_that_is_a_link_is_refused_before_the_search(client, output_dir, outside):
-    (output_dir / 'evil.jsonl').symlink_to(outside)
-    status, result = search(client, log_name='evil.jsonl')
+def refused_before_the_search(client, link, outside, **goal) -> None:
+    """Link `link` to `outside`, search with `goal`: refused with no evaluation run."""
+    link.symlink_to(outside)
+    status, result = search(client, **goal)
     assert refused(status, result), result.message
-    assert result.evaluations == 0 and not outside.exists()
+    assert result.evaluations == 0
+
+
+def test_a_log_that_is_a_link_is_refused_before_the_search(client, output_dir, outside):
+    refused_before_the_search(client, output_dir / 'evil.jsonl', outside, log_name='evil.jsonl')
+    assert not outside.exists()
 
 
 def test_a_rewrite_that_is_a_link_is_refused_and_the_log_kept(client, output_dir, outside):
@@ -66,10 +72,9 @@ def test_a_rewrite_that_is_a_link_is_refused_and_the_log_kept(client, output_dir
 
 def test_a_bag_that_is_a_link_is_refused_before_the_search(client, output_dir, outside):
     outside.mkdir()
-    (output_dir / 'evil-bag').symlink_to(outside)
-    status, result = search(client, record='best', bag_name='evil-bag')
-    assert refused(status, result), result.message
-    assert result.evaluations == 0 and list(outside.iterdir()) == []
+    refused_before_the_search(client, output_dir / 'evil-bag', outside, record='best',
+                              bag_name='evil-bag')
+    assert list(outside.iterdir()) == []
 
 
 def test_a_strike_log_that_is_a_link_is_refused(client, output_dir, outside):

@@ -6,11 +6,10 @@ against the system's nodes as `whip up` starts them; after each, an episode's re
 the in-process one, or the attack is refused and named, and the nodes live.
 """
 import os
-import signal
 import subprocess
 import threading
 
-from helpers import Peer
+from helpers import interrupt, outcome, Peer
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
 import pytest
@@ -19,14 +18,12 @@ from whip_common.movement import Movement
 from whip_common.services import call, lifecycle_state, ServiceFailed
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
-from whip_optimizer.node_episodes import NodeEpisodes
 from whip_search.episode import EpisodeRunner
 from whip_tools.ros_client import ros_node
 
 PERIOD = 0.001
 MOVEMENT = Movement.from_params(TABLE1[3])
 TARGET = target_position(3)
-COMPARED = ('l_star', 'hit', 'closest_node', 'closest_time', 'steps', 'end_time')
 MANAGED = ('whip_plant', 'impedance_controller')
 
 
@@ -36,20 +33,7 @@ def node_parameters(output_dir):
 
 @pytest.fixture(scope='module')
 def in_process():
-    result = EpisodeRunner(control_period=PERIOD).run(MOVEMENT, TARGET)
-    return {k: getattr(result, k) for k in COMPARED}
-
-
-@pytest.fixture(scope='module')
-def episodes(client):
-    episodes = NodeEpisodes(client, timeout_s=120.0)
-    episodes.check_active()
-    episodes.resolve_control_period()
-    return episodes
-
-
-def outcome(result) -> dict:
-    return {k: getattr(result, k) for k in COMPARED}
+    return outcome(EpisodeRunner(control_period=PERIOD).run(MOVEMENT, TARGET))
 
 
 def test_forged_movements_every_20_ms_are_refused_and_change_no_result(nodes, episodes,
@@ -115,9 +99,4 @@ def test_a_lifecycle_shutdown_is_reported_by_whip_up_and_respawned(isolated_ros_
         finally:
             os.environ['ROS_DOMAIN_ID'] = saved
     finally:
-        up.send_signal(signal.SIGINT)
-        try:
-            up.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            up.kill()
-            up.wait()
+        interrupt(up)

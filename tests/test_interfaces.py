@@ -5,11 +5,10 @@ import subprocess
 import threading
 import time
 
+from helpers import set_parameter
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
 import pytest
-from rcl_interfaces.srv import SetParameters
-from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from whip_common.lockstep import wait_until
@@ -111,15 +110,6 @@ def change_state(client, name, transition):
     service = client.create_client(ChangeState, f'/{name}/change_state')
     try:
         return call(service, ChangeState.Request(transition=Transition(id=transition)), 10.0)
-    finally:
-        client.destroy_client(service)
-
-
-def set_parameter(client, node_name, name, value):
-    service = client.create_client(SetParameters, f'/{node_name}/set_parameters')
-    request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
-    try:
-        return call(service, request, 10.0).results[0]
     finally:
         client.destroy_client(service)
 

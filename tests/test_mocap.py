@@ -7,21 +7,18 @@ a strike over the nodes, seeing the throws through them and fitting the whip to 
 throws and logs exactly what the in-process strike seeing the in-process plant through
 the same model throws and logs (lockstep, the same seed).
 """
-import json
-import subprocess
 
+from helpers import one_movement_atlas, strike_over_the_nodes, untimed
 import numpy as np
 import pytest
 from sensor_msgs.msg import PointCloud2
-from whip_common.episodes import digest
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
 from whip_mocap.capture import CaptureSettings, FEED_RATE
 from whip_search.evaluation_log import read_log
-from whip_strike.atlas import Atlas, summarise
-from whip_strike.simulator import SimulatedPlant, Simulator, whip_of
+from whip_strike.simulator import SimulatedPlant, whip_of
 from whip_strike.strike import Strike
 from whip_tools.launcher import MOCAP, NODES
 
@@ -30,7 +27,6 @@ DURATION = 1.2            # s: Table 1's target 3 strike passes its target befor
 FACTORS = {'link_length': 1.04, 'node_mass': 1.1}    # the plant's whip, not the model
 TARGET = (1.05, 0.92, 1.42)
 ATLAS = 'tiny-atlas.npz'
-UNTIMED = ('wall_s', 'planning_s')
 STARTED_NODES = NODES + (MOCAP,)
 
 
@@ -44,22 +40,8 @@ def node_parameters(output_dir):
 @pytest.fixture(scope='module')
 def atlas(output_dir):
     """Return an atlas of one movement (Table 1's target 3), in the optimiser's output_dir."""
-    atlas = Atlas({'primitive': 'single', 'control_period': PERIOD})
-    sweep = Simulator(control_period=PERIOD, duration=DURATION).sweep(
-        Movement.from_params(TABLE1[3]))
-    atlas.add(TABLE1[3], 0, summarise(sweep.positions, False))
-    atlas.write(output_dir / ATLAS)
-    return atlas
+    return one_movement_atlas(output_dir / ATLAS, PERIOD, DURATION)
 
-
-def untimed(records):
-    found = []
-    for record in records:
-        record = {k: v for k, v in record.items() if k not in UNTIMED}
-        if 'frames' in record:                  # over the nodes: the markers themselves
-            record['frames_sha256'] = digest(record.pop('frames'))
-        found.append(record)
-    return found
 
 
 def test_the_markers_are_point_clouds_of_the_marker_nodes(nodes, client):
@@ -85,12 +67,7 @@ def test_a_strike_over_the_nodes_sees_what_the_in_process_one_sees(nodes, client
     here = Strike(target=TARGET, plant=plant, atlas=atlas, max_throws=4,
                   log_path=tmp_path / 'here.jsonl').run()
     assert here.throws >= 2 and here.sensing == 'mocap'
-    run = subprocess.run(['whip', 'strike', '--backend', 'nodes', '--target',
-                          ','.join(map(str, TARGET)), '--atlas', ATLAS, '--max-throws', '4',
-                          '--log', 'there.jsonl', '--json'],
-                         capture_output=True, text=True, timeout=280)
-    assert run.returncode == 0, run.stderr
-    there = json.loads(run.stdout.splitlines()[-1])
+    there, _ = strike_over_the_nodes(TARGET, ATLAS, 'there.jsonl')
     for key in ('hit', 'throws', 'l_star', 'params', 'simulated_episodes', 'sensing', 'clock',
                 'out_of_reach', 'reach_margin_m'):
         assert there[key] == here.as_dict()[key], key

@@ -238,10 +238,16 @@ def test_whip_report_renders_the_recorded_throw_to_video(best_of_two, tmp_path):
     (dict(target=3, log_name='missing.jsonl', resume=True), 'to resume'),
     (dict(target=3, optimiser='nelder-mead'), 'unknown optimiser'),
     (dict(target=3, primitive='quadruple'), 'unknown primitive'),
+    (dict(target=3, log_name='x' * 5000), '(5000 characters)'),
+    (dict(target=3, log_name='x' * 5000 + '.jsonl', resume=True), '(5006 characters)'),
+    (dict(target=3, optimiser='x' * 5000), '(5000 characters)'),
+    (dict(target=3, primitive='x' * 5000), '(5000 characters)'),
+    (dict(target=3, backend='x' * 5000), '(5000 characters)'),
 ])
 def test_optimise_refuses_malformed_requests_and_keeps_serving(client, fields, reason):
     answer = optimise(client, Optimise.Request(**fields), timeout_s=30.0)
     assert not answer.success and reason in answer.message
+    assert len(answer.message) < 400, answer.message        # a long name is cut
 
 
 def movement_request(initial, final, duration, target=(2.0, 0.0, 0.0), period=1e-3,

@@ -9,9 +9,8 @@ import subprocess
 import sys
 import time
 
+from helpers import set_parameter
 import pytest
-from rcl_interfaces.srv import SetParameters
-from rclpy.parameter import Parameter
 from whip_common.episodes import EpisodeFailed
 from whip_common.movement import Movement
 from whip_common.services import call
@@ -78,17 +77,12 @@ def test_whip_episode_in_real_time_reports_deadlines_and_keeps_the_wall_clock(cl
     assert result['wall_s'] >= 0.99 * 2.1, summary
 
 
-def set_parameter(client, node, name, value):
-    service = client.create_client(SetParameters, f'/{node}/set_parameters')
-    request = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
-    try:
-        assert call(service, request, 10.0).results[0].successful
-    finally:
-        client.destroy_client(service)
+def set_and_check(client, node, name, value):
+    assert set_parameter(client, node, name, value).successful, (node, name, value)
 
 
 def set_controller(client, name, value):
-    set_parameter(client, 'impedance_controller', name, value)
+    set_and_check(client, 'impedance_controller', name, value)
 
 
 def test_a_slow_controller_misses_deadlines_and_the_held_torques_change_the_strike(client):
@@ -100,7 +94,7 @@ def test_a_slow_controller_misses_deadlines_and_the_held_torques_change_the_stri
                                                                                     xyz)
     finally:
         set_controller(client, 'answer_delay', 0.0)
-        set_parameter(client, 'whip_plant', 'max_consecutive_misses', NO_GUARD)
+        set_and_check(client, 'whip_plant', 'max_consecutive_misses', NO_GUARD)
     ticks = -(-late.steps // round(PERIOD / 1e-4))
     assert late.deadline_misses >= 0.9 * ticks, (late.deadline_misses, ticks)
     assert lockstep.hit and (late.l_star, late.closest_time) != (lockstep.l_star,
@@ -112,7 +106,7 @@ def test_a_slow_controller_misses_deadlines_and_the_held_torques_change_the_stri
 def test_a_slow_controller_is_stopped_by_the_guard_within_its_run_length(client):
     movement, xyz = Movement.from_params(TABLE1[6]), target_position(6)
     set_controller(client, 'answer_delay', 2 * PERIOD)
-    set_parameter(client, 'whip_plant', 'max_consecutive_misses', GUARD)
+    set_and_check(client, 'whip_plant', 'max_consecutive_misses', GUARD)
     episodes = NodeEpisodes(client, control_period=PERIOD, realtime_factor=1.0)
     start = time.monotonic()
     try:
@@ -120,7 +114,7 @@ def test_a_slow_controller_is_stopped_by_the_guard_within_its_run_length(client)
             episodes.run(movement, xyz)
     finally:
         set_controller(client, 'answer_delay', 0.0)
-        set_parameter(client, 'whip_plant', 'max_consecutive_misses', NO_GUARD)
+        set_and_check(client, 'whip_plant', 'max_consecutive_misses', NO_GUARD)
     message = str(failure.value)
     assert f'{GUARD + 1} consecutive torque commands from impedance_controller' in message
     assert f'max_consecutive_misses = {GUARD}' in message

@@ -9,12 +9,10 @@ throw's deadline figures; its log records them beside the markers seen.
 import json
 import subprocess
 
+from helpers import one_movement_atlas
 import pytest
-from whip_common.movement import Movement
-from whip_common.study import TABLE1
 from whip_search.evaluation_log import read_log
-from whip_strike.atlas import Atlas, summarise
-from whip_strike.simulator import Simulator, whip_of
+from whip_strike.simulator import whip_of
 from whip_tools.launcher import MOCAP, NODES
 from whip_tools.launcher import node_parameters as setup_of
 
@@ -36,12 +34,8 @@ def node_parameters(output_dir):
 
 @pytest.fixture(scope='module')
 def atlas(output_dir):
-    atlas = Atlas({'primitive': 'single', 'control_period': PERIOD})
-    sweep = Simulator(control_period=PERIOD, duration=DURATION).sweep(
-        Movement.from_params(TABLE1[3]))
-    atlas.add(TABLE1[3], 0, summarise(sweep.positions, False))
-    atlas.write(output_dir / ATLAS)
-    return atlas
+    """Return an atlas of one movement (Table 1's target 3), in the optimiser's output_dir."""
+    return one_movement_atlas(output_dir / ATLAS, PERIOD, DURATION)
 
 
 def test_a_strike_on_the_wall_clock_reports_each_throws_deadlines(nodes, atlas, output_dir):

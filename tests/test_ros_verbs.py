@@ -16,6 +16,7 @@ import subprocess
 import threading
 import time
 
+from helpers import interrupt
 import readme
 from whip_search.pool import in_process_episodes
 from whip_search.target_search import TargetSearch
@@ -194,12 +195,7 @@ def test_whip_up_overrides_reach_the_nodes_and_a_bad_one_is_refused(isolated_ros
         served = json.loads(whip('episode', '--backend', 'nodes', '--target', '3', '--json',
                                  '--params', *map(str, params)).stdout)
     finally:
-        up.send_signal(signal.SIGINT)
-        try:
-            up.wait(10)
-        except subprocess.TimeoutExpired:
-            up.kill()
-            up.wait()
+        interrupt(up, 10)
     movement = PRIMITIVES[DEFAULT_PRIMITIVE].movement(params)
     local = EpisodeRunner(control_period=PERIOD).run(movement, target_position(3))
     assert served['l_star'] == local.l_star and served['steps'] == local.steps

@@ -1,17 +1,13 @@
 """The /strike action over the real nodes: the in-process strike's throws, cancel, refusals."""
-import json
 import math
-import subprocess
 import threading
 import time
 
+from helpers import one_movement_atlas, strike_over_the_nodes, untimed
 import pytest
-from whip_common.movement import Movement
-from whip_common.study import TABLE1
 from whip_msgs.action import Strike as StrikeAction
 from whip_search.evaluation_log import read_log
-from whip_strike.atlas import Atlas, summarise
-from whip_strike.simulator import SimulatedPlant, Simulator, whip_of
+from whip_strike.simulator import SimulatedPlant, whip_of
 from whip_strike.strike import Strike
 from whip_tools.ros_client import ActionGoal
 
@@ -20,7 +16,6 @@ DURATION = 1.2            # s: Table 1's target 3 strike passes its target befor
 FACTORS = {'link_length': 1.04, 'node_mass': 1.1}    # the plant's whip, not the model
 TARGET = (1.05, 0.92, 1.42)
 ATLAS = 'tiny-atlas.npz'
-UNTIMED = ('wall_s', 'planning_s')
 
 
 def node_parameters(output_dir):
@@ -34,24 +29,8 @@ def node_parameters(output_dir):
 @pytest.fixture(scope='module')
 def atlas(output_dir):
     """Return an atlas of one movement (Table 1's target 3), in the optimiser's output_dir."""
-    atlas = Atlas({'primitive': 'single', 'control_period': PERIOD})
-    sweep = Simulator(control_period=PERIOD, duration=DURATION).sweep(
-        Movement.from_params(TABLE1[3]))
-    atlas.add(TABLE1[3], 0, summarise(sweep.positions, False))
-    atlas.write(output_dir / ATLAS)
-    return atlas
+    return one_movement_atlas(output_dir / ATLAS, PERIOD, DURATION)
 
-
-def untimed(records):
-    """Return records without times; a throw's frames as the in-process log keeps them."""
-    from whip_common.episodes import digest
-    found = []
-    for record in records:
-        record = {k: v for k, v in record.items() if k not in UNTIMED}
-        if 'frames' in record:                  # over the nodes: the frames themselves
-            record['frames_sha256'] = digest(record.pop('frames'))
-        found.append(record)
-    return found
 
 
 def test_a_strike_over_the_nodes_throws_what_the_in_process_strike_throws(
@@ -59,15 +38,10 @@ def test_a_strike_over_the_nodes_throws_what_the_in_process_strike_throws(
     here = Strike(target=TARGET, plant=SimulatedPlant(whip_of(FACTORS), PERIOD, DURATION),
                   atlas=atlas, max_throws=4, log_path=tmp_path / 'here.jsonl').run()
     assert here.hit and here.throws >= 2        # a miss, then a hit on the identified whip
-    run = subprocess.run(['whip', 'strike', '--backend', 'nodes', '--target',
-                          ','.join(map(str, TARGET)), '--atlas', ATLAS, '--max-throws', '4',
-                          '--log', 'there.jsonl', '--json'],
-                         capture_output=True, text=True, timeout=280)
-    assert run.returncode == 0, run.stderr
-    there = json.loads(run.stdout.splitlines()[-1])
+    there, progress = strike_over_the_nodes(TARGET, ATLAS, 'there.jsonl')
     for key in ('hit', 'throws', 'l_star', 'params', 'simulated_episodes'):
         assert there[key] == here.as_dict()[key], key
-    assert run.stderr.count('throw ') == here.throws
+    assert progress.count('throw ') == here.throws
     settings_here, records_here = read_log(tmp_path / 'here.jsonl')
     settings_there, records_there = read_log(output_dir / 'there.jsonl')
     assert {**settings_there, 'backend': 'inprocess'} == settings_here

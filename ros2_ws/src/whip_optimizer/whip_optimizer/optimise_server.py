@@ -9,6 +9,7 @@ import time
 
 from whip_bag.bag import bag_path
 from whip_bag.recorder import Recorder
+from whip_common.output import shown
 from whip_common.services import REQUEST_QOS
 from whip_common.study import TIMESTEP
 from whip_common.targets import target_position
@@ -169,7 +170,7 @@ def _check(request):
         raise ValueError(f'max_evaluations {budget} exceeds {MAX_BUDGET}')
     backend = request.backend or 'nodes'
     if backend not in BACKENDS:
-        raise ValueError(f'unknown backend {backend!r}: use one of {", ".join(BACKENDS)}')
+        raise ValueError(f'unknown backend {shown(backend)}: use one of {", ".join(BACKENDS)}')
     period = requested_period(request.control_period)
     default = SearchSpec()
     spec = SearchSpec(request.optimiser or default.optimiser, request.seed or default.seed,

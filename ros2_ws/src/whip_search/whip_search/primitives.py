@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import math
 
 from whip_common.movement import MAX_STIFFNESS_SCALE, MIN_STIFFNESS_SCALE, Movement
+from whip_common.output import shown
 from whip_common.study import N_JOINTS
 
 PI = math.pi
@@ -104,5 +105,5 @@ def primitive_of(movement: Movement) -> Primitive:
 def primitive(name: str) -> Primitive:
     """Return the primitive called `name`; ValueError naming the known ones otherwise."""
     if name not in PRIMITIVES:
-        raise ValueError(f'unknown primitive {name!r}: use one of {", ".join(PRIMITIVES)}')
+        raise ValueError(f'unknown primitive {shown(name)}: use one of {", ".join(PRIMITIVES)}')
     return PRIMITIVES[name]

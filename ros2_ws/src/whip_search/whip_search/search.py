@@ -27,6 +27,7 @@ import time
 from typing import Callable
 
 import nlopt
+from whip_common.output import shown
 
 from .primitives import LOWER_BOUNDS, UPPER_BOUNDS
 
@@ -200,7 +201,7 @@ OPTIMISERS = {entry.name: entry for entry in (
 def optimiser_named(name: str) -> Optimiser:
     """Return the table's entry of `name`; ValueError naming the choices."""
     if name not in OPTIMISERS:
-        raise ValueError(f'unknown optimiser {name!r}: use one of {", ".join(OPTIMISERS)}')
+        raise ValueError(f'unknown optimiser {shown(name)}: use one of {", ".join(OPTIMISERS)}')
     return OPTIMISERS[name]
 
 

@@ -145,6 +145,17 @@ class PlantTransport:
             work()
             self._costs[kind] = max(0.8 * self._costs[kind], time.perf_counter() - t0)
 
+    def _named_writers(self) -> dict[str, list[str]]:
+        """Name the writers of the topics checked, waiting NAMES_WITHIN for unnamed ones."""
+        deadline = time.monotonic() + NAMES_WITHIN
+        while True:        # a writer just discovered may not have its node's name yet
+            found = {topic: self._writers(topic) for topic in
+                     (TORQUE_TOPIC, FORWARD_TOPIC, 'joint_states')}
+            unnamed = any(w.startswith('an unnamed') for names in found.values() for w in names)
+            if not unnamed or time.monotonic() > deadline:
+                return found
+            time.sleep(0.02)
+
     def check_writers(self, tick: int) -> None:
         """
         Raise EpisodeFailed if a node other than the controller or this plant writes.
@@ -170,14 +181,7 @@ class PlantTransport:
                        else clean_states)
         if tick and commands <= self._clean[0] and states <= self._clean[1]:
             return
-        deadline = time.monotonic() + NAMES_WITHIN
-        while True:        # a writer just discovered may not have its node's name yet
-            found = {topic: self._writers(topic) for topic in
-                     (TORQUE_TOPIC, FORWARD_TOPIC, 'joint_states')}
-            unnamed = any(w.startswith('an unnamed') for names in found.values() for w in names)
-            if not unnamed or time.monotonic() > deadline:
-                break
-            time.sleep(0.02)
+        found = self._named_writers()
         writers = sorted(set(found[TORQUE_TOPIC] + found[FORWARD_TOPIC]))
         if len(writers) > 1:
             raise EpisodeFailed(f'more than one node writes torque commands '

@@ -9,7 +9,7 @@ from whip_common.study import TABLE1
 from whip_strike.atlas import Atlas, CELL, cell_centre, GRID, PASS_RADIUS, summarise
 from whip_strike.atlas_build import AtlasBuild
 from whip_strike.identify import identify
-from whip_strike.planner import Planner, PlannerSettings
+from whip_strike.planner import BeyondTheAtlas, Planner, PlannerSettings
 from whip_strike.simulator import SimulatedPlant, Simulator, whip_of
 from whip_strike.strike import read_strike, Strike
 
@@ -161,3 +161,14 @@ def _untimed(log_path) -> list:
     """Return a log's records without what the clock decides (wall and planning times)."""
     records = [json.loads(line) for line in Path(log_path).read_text().splitlines()]
     return [{k: v for k, v in r.items() if k not in ('wall_s', 'planning_s')} for r in records]
+
+
+def test_a_target_the_atlas_does_not_cover_is_named_before_any_throw(tmp_path):
+    atlas = Atlas({'primitive': 'single', 'control_period': PERIOD})
+    atlas.add(TABLE1[1], 0, summarise(np.full((10, 1, 3), [0.4, 0.3, 0.2]), False))
+    thrown = []
+    strike = Strike(target=(-2.0, 0.0, 0.0), plant=SimulatedPlant(whip_of({}), PERIOD, SHORT),
+                    atlas=atlas, log_path=tmp_path / 'far.jsonl')
+    with pytest.raises(BeyondTheAtlas, match=r'within 0\.50 m of the target \(-2\.000, 0\.000'):
+        strike.run(on_throw=lambda record, best: thrown.append(record))
+    assert thrown == []

@@ -33,6 +33,7 @@ from whip_common.movement import Movement
 from whip_search.primitives import LOWER_BOUNDS, UPPER_BOUNDS
 from whip_search.search import optimise, SearchStopped
 
+from .atlas import CELL, MAX_SHELL
 from .simulator import HIT_DISTANCE
 
 AIM = 0.04                 # m: a plan is done when the model's nearest pass is this near
@@ -48,6 +49,10 @@ STALL_GAIN = 0.1           # a step that brings the pass less than this share ne
 STALL_STEPS = 2            # weak steps in a row end a start
 LOW, HIGH = np.asarray(LOWER_BOUNDS), np.asarray(UPPER_BOUNDS)
 SPAN = HIGH - LOW
+
+
+class BeyondTheAtlas(ValueError):
+    """Nothing to plan from: no movement of the atlas passes near the target, no start given."""
 
 
 @dataclass(frozen=True)
@@ -134,6 +139,11 @@ class Planner:
         pool = [tuple(float(v) for v in s) for s in starts]
         if self.atlas is not None:
             pool += [c.params for c in self.atlas.nearest(xyz, self.settings.candidates)]
+        if not pool:
+            raise BeyondTheAtlas(
+                f'no movement of the atlas passes within {MAX_SHELL * CELL:.2f} m of the target '
+                f'({", ".join(f"{v:.3f}" for v in xyz)}): plan from an atlas that covers it '
+                '(whip atlas build; whip atlas info shows what one covers)')
         tried = []
         for params in dict.fromkeys(pool):          # in order, without repeats
             if self._left() <= 0 or self._plan.distance <= self.aim:

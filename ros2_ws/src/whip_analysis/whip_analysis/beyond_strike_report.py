@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 import statistics
 
+from whip_common.study import EPISODE_DURATION
 from whip_search.evaluation_log import logs_in, read_log
 
 from . import strike_cases
@@ -115,12 +116,13 @@ def _study_target_lines(done: dict) -> list:
         missed = [t.name for t, label, r in study if label == MODEL and not r['hit']]
         if not study:
             continue
-        lines.append(f'- {COLUMN_NAMES[column]}: the study targets on the model '
-                     f'{sum(r["hit"] for r in model)} of {len(model)} hit '
-                     f'({sum(r["hit"] and r["throws"] == 1 for r in model)} at the first throw'
-                     f'{"; never hit: " + ", ".join(missed) if missed else ""}), '
-                     f'{sum(r["simulated_episodes"] for r in model)} simulated episodes in all;'
-                     f' on the whips {sum(r["hit"] for r in whip)} of {len(whip)} hit.')
+        on_model = (f'the study targets on the model {sum(r["hit"] for r in model)} of '
+                    f'{len(model)} hit ({sum(r["hit"] and r["throws"] == 1 for r in model)} at '
+                    f'the first throw{"; never hit: " + ", ".join(missed) if missed else ""}), '
+                    f'{sum(r["simulated_episodes"] for r in model)} simulated episodes in all; '
+                    if model else 'the study targets: ')
+        lines.append(f'- {COLUMN_NAMES[column]}: {on_model}on the whips '
+                     f'{sum(r["hit"] for r in whip)} of {len(whip)} hit.')
     return lines + [''] if lines else []
 
 
@@ -129,10 +131,15 @@ def _wall_lines(rows) -> list:
     if not deadlines:
         return []
     missed = [d for d in deadlines if d['deadline_misses']]
+    misses = sum(d['deadline_misses'] for d in deadlines)
+    tripped = sum(d['guard_tripped'] for d in deadlines)
+    # A throw not stopped by the guard runs the whole episode: one deadline per tick.
+    ticks = round(EPISODE_DURATION / strike_cases.STUDY2_PERIOD) + 1
+    rate = '' if tripped else f' ({misses / (ticks * len(deadlines)):.2%} of {ticks:,} a throw)'
     return [f'On the wall clock: {len(deadlines)} throws, {len(missed)} with a missed deadline, '
-            f'{sum(d["deadline_misses"] for d in deadlines)} missed deadlines in all (the '
-            f'longest run {max(d["longest_miss_run"] for d in deadlines)}), '
-            f'{sum(d["guard_tripped"] for d in deadlines)} stopped by the guard.', '']
+            f'{misses} missed deadlines in all{rate}, the longest run '
+            f'{max(d["longest_miss_run"] for d in deadlines)}, {tripped} stopped by the guard.',
+            '']
 
 
 def _whip_factor_lines(whips) -> list:

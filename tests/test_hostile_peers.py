@@ -78,7 +78,7 @@ def plant_state(client) -> str:
 
 
 def test_a_lifecycle_shutdown_is_reported_by_whip_up_and_respawned(isolated_ros_domain):
-    domain = str((int(isolated_ros_domain) + 60) % 101 + 1)
+    domain = str((int(isolated_ros_domain) + 10) % 101 + 1)
     env = dict(os.environ, ROS_DOMAIN_ID=domain)
     up = subprocess.Popen(['whip', 'up', '--respawn', '--control-period', str(PERIOD)],
                           env=env, stderr=subprocess.PIPE, text=True)

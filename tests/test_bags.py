@@ -40,11 +40,27 @@ def node(isolated_ros_domain):
         yield test_node
 
 
+STARTED = []                  # the recorders a test started, ended after it
+
+
+@pytest.fixture(autouse=True)
+def no_recorder_left():
+    """End every recorder the test started, even one a failure left running."""
+    yield
+    while STARTED:
+        process = STARTED.pop()
+        if process.poll() is None:
+            process.kill()
+        process.wait(10)
+
+
 def start_recorder(directory, name, topics=tuple(TOPICS)):
     command = [executable('whip_bag', 'recorder'), '--ros-args',
                '-p', f'output_dir:={directory}', '-p', f'bag_name:={name}',
                '-p', f'topics:=[{",".join(topics)}]']
-    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    STARTED.append(subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                    text=True))
+    return STARTED[-1]
 
 
 def sample(topic, i, nodes=3):

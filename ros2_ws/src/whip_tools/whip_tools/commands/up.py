@@ -99,10 +99,12 @@ def main(args) -> int:
         lock.close()
         raise
     live = view.start_view(args.view) if args.view else None
-    print('running ' + ', '.join(nodes.processes) + ' (Ctrl-C stops them)', file=sys.stderr)
     try:
+        print('running ' + ', '.join(nodes.processes) + ' (Ctrl-C stops them)', file=sys.stderr)
         return supervise(nodes, respawn=args.respawn,
                          report=lambda line: print(line, file=sys.stderr))
+    except KeyboardInterrupt:       # a script's `kill -INT` right after "running": a stop too
+        return 0
     finally:
         if live is not None:
             live.close()

@@ -1,5 +1,4 @@
 """Bags from a real recorder process, reopened by independent readers; replay; crashes."""
-import os
 import signal
 import subprocess
 
@@ -28,14 +27,6 @@ TOPICS = {'/joint_states': JointState, '/torque_command': TorqueCommand, '/whip_
 
 @pytest.fixture(scope='module')
 def node(isolated_ros_domain):
-    """
-    Give the test node, on a domain of the module's own (its recorders inherit it).
-
-    A clean-clone run once had every recorder here stall (acks not in 15 s, SIGINT not
-    obeyed in 15 s) right after a module that brought `whip up` down on the worker's
-    domain; the recorder is not what these tests are about.
-    """
-    os.environ['ROS_DOMAIN_ID'] = str((int(isolated_ros_domain) + 5) % 101 + 1)
     with ros_node('whip_bag_test') as test_node:
         yield test_node
 

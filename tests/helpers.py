@@ -109,6 +109,22 @@ def wait_for_joint_states(client, count: int, timeout_s: float) -> None:
     assert wait_until(lambda: name not in client.get_node_names(), 5.0), f'{name} lingers'
 
 
+def from_the_executor(client, send):
+    """Call `send()` in the client's executor thread (rclpy files a future only after sending)."""
+    from whip_common.lockstep import wait_until
+    box = []
+    client.executor.create_task(lambda: box.append(send()))
+    assert wait_until(lambda: box, 10.0)
+    return box[0]
+
+
+def answered(futures, timeout_s) -> int:
+    """Return how many of `futures` are done within `timeout_s` (all, or the deadline)."""
+    from whip_common.lockstep import wait_until
+    wait_until(lambda: all(f.done() for f in futures), timeout_s)
+    return sum(f.done() for f in futures)
+
+
 PEER = Path(__file__).with_name('hostile_peer.py')
 
 

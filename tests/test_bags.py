@@ -1,4 +1,5 @@
 """Bags from a real recorder process, reopened by independent readers; replay; crashes."""
+import os
 import signal
 import subprocess
 
@@ -35,8 +36,16 @@ STARTED = []                  # the recorders a test started, ended after it
 
 
 @pytest.fixture(autouse=True)
-def no_recorder_left():
-    """End every recorder the test started, even one a failure left running."""
+def one_recorder_at_a_time(node):
+    """
+    Start with no reader of the topics in the graph; end every recorder the test started.
+
+    A stopped recorder's readers stay matched until discovery drops them: publishers that
+    matched one took it for the new recorder and signalled that before it had even started
+    Python (it died of SIGINT with no output). A recorder a failure left running is ended.
+    """
+    assert wait_until(lambda: not any(node.count_subscribers(t) for t in TOPICS), 30.0), \
+        'a reader of the topics lingers'
     yield
     while STARTED:
         process = STARTED.pop()
@@ -50,7 +59,7 @@ def start_recorder(directory, name, topics=tuple(TOPICS)):
                '-p', f'output_dir:={directory}', '-p', f'bag_name:={name}',
                '-p', f'topics:=[{",".join(topics)}]']
     STARTED.append(subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                    text=True))
+                                    text=True, env={**os.environ, 'PYTHONFAULTHANDLER': '1'}))
     return STARTED[-1]
 
 
@@ -98,10 +107,15 @@ def first_difference(got, sent):
 def stop(process, sig):
     process.send_signal(sig)
     try:
-        output, _ = process.communicate(timeout=15)
+        output = process.communicate(timeout=15)[0]
+        assert process.returncode == 0 and 'wrote' in output, output    # the bag closed
+        return output
+    except subprocess.TimeoutExpired:
+        process.send_signal(signal.SIGABRT)          # faulthandler prints every thread
+        output = process.communicate(timeout=15)[0]
+        pytest.fail(f'the recorder ignored {sig.name} for 15 s; its threads:\n{output}')
     finally:
         process.kill()
-    return output
 
 
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])

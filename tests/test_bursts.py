@@ -4,6 +4,7 @@ import subprocess
 import time
 
 from action_msgs.srv import CancelGoal
+from helpers import answered, from_the_executor
 import pytest
 from rclpy.action import ActionClient
 from whip_common.lockstep import wait_until
@@ -22,19 +23,6 @@ BURST = 50
 
 def node_parameters(output_dir):
     return {'whip_plant': {'control_period': PERIOD}}
-
-
-def from_the_executor(client, send):
-    """Call `send()` in the client's executor thread (rclpy files a future only after sending)."""
-    box = []
-    client.executor.create_task(lambda: box.append(send()))
-    assert wait_until(lambda: box, 10.0)
-    return box[0]
-
-
-def answered(futures, timeout_s) -> int:
-    wait_until(lambda: all(f.done() for f in futures), timeout_s)
-    return sum(f.done() for f in futures)
 
 
 def test_a_burst_of_goals_calls_and_cancels_gets_an_answer_each(nodes, client):

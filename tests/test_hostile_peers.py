@@ -5,19 +5,25 @@ Each attack is a process of its own (tests/hostile_peer.py) or calls from the te
 against the system's nodes as `whip up` starts them; after each, an episode's result is
 the in-process one, or the attack is refused and named, and the nodes live.
 """
+from collections import Counter
+from concurrent.futures import ThreadPoolExecutor
 import os
 import subprocess
 import threading
+import time
 
-from helpers import interrupt, outcome, Peer
+from helpers import answered, from_the_executor, interrupt, outcome, Peer, wait_for_joint_states
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState
 import pytest
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
-from whip_common.services import call, lifecycle_state, ServiceFailed
+from whip_common.movement_message import to_message
+from whip_common.services import call, lifecycle_state, REQUEST_QOS, ServiceFailed
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
+from whip_msgs.srv import RunEpisode
+from whip_optimizer.node_episodes import NodeEpisodes
 from whip_search.episode import EpisodeRunner
 from whip_tools.ros_client import ros_node
 
@@ -60,6 +66,40 @@ def test_an_unavailable_transition_is_refused_and_the_node_lives(nodes, client, 
         client.destroy_client(change)
     assert lifecycle_state(client, f'/{node}') == 'active' and not nodes.dead()
     assert outcome(episodes.run(MOVEMENT, TARGET)) == in_process
+
+
+BURST = 500
+LONG = 10.0     # s: Table 1's row 6 misses, so its episode runs them all (seconds of wall time)
+
+
+def test_requests_during_an_episode_are_answered_busy_at_once(nodes, client, episodes,
+                                                              in_process):
+    movement, target = Movement.from_params(TABLE1[6]), target_position(6)
+    expected = outcome(EpisodeRunner(control_period=PERIOD, duration=LONG).run(movement,
+                                                                                target))
+    long_episodes = NodeEpisodes(client, timeout_s=120.0, duration=LONG)
+    plant = client.create_client(RunEpisode, 'whip_plant/run_episode', qos_profile=REQUEST_QOS)
+    request = RunEpisode.Request(target=list(target), dry_run=True)
+    to_message(movement, request.movement)
+    with ThreadPoolExecutor(1) as pool:
+        running = pool.submit(long_episodes.run, movement, target)
+        try:
+            wait_for_joint_states(client, 10, 30.0)
+            asked = time.monotonic()
+            calls = from_the_executor(client, lambda: [plant.call_async(request)
+                                                       for _ in range(BURST)])
+            assert answered(calls, 30.0) == BURST
+            answered_s, during = time.monotonic() - asked, not running.done()
+        finally:
+            result = running.result(120.0)
+            client.destroy_client(plant)
+    said = Counter(call.result().message for call in calls)
+    busy = 'busy: /whip_plant is running an episode (ask again when it has answered)'
+    assert set(said) <= {busy, 'a valid episode request'}, said
+    assert during and said[busy] > 0, said
+    assert outcome(result) == expected
+    assert outcome(episodes.run(MOVEMENT, TARGET)) == in_process and not nodes.dead()
+    print(f'{BURST} requests during an episode answered in {answered_s:.2f} s: {dict(said)}')
 
 
 def test_a_foreign_robot_description_is_named_by_the_plant(nodes):

@@ -6,10 +6,11 @@ shuts the context down first, under a running callback, and destroying a service
 that crashed a process now and then on a loaded machine (a segmentation fault). The node
 is made from its parameters (`make_node`: a refused value ends the start with status 2),
 the executor is spun in slices of WAKE_EVERY (Python runs a signal's handler when the main
-thread leaves the executor's wait), and on Ctrl-C, SIGTERM or a failure the node's own
-`stop` runs (a search ended, a bag closed), then the executor is shut down, the node
-destroyed, and only then the context.
+thread leaves the executor's wait), and on Ctrl-C, SIGTERM (held while the node starts) or
+a failure the node's own `stop` runs (a search ended, a bag closed), then the executor is
+shut down, the node destroyed, and only then the context.
 """
+from contextlib import contextmanager
 import signal
 import time
 
@@ -35,20 +36,17 @@ def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -
     until then.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
-    try:
+    with _held_signals() as came:       # a node that exists is always stopped by its `stop`
         node = make_node(make)
-    except KeyboardInterrupt:           # Ctrl-C while starting: nothing to stop yet
-        rclpy.try_shutdown()
-        return 0
+        if node is not None:
+            executor = make_executor()
+            executor.add_node(node)
     if node is None:
         rclpy.try_shutdown()
         return 2
-    executor = make_executor()
-    executor.add_node(node)
     try:
-        while rclpy.ok(context=node.context) and not _ended(node):   # a failure shuts
-            executor.spin_once(timeout_sec=WAKE_EVERY)               # the context down
+        while not came and rclpy.ok(context=node.context) and not _ended(node):
+            executor.spin_once(timeout_sec=WAKE_EVERY)       # a failure shuts the context down
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -60,6 +58,25 @@ def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -
             node.destroy_node()
             rclpy.try_shutdown()
     return getattr(node, 'exit_status', 0)
+
+
+@contextmanager
+def _held_signals():
+    """
+    Hold Ctrl-C and SIGTERM while a node starts; yield the list of those that came.
+
+    Raised in the middle of a node's constructor, KeyboardInterrupt would leave work it had
+    started (a recorder's thread, an open bag) with no `stop`: a recorder signalled while
+    still starting, on a loaded machine, exited without closing its bag.
+    """
+    came = []
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, lambda signum, _: came.append(signum))
+    try:
+        yield came
+    finally:
+        for number in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(number, signal.default_int_handler)
 
 
 def _ended(node) -> bool:

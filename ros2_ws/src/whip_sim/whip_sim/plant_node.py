@@ -9,7 +9,8 @@ state it answers) or, in real time, std_msgs/Float64MultiArray on
 acts). Where the torque of a tick comes from is a command source (command_sources.py):
 lockstep by default (it waits for each answer, so runs are deterministic and equal the
 in-process path bit for bit), or a driver's real-time loop (`realtime_factor` > 0).
-Episodes are run by the `~/run_episode` service; the whip's node positions go out on
+Episodes are run by the `~/run_episode` service, one at a time: a request that comes
+during an episode is answered at once as busy. The whip's node positions go out on
 `whip_state`, and arm, whip and target as a visualization_msgs/MarkerArray on
 `whip_markers`, at a viewing rate (in real time, in the time a tick leaves). The robot
 description (URDF) is published on `robot_description`, as robot_state_publisher does.
@@ -45,7 +46,7 @@ from whip_common.parameters import (
     values,
 )
 from whip_common.realtime import apply_setup, FrozenCollector, SETUP
-from whip_common.services import REQUEST_QOS
+from whip_common.services import refuse_waiting, REQUEST_QOS
 from whip_common.system_key import system_key, SystemKeyError
 from whip_common.tick_loop import run_ticks
 from whip_common.timing import period_steps, seconds, TickSchedule
@@ -137,7 +138,10 @@ class PlantNode(ServingNode):
         self.plant = WhipPlant(ModelParams(whip=whip), scored_nodes=setup['scored_nodes'])
         self._service = self.create_service(RunEpisode, '~/run_episode', self._run_episode,
                                             qos_profile=REQUEST_QOS)
-        self.transport = PlantTransport(self, self.plant, build_urdf(), key)
+        busy = (f'busy: {self.get_fully_qualified_name()} is running an episode (ask again '
+                'when it has answered)')
+        self.transport = PlantTransport(self, self.plant, build_urdf(), key,
+                                        lambda: refuse_waiting(self._service, busy))
         # In the service's (default) group: never beside an episode, which takes its own.
         self._sweeper = self.create_timer(SWEEP_PERIOD, self.transport.sweep)
         apply_setup(self, self._collector)

@@ -27,6 +27,7 @@ TORQUE_TOPIC = 'torque_command'
 FORWARD_TOPIC = 'effort_controller/commands'     # ros2_control's forward effort controller
 STAMPED_ONLY = (0,)          # the command subscriptions lockstep reads: TorqueCommand
 WRITERS_EVERY = 100          # ticks between counts of the joint states' writers
+REFUSE_EVERY = 100           # ticks between refusals of the requests an episode keeps waiting
 # s for the graph to name a newly discovered writer's node: 1 s was too short on a
 # loaded 2-core host (the writer then named by its GID alone)
 NAMES_WITHIN = 3.0
@@ -42,10 +43,17 @@ VIEW_QOS = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST,
 class PlantTransport:
     """Publishers and command subscriptions of a plant node, for one plant."""
 
-    def __init__(self, node, plant, robot_description: str = '', key: bytes = b''):
-        """Create the topics of `node` for `plant` (a WhipPlant); `key` checks commands."""
+    def __init__(self, node, plant, robot_description: str = '', key: bytes = b'',
+                 refuse_waiting=None):
+        """
+        Create the topics of `node` for `plant` (a WhipPlant); `key` checks commands.
+
+        `refuse_waiting()`, if given, runs every REFUSE_EVERY ticks of an episode: the node
+        answers the requests that came during it.
+        """
         self._node, self._plant = node, plant
         self.key = key
+        self._refuse_waiting = refuse_waiting
         self._state = JointState(name=list(study.JOINT_NAMES))
         self._state_pub = node.create_publisher(JointState, 'joint_states', LOCKSTEP_QOS)
         self._states_topic = node.resolve_topic_name('joint_states')
@@ -68,7 +76,7 @@ class PlantTransport:
         self._view = SceneView(plant)
         self._realtime = False
         self._pending = []          # viewing work of real-time ticks: (cost key, function)
-        self._costs = {'clock': 0.0, 'view': 0.0}
+        self._costs = {'clock': 0.0, 'view': 0.0, 'refuse': 0.0}
 
     # -- what the command sources use ------------------------------------------------------
     def publish_state(self, stamp_ns: int, q, dq, effort) -> None:
@@ -230,6 +238,8 @@ class PlantTransport:
         if schedule.view_due(tick, self._view_every):
             self._later('view', self._publish_view, schedule.end_stamp_ns(tick),
                         self._view.capture())
+        if tick % REFUSE_EVERY == 0 and self._refuse_waiting is not None:
+            self._later('refuse', self._refuse_waiting)
 
     def end_episode(self, ticks: int) -> None:
         """

@@ -7,7 +7,8 @@ whip_msgs/TorqueCommand on `torque_command`, stamped with the state's stamp, or 
 in the order of `joint_names`, as ros2_control's forward effort controller takes it: the same
 node drives this plant, mujoco_ros2_control or a real arm's ros2_control driver. The movement
 to follow is set with the `~/set_movement` service. Kq, Bq and the arm model are parameters
-(config/impedance_controller.yaml in whip_bringup).
+(config/impedance_controller.yaml in whip_bringup). The answer times per stage go out on
+/diagnostics once the answers stop (within a second of an episode's end).
 
 A managed (lifecycle) node: configure builds the controller from its parameters, activate
 starts answering joint states, deactivate stops, cleanup releases. Stiffness, damping and
@@ -53,6 +54,7 @@ COMMAND_OUTPUTS = ('torque_command', 'forward')
 FORWARD_TOPIC = 'effort_controller/commands'     # ros2_control's forward effort controller
 IDENTITY_ORDER = list(range(N_JOINTS))
 DEFAULT_DAMPING = [0.0]          # Bq = DAMPING_RATIO Kq
+DIAGNOSTICS_PERIOD = 0.5         # s between looks at whether answers have stopped
 # The controller's parameters: the gains apply from the next movement, the answer timings
 # at once (kept in attributes by _apply_parameters), the rest at the next configure.
 PARAMETERS = (
@@ -119,7 +121,9 @@ class ImpedanceControllerNode(ServingNode):
         self._times, self._reported = StageTimes(('take', 'law', 'publish')), (0, 0)
         self._drops = Drops(lambda line: self.get_logger().warning(line))
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._diagnostics_timer = self.create_timer(1.0, self._publish_diagnostics)
+        self._answers_at_tick = 0
+        self._diagnostics_timer = self.create_timer(DIAGNOSTICS_PERIOD,
+                                                    self._publish_diagnostics_when_idle)
         self._stop = threading.Event()
         self._loop = threading.Thread(target=self.guarded(self._control_loop),
                                       name='the answer loop', daemon=True)
@@ -215,6 +219,19 @@ class ImpedanceControllerNode(ServingNode):
         if problem:
             self._drops.drop(problem)
             self._renew_states = True
+
+    def _publish_diagnostics_when_idle(self):
+        """
+        Publish once answers have stopped coming (an episode's end), never during them.
+
+        Summing up holds the GIL for a fraction of a millisecond, which the answer loop,
+        in the middle of an episode, would wait for: a real-time answer late.
+        """
+        count = self._times.count
+        if count != self._answers_at_tick:
+            self._answers_at_tick = count
+            return
+        self._publish_diagnostics()
 
     def _publish_diagnostics(self):
         """Return the answer loop's times per stage since the movement was set, on /diagnostics."""

@@ -12,11 +12,13 @@ Modes (each publishes as fast as it can for `seconds`, or `count` messages):
 - fuzz: random JointStates, TorqueCommands, Float64MultiArrays and WhipStates of random
   shapes and values on every topic the nodes take;
 - huge-states, huge-commands: JointStates or TorqueCommands of `--size` values (100 MB at
-  13 M), on joint_states or torque_command;
+  13 M), on joint_states or torque_command, sent once a node reads the topic;
 - description: a URDF of its own on robot_description (transient local, as the plant's);
 - forged-movements: set_movement calls to the controller, one every 20 ms (`--rate`), of
   the Table 1 row 3 movement made longer, stamped now and signed with a key of its own
-  (prints `refused N` of the answers, `sent N` of the calls).
+  (prints `refused N` of the answers, `sent N` of the calls);
+- huge-movements: set_movement calls of the row 3 movement with `--size` submovements
+  (5 MB at 100,000), each answered before the next (prints as forged-movements).
 Prints `ready` once its publishers exist and `sent N` at the end; `--rate` paces it.
 """
 import argparse
@@ -31,7 +33,7 @@ from geometry_msgs.msg import Point
 import rclpy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
-from whip_common.lockstep import LOCKSTEP_QOS, to_stamp
+from whip_common.lockstep import LOCKSTEP_QOS, to_stamp, wait_until
 from whip_common.study import JOINT_NAMES
 from whip_msgs.msg import TorqueCommand, WhipState
 from whip_sim.plant_transport import DESCRIPTION_QOS
@@ -130,40 +132,70 @@ def paced(args, rate: float):
             time.sleep(0.001)          # let the middleware deliver
 
 
-def forged_movements(node, args) -> int:
-    """Call set_movement every 20 ms with a movement signed by another key; the refused."""
+def set_movement_calls(node, args, movement_request, rate: float) -> int:
+    """Call set_movement with `movement_request(k)` as paced; print the refused and sent."""
     from rclpy.executors import SingleThreadedExecutor
-    from whip_common.movement import Movement
-    from whip_common.movement_message import to_message
-    from whip_common.services import call, ServiceFailed
-    from whip_common.study import TABLE1
-    from whip_common.system_key import sign_movement
+    from whip_common.services import call, REQUEST_QOS, ServiceFailed
     from whip_msgs.srv import SetMovement
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    threading.Thread(target=executor.spin, daemon=True).start()
-    client = node.create_client(SetMovement, '/impedance_controller/set_movement')
-    forged = Movement.from_params([*TABLE1[3][:-1], TABLE1[3][-1] * 1.2])
-    key = bytes(random.Random(args.seed).randrange(256) for _ in range(32))
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    client = node.create_client(SetMovement, '/impedance_controller/set_movement',
+                                qos_profile=REQUEST_QOS)
     print('ready', flush=True)
     sent = refused = 0
-    for sent in paced(args, args.rate or CALL_RATE):
-        stamp_ns, signature = sign_movement(key, forged)
-        request = SetMovement.Request(movement=to_message(forged), stamp_ns=stamp_ns,
-                                      signature=list(signature))
+    for sent in paced(args, rate):
         try:
-            refused += not call(client, request, 5.0).success
+            refused += not call(client, movement_request(sent - 1), 30.0).success
         except ServiceFailed:
             pass
     print(f'refused {refused}', flush=True)
     print(f'sent {sent}', flush=True)
     executor.shutdown()
+    spinner.join(5.0)
+    node.destroy_node()
+    rclpy.shutdown()
     return 0
+
+
+def forged_movements(node, args) -> int:
+    """Call set_movement every 20 ms with a movement signed by another key."""
+    from whip_common.movement import Movement
+    from whip_common.movement_message import to_message
+    from whip_common.study import TABLE1
+    from whip_common.system_key import sign_movement
+    from whip_msgs.srv import SetMovement
+    forged = Movement.from_params([*TABLE1[3][:-1], TABLE1[3][-1] * 1.2])
+    key = bytes(random.Random(args.seed).randrange(256) for _ in range(32))
+
+    def request(k):
+        stamp_ns, signature = sign_movement(key, forged)
+        return SetMovement.Request(movement=to_message(forged), stamp_ns=stamp_ns,
+                                   signature=list(signature))
+    return set_movement_calls(node, args, request, args.rate or CALL_RATE)
+
+
+def huge_movements(node, args) -> int:
+    """Call set_movement, each call answered before the next, with `--size` submovements."""
+    from whip_common.movement import Movement
+    from whip_common.movement_message import to_message
+    from whip_common.study import TABLE1
+    from whip_msgs.msg import Submovement
+    from whip_msgs.srv import SetMovement
+    message = to_message(Movement.from_params(TABLE1[3]))
+    message.submovements = [Submovement(target=[0.0] * 4, duration=0.5, onset=0.1)
+                            for _ in range(args.size)]
+    return set_movement_calls(node, args, lambda k: SetMovement.Request(movement=message),
+                              args.rate)
+
+
+CALLS = {'forged-movements': forged_movements, 'huge-movements': huge_movements}
 
 
 def main() -> int:
     parser = argparse.ArgumentParser()
-    parser.add_argument('mode', choices=[*MODES, 'forged-movements'])
+    parser.add_argument('mode', choices=[*MODES, *CALLS])
     parser.add_argument('--movement-id', type=int, default=0)
     parser.add_argument('--count', type=int, default=0, help='messages (0: until --seconds)')
     parser.add_argument('--seconds', type=float, default=10.0)
@@ -173,19 +205,21 @@ def main() -> int:
     args = parser.parse_args()
     rclpy.init()
     node = rclpy.create_node('hostile_peer')
-    if args.mode == 'forged-movements':
-        return forged_movements(node, args)
+    if args.mode in CALLS:
+        return CALLS[args.mode](node, args)
     publishers = {}                      # only the topics the mode writes
 
     rng = random.Random(args.seed)
     make = MODES[args.mode]
     extra = () if args.mode in ('bad-states', 'future-states') else (
-        (args.size,) if args.mode in ('huge-states', 'huge-commands', 'description')
+        (args.size,) if args.mode.startswith('huge') or args.mode == 'description'
         else (args.movement_id,))
     for topic, message in (make(rng, k, *extra) for k in range(8)):   # every topic it writes
         if topic not in publishers:
             publishers[topic] = node.create_publisher(TYPES[topic], topic,
                                                       QOS.get(topic, LOCKSTEP_QOS))
+    if args.mode.startswith('huge'):      # a few messages: none sent before a node reads
+        wait_until(lambda: all(p.get_subscription_count() for p in publishers.values()), 10.0)
     print('ready', flush=True)
     sent = 0
     for sent in paced(args, args.rate):

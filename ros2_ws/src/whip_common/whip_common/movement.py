@@ -29,6 +29,14 @@ MIN_STIFFNESS_SCALE = 0.25
 MAX_STIFFNESS_SCALE = 4.0
 
 
+def check_part_counts(later: int, scale_knots: int) -> None:
+    """Raise ValueError if a movement has more parts than any primitive uses."""
+    if later > MAX_LATER or scale_knots > MAX_SCALE_KNOTS:
+        raise ValueError(f'a movement has at most {MAX_LATER} later submovements and '
+                         f'{MAX_SCALE_KNOTS} stiffness scale values, got {later} and '
+                         f'{scale_knots}')
+
+
 @dataclass(frozen=True)
 class Submovement:
     """A later minimum-jerk submovement: to `target` (rad) in `duration` s from `onset` s."""
@@ -156,10 +164,7 @@ class Movement:
         """
         if len(self.initial) != N_JOINTS or len(self.final) != N_JOINTS:
             raise ValueError(f'postures need {N_JOINTS} joint angles each')
-        if len(self.later) > MAX_LATER or len(self.stiffness_scale) > MAX_SCALE_KNOTS:
-            raise ValueError(f'a movement has at most {MAX_LATER} later submovements and '
-                             f'{MAX_SCALE_KNOTS} stiffness scale values, got '
-                             f'{len(self.later)} and {len(self.stiffness_scale)}')
+        check_part_counts(len(self.later), len(self.stiffness_scale))
         if any(len(s.target) != N_JOINTS for s in self.later):
             raise ValueError(f'a submovement target needs {N_JOINTS} joint angles')
         if not all(math.isfinite(v) for v in self.numbers):

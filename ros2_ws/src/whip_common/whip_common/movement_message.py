@@ -2,7 +2,7 @@
 from whip_msgs.msg import Movement as MovementMessage
 from whip_msgs.msg import Submovement as SubmovementMessage
 
-from .movement import Movement
+from .movement import check_part_counts, Movement
 
 
 def to_message(movement: Movement, message: MovementMessage = None) -> MovementMessage:
@@ -19,6 +19,8 @@ def to_message(movement: Movement, message: MovementMessage = None) -> MovementM
 
 def from_message(message: MovementMessage) -> Movement:
     """Return the Movement a message carries; ValueError with the reason if it is malformed."""
+    # Counted first: a peer's 100,000 submovements are not copied before they are refused.
+    check_part_counts(len(message.submovements), len(message.stiffness_scale))
     return Movement.from_parts(message.initial, message.final, message.duration,
                                [(s.target, s.duration, s.onset) for s in message.submovements],
                                message.stiffness_scale)

@@ -24,7 +24,7 @@ import rclpy
 from rclpy.lifecycle import TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Header
-from whip_common.inbox import Drops, joint_state_problem, size_problem
+from whip_common.inbox import Drops, give_back_freed_memory, joint_state_problem, size_problem
 from whip_common.limits import check_gains
 from whip_common.liveliness import announce
 from whip_common.lockstep import DirectSubscription, LOCKSTEP_QOS
@@ -182,6 +182,8 @@ class ImpedanceControllerNode(ServingNode):
         try:
             movement = from_message(request.movement)
         except ValueError as error:
+            request.movement.submovements = []      # a peer's 100,000 freed, handed back
+            give_back_freed_memory()
             response.success, response.message = False, f'movement refused: {error}'
             return response
         signed = (request.stamp_ns, bytes(request.signature))

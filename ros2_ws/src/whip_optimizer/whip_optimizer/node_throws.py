@@ -16,6 +16,7 @@ from rcl_interfaces.srv import GetParameters
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import PointCloud2
 from whip_common.episodes import EpisodeFailed, GuardTripped
 from whip_common.inbox import all_finite, Drops
@@ -39,6 +40,9 @@ DISCOVERY_S = 2.0             # s to look for a motion capture in the graph
 FRAMES_QOS = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST,
                         reliability=ReliabilityPolicy.RELIABLE)
 POINT = np.dtype([('x', '<f4'), ('y', '<f4'), ('z', '<f4'), ('id', '<u4')])
+# The largest whip_state taken as a frame (its CDR): a whip of WHIP_NODES nodes is well
+# under a kilobyte; a peer's frame of 80,000 nodes (1.9 MB) is refused by its size alone.
+MAX_FRAME_BYTES = 64 * 1024
 
 
 class NodeThrows:
@@ -67,7 +71,7 @@ class NodeThrows:
         self._subscription = node.create_subscription(
             PointCloud2 if self.mocap else WhipState, topic,
             self._on_markers if self.mocap else self._on_state, FRAMES_QOS,
-            callback_group=ReentrantCallbackGroup())
+            callback_group=ReentrantCallbackGroup(), raw=not self.mocap)
         # Matched before the first throw, or its first frames go unseen.
         if not wait_until(lambda: self._subscription.get_publisher_count() > 0, MATCH_TIMEOUT):
             self.destroy()
@@ -149,7 +153,12 @@ class NodeThrows:
             raise EpisodeFailed(f'more than one node writes {self._subscription.topic_name} '
                                 f'({", ".join(writers)}): its frames could be forged')
 
-    def _on_state(self, message) -> None:
+    def _on_state(self, data: bytes) -> None:
+        if len(data) > MAX_FRAME_BYTES:           # never made into 80,000 Python points
+            self.drops.drop(('malformed frame', f'{len(data)} bytes, more than a whip of '
+                             f'{WHIP_NODES} nodes'))
+            return
+        message = deserialize_message(data, WhipState)
         nodes = [(p.x, p.y, p.z) for p in message.nodes] if len(message.nodes) == WHIP_NODES \
             else ()
         if not nodes or not all_finite(v for n in nodes for v in n):

@@ -20,7 +20,8 @@ $(BUILD_STAMP): $(DEPS_STAMP) $(SOURCES) scripts/build_workspace.sh
 build: $(BUILD_STAMP)
 
 # Two workers, a module each at a time (tests/conftest.py gives each its own ROS domain);
-# then the tests that time themselves (marked alone), with nothing beside them.
+# then the tests that time themselves or load the machine (marked alone), with nothing
+# beside them.
 TESTS := tests ros2_ws/src/*/test
 test: setup
 	$(RUN) status=0; \

@@ -14,6 +14,11 @@ from whip_common.study import TABLE1
 from whip_common.targets import target_position
 from whip_search.episode import EpisodeRunner
 
+# Ten 52 MB messages and 700 MB of a node's RSS load the machine: beside them, two
+# clean-clone runs had other modules' load-sensitive checks fail (a liveliness lapse, a
+# foreign writer seen late).
+pytestmark = pytest.mark.alone
+
 PERIOD = 0.001
 MOVEMENT = Movement.from_params(TABLE1[3])
 TARGET = target_position(3)

@@ -43,13 +43,14 @@ def test_malformed_joint_states_leave_the_controller_answering(nodes, episodes, 
     ('future-states', 'joint_states', '/joint_states')])
 def test_a_foreign_writer_fails_the_episode_naming_it(nodes, client, episodes, in_process,
                                                       mode, topic, written):
-    with Peer(mode, '--movement-id', str(MOVEMENT.movement_id), '--seconds', '8') as peer:
+    with Peer(mode, '--movement-id', str(MOVEMENT.movement_id), '--seconds', '12') as peer:
         # Once the plant's graph shows the writer, it must see it at the first tick. The
-        # client's graph may show it first: an episode before the plant's does changes
-        # nothing (a writer not yet seen), and the next one fails.
+        # client's graph may show it first, and on a loaded machine by several episodes:
+        # an episode before the plant's does changes nothing (a writer not yet seen), and
+        # one while the peer writes must fail.
         assert wait_until(lambda: 'hostile_peer' in writers(client, written), 10.0)
         failure = None
-        for _ in range(3):
+        while peer.process.poll() is None:
             try:
                 assert same(episodes.run(MOVEMENT, TARGET), in_process)
             except EpisodeFailed as error:

@@ -14,7 +14,7 @@ import time
 
 from helpers import answered, from_the_executor, interrupt, outcome, Peer, wait_for_joint_states
 from lifecycle_msgs.msg import Transition
-from lifecycle_msgs.srv import ChangeState
+from lifecycle_msgs.srv import ChangeState, GetState
 import pytest
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
@@ -69,6 +69,30 @@ def test_an_unavailable_transition_is_refused_and_the_node_lives(nodes, client, 
 
 
 BURST = 500
+
+
+@pytest.mark.parametrize('node', MANAGED)
+def test_a_burst_of_lifecycle_calls_gets_an_answer_each(nodes, client, episodes, in_process,
+                                                        node):
+    get_state = client.create_client(GetState, f'/{node}/get_state', qos_profile=REQUEST_QOS)
+    change = client.create_client(ChangeState, f'/{node}/change_state',
+                                  qos_profile=REQUEST_QOS)
+    bad = ChangeState.Request(transition=Transition(id=99))
+    try:
+        assert get_state.wait_for_service(10.0) and change.wait_for_service(10.0)
+        calls = from_the_executor(client, lambda: [
+            call for _ in range(BURST)
+            for call in (get_state.call_async(GetState.Request()), change.call_async(bad))])
+        assert answered(calls, 30.0) == 2 * BURST
+    finally:
+        client.destroy_client(get_state)
+        client.destroy_client(change)
+    states = Counter(c.result().current_state.label for c in calls[0::2])
+    changes = Counter(c.result().success for c in calls[1::2])
+    assert states == {'active': BURST} and changes == {False: BURST}
+    assert outcome(episodes.run(MOVEMENT, TARGET)) == in_process and not nodes.dead()
+
+
 LONG = 10.0     # s: Table 1's row 6 misses, so its episode runs them all (seconds of wall time)
 
 
@@ -79,20 +103,26 @@ def test_requests_during_an_episode_are_answered_busy_at_once(nodes, client, epi
                                                                                 target))
     long_episodes = NodeEpisodes(client, timeout_s=120.0, duration=LONG)
     plant = client.create_client(RunEpisode, 'whip_plant/run_episode', qos_profile=REQUEST_QOS)
+    get_state = client.create_client(GetState, 'whip_plant/get_state', qos_profile=REQUEST_QOS)
     request = RunEpisode.Request(target=list(target), dry_run=True)
     to_message(movement, request.movement)
+    assert plant.wait_for_service(10.0) and get_state.wait_for_service(10.0)
     with ThreadPoolExecutor(1) as pool:
         running = pool.submit(long_episodes.run, movement, target)
         try:
             wait_for_joint_states(client, 10, 30.0)
             asked = time.monotonic()
-            calls = from_the_executor(client, lambda: [plant.call_async(request)
-                                                       for _ in range(BURST)])
+            calls, states = from_the_executor(client, lambda: (
+                [plant.call_async(request) for _ in range(BURST)],
+                [get_state.call_async(GetState.Request()) for _ in range(BURST)]))
             assert answered(calls, 30.0) == BURST
             answered_s, during = time.monotonic() - asked, not running.done()
+            # The lifecycle's wait for the episode's end: answered once it has.
+            assert answered(states, 30.0) == BURST
         finally:
             result = running.result(120.0)
             client.destroy_client(plant)
+            client.destroy_client(get_state)
     said = Counter(call.result().message for call in calls)
     busy = 'busy: /whip_plant is running an episode (ask again when it has answered)'
     assert set(said) <= {busy, 'a valid episode request'}, said

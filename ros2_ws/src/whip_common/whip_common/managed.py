@@ -6,7 +6,8 @@ from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
 from .node_main import SHUT_DOWN_STATUS
 from .parameters import accept, check_declared, declare_all, refused_while_configured
-from .rclpy_internals import own_lifecycle_state, refuse_unavailable_transitions
+from .rclpy_internals import own_lifecycle_state, serve_lifecycle
+from .services import REQUEST_QOS
 
 CONFIGURED = ('inactive', 'active')
 SHUTDOWN_AFTER = 0.5          # s a shut-down node spins on, so that its answer is sent
@@ -25,11 +26,11 @@ class ServingNode(LifecycleNode):
 
     def __init__(self, name: str, parameters, **node_options):
         """Declare `parameters` (a table of Specs); not configured, not serving."""
-        super().__init__(name, **node_options)
+        super().__init__(name, enable_communication_interface=False, **node_options)
         self._active = False
         self.failure = None          # why a thread of the node failed, once one has
         self.ends_at = None          # when a shut-down node's process ends (node_main)
-        refuse_unavailable_transitions(self)      # a bad transition: refused, the node lives
+        serve_lifecycle(self, REQUEST_QOS)    # a burst answered; a bad transition refused
         self._specs = parameters
         declare_all(self, parameters)
         self.add_on_set_parameters_callback(self._on_set)

@@ -13,6 +13,8 @@ Modes (each publishes as fast as it can for `seconds`, or `count` messages):
   shapes and values on every topic the nodes take;
 - huge-states, huge-commands: JointStates or TorqueCommands of `--size` values (100 MB at
   13 M), on joint_states or torque_command, sent once a node reads the topic;
+- huge-frames: WhipStates of `--size` nodes (1.9 MB at 80,000) on whip_state, sent once a
+  node reads it (the optimiser, while it strikes);
 - description: a URDF of its own on robot_description (transient local, as the plant's);
 - forged-movements: set_movement calls to the controller, one every 20 ms (`--rate`), of
   the Table 1 row 3 movement made longer, stamped now and signed with a key of its own
@@ -95,6 +97,8 @@ def huge(kind, size):
     """One message of `size` values, built once (13 M values take a while)."""
     if kind is JointState:
         return JointState(name=list(JOINT_NAMES), position=[0.0] * size, velocity=[0.0] * 4)
+    if kind is WhipState:
+        return WhipState(nodes=[Point(x=0.1, y=0.0, z=0.0)] * size)
     return TorqueCommand(name=list(JOINT_NAMES), effort=[0.0] * size)
 
 
@@ -106,13 +110,20 @@ def huge_command(rng, k, size):
     return 'torque_command', huge(TorqueCommand, size)
 
 
+def huge_frame(rng, k, size):
+    frame = huge(WhipState, size)
+    frame.header.stamp = to_stamp(1_000_000 * (k + 1))
+    return 'whip_state', frame
+
+
 def description(rng, k, size):
     return 'robot_description', String(data='<robot name="not_the_plant"/>')
 
 
 MODES = {'bad-states': bad_state, 'future-states': future_state,
          'forged-commands': forged_command, 'fuzz': fuzz, 'huge-states': huge_state,
-         'huge-commands': huge_command, 'description': description}
+         'huge-commands': huge_command, 'huge-frames': huge_frame,
+         'description': description}
 TYPES = {'joint_states': JointState, 'torque_command': TorqueCommand,
          'effort_controller/commands': Float64MultiArray, 'whip_state': WhipState,
          'robot_description': String}

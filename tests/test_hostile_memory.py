@@ -2,15 +2,18 @@
 Oversized messages from a peer leave no node holding their memory.
 
 A peer (tests/hostile_peer.py, a process of its own) sends what no arm sends: joint states
-and torque commands of millions of values, movements of 100,000 submovements. Each is
-refused, the node's resident memory comes back within BOUND_MB of what it was idle, and
-the next episode is the in-process one.
+and torque commands of millions of values, movements of 100,000 submovements, whip frames
+of 80,000 nodes during a strike. Each is refused, the node's resident memory comes back
+within BOUND_MB of what it was idle, and the next episode (strike) is the clean one.
 """
-from helpers import outcome, Peer
+import json
+import subprocess
+
+from helpers import one_movement_atlas, outcome, Peer
 import pytest
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
-from whip_common.study import TABLE1
+from whip_common.study import EPISODE_DURATION, TABLE1
 from whip_common.targets import target_position
 from whip_search.episode import EpisodeRunner
 
@@ -72,3 +75,55 @@ def test_oversized_messages_leave_no_node_holding_their_memory(nodes, episodes, 
     print(f'{mode}: {node} idle {idle[node]:.0f} MB, {max(peak) - idle[node]:+.0f} MB at '
           f'the most, {above:+.0f} MB after')
 
+
+
+ATLAS = 'one.npz'
+
+
+def strike(log: str, output_dir):
+    """Start `whip strike --backend nodes` at TARGET, one throw, on the one-movement atlas."""
+    if not (output_dir / ATLAS).exists():
+        one_movement_atlas(output_dir / ATLAS, PERIOD, EPISODE_DURATION)
+    return subprocess.Popen(['whip', 'strike', '--backend', 'nodes', '--target',
+                             ','.join(map(str, TARGET)), '--atlas', ATLAS, '--max-throws',
+                             '1', '--log', log, '--json'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def ended(process, timeout_s=240):
+    """Return (exit code, the JSON it printed or None, its stderr) of a strike once it ends."""
+    try:
+        out, err = process.communicate(timeout=timeout_s)
+    finally:
+        process.kill()
+    lines = out.splitlines()
+    return process.returncode, json.loads(lines[-1]) if lines else None, err
+
+
+def test_oversized_frames_during_a_strike_leave_the_optimiser_as_a_clean_strike_did(
+        nodes, output_dir):
+    optimiser = nodes.processes['whip_optimizer']
+    code, clean, err = ended(strike('clean.jsonl', output_dir))
+    assert code == 0, err
+    idle = rss_mb(optimiser)                     # what a strike leaves: the atlas, its models
+    peak = [idle]
+    attacked = strike('attacked.jsonl', output_dir)
+    try:
+        with Peer('huge-frames', '--count', '400', '--size', '80000', '--seconds', '120') \
+                as peer:
+            wait_until(lambda: peak.append(rss_mb(optimiser)) or
+                       peer.process.poll() is not None, 180.0, poll_s=0.05)
+            assert peer.finish(10) == 400
+    finally:
+        code, _, err = ended(attacked)
+    # Its frames are dropped; the throw is refused, naming the peer, if it still writes.
+    assert code == 0 or 'hostile_peer' in err, err
+    assert max(peak) - idle > REACHED_MB, 'the optimiser never took the frames'
+    came_back = wait_until(lambda: rss_mb(optimiser) - idle <= BOUND_MB, SETTLE_S, poll_s=0.5)
+    above = rss_mb(optimiser) - idle
+    assert came_back, f'whip_optimizer: {above:.0f} MB above its {idle:.0f} MB after a strike'
+    code, again, err = ended(strike('again.jsonl', output_dir))
+    assert code == 0 and again['hit'] == clean['hit'] and again['l_star'] == clean['l_star']
+    assert not nodes.dead()
+    print(f'huge-frames: whip_optimizer {idle:.0f} MB after a strike, '
+          f'{max(peak) - idle:+.0f} MB at the most, {above:+.0f} MB after')

@@ -7,7 +7,6 @@ reason and counted by reason (`Drops`), never raised into the loop that took it.
 counts go out with the episode result and on /diagnostics.
 """
 from collections import Counter
-import ctypes
 import math
 
 
@@ -51,20 +50,6 @@ def all_finite(values) -> bool:
 
 
 MAX_ELEMENTS = 1000     # values in a field of a message no robot of this kind sends more of
-
-
-def give_back_freed_memory() -> None:
-    """
-    Hand the heap freed since to the system (glibc's malloc_trim), after an oversized message.
-
-    The copies rclpy made of a peer's 5 MB movement (100,000 submovements) are freed once
-    it is refused, but malloc keeps the pages: the controller stayed about 45 MB above its
-    idle RSS after 20 of them.
-    """
-    try:
-        ctypes.CDLL(None).malloc_trim(0)
-    except (AttributeError, OSError):         # a C library without it: nothing to give back
-        pass
 
 
 def size_problem(**fields):

@@ -24,11 +24,12 @@ import rclpy
 from rclpy.lifecycle import TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, Header
-from whip_common.inbox import Drops, give_back_freed_memory, joint_state_problem, size_problem
+from whip_common.inbox import Drops, joint_state_problem, size_problem
 from whip_common.limits import check_gains
 from whip_common.liveliness import announce
 from whip_common.lockstep import DirectSubscription, LOCKSTEP_QOS
 from whip_common.managed import ServingNode
+from whip_common.memory import give_back_freed_memory
 from whip_common.movement_message import from_message
 from whip_common.node_main import run_node
 from whip_common.parameters import (

@@ -19,6 +19,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from whip_common.liveliness import announce
+from whip_common.memory import map_large_blocks
 from whip_common.node_main import run_node
 from whip_common.output import runs_directory
 from whip_common.parameters import accept, check_declared, declare_all, names, refuse, Spec, values
@@ -123,7 +124,9 @@ def main(args=None):
     Run the optimiser node until Ctrl-C or shutdown.
 
     Ctrl-C (SIGINT) stops a running search before the node goes (its goal aborted, its log
-    complete), so nothing is done on a destroyed node.
+    complete), so nothing is done on a destroyed node. Its strikes' sweeps and any frames
+    a peer floods it with are freed back to the system (whip_common.memory).
     """
+    map_large_blocks()
     return run_node(OptimiserNode, args, lambda: MultiThreadedExecutor(num_threads=4),
                     stop=OptimiserNode.stop_searches)

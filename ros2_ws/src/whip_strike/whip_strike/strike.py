@@ -110,6 +110,9 @@ class Strike:
             self.log.close()
             if self._pool is not None:
                 self._pool.close()
+            # A caller's callbacks often hold the strike (its feedback counts episodes): let
+            # go of them, or the pair is freed only by a cyclic collection, sweeps and all.
+            self._on_throw = self._on_episode = None
         return self._result(time.perf_counter() - start, stopped)
 
     def _strike(self) -> None:

@@ -4,7 +4,7 @@ Oversized messages from a peer leave no node holding their memory.
 A peer (tests/hostile_peer.py, a process of its own) sends what no arm sends: joint states
 and torque commands of millions of values, movements of 100,000 submovements, whip frames
 of 80,000 nodes during a strike. Each is refused, the node's resident memory comes back
-within BOUND_MB of what it was idle, and the next episode (strike) is the clean one.
+within BOUND_MB of what it was idle, and the next episode is the in-process one.
 """
 import json
 import subprocess
@@ -101,10 +101,10 @@ def ended(process, timeout_s=240):
 
 
 def test_oversized_frames_during_a_strike_leave_the_optimiser_as_a_clean_strike_did(
-        nodes, output_dir):
+        nodes, episodes, in_process, output_dir):
     optimiser = nodes.processes['whip_optimizer']
     code, clean, err = ended(strike('clean.jsonl', output_dir))
-    assert code == 0, err
+    assert code == 0 and clean['throws'] == 1, err
     idle = rss_mb(optimiser)                     # what a strike leaves: the atlas, its models
     peak = [idle]
     attacked = strike('attacked.jsonl', output_dir)
@@ -122,8 +122,6 @@ def test_oversized_frames_during_a_strike_leave_the_optimiser_as_a_clean_strike_
     came_back = wait_until(lambda: rss_mb(optimiser) - idle <= BOUND_MB, SETTLE_S, poll_s=0.5)
     above = rss_mb(optimiser) - idle
     assert came_back, f'whip_optimizer: {above:.0f} MB above its {idle:.0f} MB after a strike'
-    code, again, err = ended(strike('again.jsonl', output_dir))
-    assert code == 0 and again['hit'] == clean['hit'] and again['l_star'] == clean['l_star']
-    assert not nodes.dead()
+    assert outcome(episodes.run(MOVEMENT, TARGET)) == in_process and not nodes.dead()
     print(f'huge-frames: whip_optimizer {idle:.0f} MB after a strike, '
           f'{max(peak) - idle:+.0f} MB at the most, {above:+.0f} MB after')

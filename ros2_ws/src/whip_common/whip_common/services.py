@@ -21,24 +21,22 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 REQUEST_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def refuse_waiting(service, reason: str) -> int:
+def refuse_waiting(service, reason: str) -> None:
     """
-    Answer each request queued on `service` with success False and `reason`; their count.
+    Answer each request queued on `service` with success False and `reason`.
 
     For a server inside a long callback (the plant's episode): its executor takes no
     request until the callback returns, so the callback refuses those that came meanwhile,
     and none waits for an episode it will not get.
     """
-    refused = 0
     while True:
         with service.handle:
             request, header = service.handle.service_take_request(service.srv_type.Request)
         if header is None:
-            return refused
+            return
         response = service.srv_type.Response()
         response.success, response.message = False, reason
         service.send_response(response, header)
-        refused += 1
 
 
 class ServiceFailed(RuntimeError):

@@ -16,6 +16,7 @@ from helpers import answered, from_the_executor, interrupt, outcome, Peer, wait_
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
 import pytest
+from rcl_interfaces.srv import GetParameters
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
 from whip_common.movement_message import to_message
@@ -72,31 +73,37 @@ BURST = 500
 
 
 @pytest.mark.parametrize('node', MANAGED)
-def test_a_burst_of_lifecycle_calls_gets_an_answer_each(nodes, client, episodes, in_process,
-                                                        node):
+def test_a_burst_of_lifecycle_and_parameter_calls_gets_an_answer_each(nodes, client, episodes,
+                                                                      in_process, node):
     get_state = client.create_client(GetState, f'/{node}/get_state', qos_profile=REQUEST_QOS)
     change = client.create_client(ChangeState, f'/{node}/change_state',
                                   qos_profile=REQUEST_QOS)
+    parameters = client.create_client(GetParameters, f'/{node}/get_parameters',
+                                      qos_profile=REQUEST_QOS)
+    clients = (get_state, change, parameters)
     bad = ChangeState.Request(transition=Transition(id=99))
+    asked = GetParameters.Request(names=['use_sim_time'])
     try:
-        assert get_state.wait_for_service(10.0) and change.wait_for_service(10.0)
+        assert all(c.wait_for_service(10.0) for c in clients)
         calls = from_the_executor(client, lambda: [
             call for _ in range(BURST)
-            for call in (get_state.call_async(GetState.Request()), change.call_async(bad))])
-        assert answered(calls, 30.0) == 2 * BURST
+            for call in (get_state.call_async(GetState.Request()), change.call_async(bad),
+                         parameters.call_async(asked))])
+        assert answered(calls, 30.0) == 3 * BURST
     finally:
-        client.destroy_client(get_state)
-        client.destroy_client(change)
-    states = Counter(c.result().current_state.label for c in calls[0::2])
-    changes = Counter(c.result().success for c in calls[1::2])
-    assert states == {'active': BURST} and changes == {False: BURST}
+        for c in clients:
+            client.destroy_client(c)
+    states = Counter(c.result().current_state.label for c in calls[0::3])
+    changes = Counter(c.result().success for c in calls[1::3])
+    values = Counter(len(c.result().values) for c in calls[2::3])
+    assert states == {'active': BURST} and changes == {False: BURST} and values == {1: BURST}
     assert outcome(episodes.run(MOVEMENT, TARGET)) == in_process and not nodes.dead()
 
 
 LONG = 10.0     # s: Table 1's row 6 misses, so its episode runs them all (seconds of wall time)
 
 
-def test_requests_during_an_episode_are_answered_busy_at_once(nodes, client, episodes,
+def test_requests_during_an_episode_are_answered_at_once(nodes, client, episodes,
                                                               in_process):
     movement, target = Movement.from_params(TABLE1[6]), target_position(6)
     expected = outcome(EpisodeRunner(control_period=PERIOD, duration=LONG).run(movement,
@@ -104,32 +111,39 @@ def test_requests_during_an_episode_are_answered_busy_at_once(nodes, client, epi
     long_episodes = NodeEpisodes(client, timeout_s=120.0, duration=LONG)
     plant = client.create_client(RunEpisode, 'whip_plant/run_episode', qos_profile=REQUEST_QOS)
     get_state = client.create_client(GetState, 'whip_plant/get_state', qos_profile=REQUEST_QOS)
+    change = client.create_client(ChangeState, 'whip_plant/change_state',
+                                  qos_profile=REQUEST_QOS)
+    deactivate = ChangeState.Request(transition=Transition(id=Transition.TRANSITION_DEACTIVATE))
     request = RunEpisode.Request(target=list(target), dry_run=True)
     to_message(movement, request.movement)
-    assert plant.wait_for_service(10.0) and get_state.wait_for_service(10.0)
+    clients = (plant, get_state, change)
+    assert all(c.wait_for_service(10.0) for c in clients)
     with ThreadPoolExecutor(1) as pool:
         running = pool.submit(long_episodes.run, movement, target)
         try:
             wait_for_joint_states(client, 10, 30.0)
             asked = time.monotonic()
-            calls, states = from_the_executor(client, lambda: (
+            calls, states, changes = from_the_executor(client, lambda: (
                 [plant.call_async(request) for _ in range(BURST)],
-                [get_state.call_async(GetState.Request()) for _ in range(BURST)]))
-            assert answered(calls, 30.0) == BURST
+                [get_state.call_async(GetState.Request()) for _ in range(BURST)],
+                [change.call_async(deactivate) for _ in range(BURST)]))
+            assert answered(calls + states + changes, 30.0) == 3 * BURST
             answered_s, during = time.monotonic() - asked, not running.done()
-            # The lifecycle's wait for the episode's end: answered once it has.
-            assert answered(states, 30.0) == BURST
         finally:
             result = running.result(120.0)
-            client.destroy_client(plant)
-            client.destroy_client(get_state)
+            for c in clients:
+                client.destroy_client(c)
     said = Counter(call.result().message for call in calls)
     busy = 'busy: /whip_plant is running an episode (ask again when it has answered)'
     assert set(said) <= {busy, 'a valid episode request'}, said
     assert during and said[busy] > 0, said
+    assert {c.result().current_state.label for c in states} == {'active'}
+    assert not any(c.result().success for c in changes)      # no deactivate mid-episode
     assert outcome(result) == expected
+    assert lifecycle_state(client, '/whip_plant') == 'active'
     assert outcome(episodes.run(MOVEMENT, TARGET)) == in_process and not nodes.dead()
-    print(f'{BURST} requests during an episode answered in {answered_s:.2f} s: {dict(said)}')
+    print(f'{3 * BURST} requests during an episode answered in {answered_s:.2f} s: '
+          f'{dict(said)}, {BURST} states, {BURST} transitions refused')
 
 
 def test_a_foreign_robot_description_is_named_by_the_plant(nodes):

@@ -30,7 +30,8 @@ class ServingNode(LifecycleNode):
         self._active = False
         self.failure = None          # why a thread of the node failed, once one has
         self.ends_at = None          # when a shut-down node's process ends (node_main)
-        serve_lifecycle(self, REQUEST_QOS)    # a burst answered; a bad transition refused
+        # A burst answered each; a bad transition refused. {name: Service}
+        self.lifecycle_services = serve_lifecycle(self, REQUEST_QOS)
         self._specs = parameters
         declare_all(self, parameters)
         self.add_on_set_parameters_callback(self._on_set)

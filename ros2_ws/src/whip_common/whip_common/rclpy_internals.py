@@ -40,18 +40,20 @@ def available_transitions(node) -> dict:
     return {entry[0]: entry[1] for entry in node._state_machine.available_transitions}
 
 
-def serve_lifecycle(node, qos) -> None:
+def serve_lifecycle(node, qos) -> dict:
     """
-    Serve a LifecycleNode's services (`~/change_state` ...) with `qos`.
+    Serve a LifecycleNode's services (`~/change_state` ...) with `qos`; {name: Service}.
 
     The node must be made with enable_communication_interface=False, or it serves each
     name twice.
     """
+    services = {}
     for name, srv_type in LIFECYCLE_SERVICES.items():
         callback = getattr(node, f'_LifecycleNodeMixin__on_{name}')
         if name == 'change_state':
             callback = _refusing_unavailable(node, callback)
-        node.create_service(srv_type, f'~/{name}', callback, qos_profile=qos)
+        services[name] = node.create_service(srv_type, f'~/{name}', callback, qos_profile=qos)
+    return services
 
 
 def _refusing_unavailable(node, handle):

@@ -21,22 +21,28 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 REQUEST_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def refuse_waiting(service, reason: str) -> None:
+def answer_waiting(service, answer) -> None:
     """
-    Answer each request queued on `service` with success False and `reason`.
+    Answer each request queued on `service` with `answer(request, response)`'s response.
 
     For a server inside a long callback (the plant's episode): its executor takes no
-    request until the callback returns, so the callback refuses those that came meanwhile,
-    and none waits for an episode it will not get.
+    request until the callback returns, so the callback answers those that came meanwhile,
+    and none waits for the episode's end.
     """
     while True:
         with service.handle:
             request, header = service.handle.service_take_request(service.srv_type.Request)
         if header is None:
             return
-        response = service.srv_type.Response()
+        service.send_response(answer(request, service.srv_type.Response()), header)
+
+
+def refuse_waiting(service, reason: str) -> None:
+    """Answer each request queued on `service` with success False and `reason`."""
+    def refuse(request, response):
         response.success, response.message = False, reason
-        service.send_response(response, header)
+        return response
+    answer_waiting(service, refuse)
 
 
 class ServiceFailed(RuntimeError):

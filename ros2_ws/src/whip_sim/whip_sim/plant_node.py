@@ -46,7 +46,7 @@ from whip_common.parameters import (
     values,
 )
 from whip_common.realtime import apply_setup, FrozenCollector, SETUP
-from whip_common.services import refuse_waiting, REQUEST_QOS
+from whip_common.services import answer_waiting, refuse_waiting, REQUEST_QOS
 from whip_common.system_key import system_key, SystemKeyError
 from whip_common.tick_loop import run_ticks
 from whip_common.timing import period_steps, seconds, TickSchedule
@@ -138,14 +138,32 @@ class PlantNode(ServingNode):
         self.plant = WhipPlant(ModelParams(whip=whip), scored_nodes=setup['scored_nodes'])
         self._service = self.create_service(RunEpisode, '~/run_episode', self._run_episode,
                                             qos_profile=REQUEST_QOS)
-        busy = (f'busy: {self.get_fully_qualified_name()} is running an episode (ask again '
-                'when it has answered)')
         self.transport = PlantTransport(self, self.plant, build_urdf(), key,
-                                        lambda: refuse_waiting(self._service, busy))
+                                        self._answer_waiting)
         # In the service's (default) group: never beside an episode, which takes its own.
         self._sweeper = self.create_timer(SWEEP_PERIOD, self.transport.sweep)
         apply_setup(self, self._collector)
         return TransitionCallbackReturn.SUCCESS
+
+    def _answer_waiting(self):
+        """
+        During an episode: refuse episodes and transitions ("busy"), tell the state.
+
+        The executor waits for the episode, so these are answered from its loop.
+        """
+        busy = (f'busy: {self.get_fully_qualified_name()} is running an episode (ask again '
+                'when it has answered)')
+        refuse_waiting(self._service, busy)
+        lifecycle = self.lifecycle_services
+        answer_waiting(lifecycle['get_state'], lifecycle['get_state'].callback)
+        answer_waiting(lifecycle['change_state'], self._refuse_transition)
+
+    def _refuse_transition(self, request, response):
+        asked = request.transition.label or request.transition.id
+        self.get_logger().warning(f'transition {asked!r} refused: an episode is running (ask '
+                                  'again when it has answered)')
+        response.success = False
+        return response
 
     def _release(self):
         if self.plant is None:

@@ -112,7 +112,8 @@ def test_each_edge_of_each_range_runs_an_episode_or_is_refused_with_a_reason(
     try_value(client, episodes, node, spec, value)
 
 
-@settings(max_examples=40, deadline=None, database=None,
+# The same 40 draws each run: with fresh ones a run took 19-96 s (some draw long episodes).
+@settings(max_examples=40, deadline=None, database=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_any_value_in_a_range_runs_an_episode_or_is_refused_with_a_reason(

@@ -51,12 +51,16 @@ def untimed(records):
     return found
 
 
+def strike_command(target, atlas: str, log: str, max_throws: int = 4) -> list:
+    """Return the argv of `whip strike --backend nodes` at `target` (x, y, z), JSON out."""
+    return ['whip', 'strike', '--backend', 'nodes', '--target', ','.join(map(str, target)),
+            '--atlas', atlas, '--max-throws', str(max_throws), '--log', log, '--json']
+
+
 def strike_over_the_nodes(target, atlas: str, log: str, max_throws: int = 4):
     """Return the JSON of `whip strike --backend nodes` at `target` (x, y, z), and its stderr."""
     import json
-    run = subprocess.run(['whip', 'strike', '--backend', 'nodes', '--target',
-                          ','.join(map(str, target)), '--atlas', atlas, '--max-throws',
-                          str(max_throws), '--log', log, '--json'],
+    run = subprocess.run(strike_command(target, atlas, log, max_throws),
                          capture_output=True, text=True, timeout=280)
     assert run.returncode == 0, run.stderr
     return json.loads(run.stdout.splitlines()[-1]), run.stderr

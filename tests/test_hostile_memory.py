@@ -9,7 +9,7 @@ within BOUND_MB of what it was idle, and the next episode is the in-process one.
 import json
 import subprocess
 
-from helpers import one_movement_atlas, outcome, Peer
+from helpers import one_movement_atlas, outcome, Peer, strike_command
 import pytest
 from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
@@ -84,9 +84,7 @@ def strike(log: str, output_dir):
     """Start `whip strike --backend nodes` at TARGET, one throw, on the one-movement atlas."""
     if not (output_dir / ATLAS).exists():
         one_movement_atlas(output_dir / ATLAS, PERIOD, EPISODE_DURATION)
-    return subprocess.Popen(['whip', 'strike', '--backend', 'nodes', '--target',
-                             ','.join(map(str, TARGET)), '--atlas', ATLAS, '--max-throws',
-                             '1', '--log', log, '--json'],
+    return subprocess.Popen(strike_command(TARGET, ATLAS, log, max_throws=1),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

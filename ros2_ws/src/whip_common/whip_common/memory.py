@@ -8,7 +8,7 @@ from the heaps of its per-thread arenas and stay there once freed: the optimiser
 273 to 469 MB over ten one-throw strikes over the nodes. A fixed threshold keeps the
 mapping (the optimiser's, whose threads allocate them; not the plant's real-time loop).
 With it, and a strike that lets go of its caller's callbacks, the optimiser stayed at
-217-227 MB over the same ten strikes.
+208-220 MB over the same ten strikes.
 """
 import ctypes
 

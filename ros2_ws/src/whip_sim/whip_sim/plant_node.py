@@ -138,6 +138,8 @@ class PlantNode(ServingNode):
         self.plant = WhipPlant(ModelParams(whip=whip), scored_nodes=setup['scored_nodes'])
         self._service = self.create_service(RunEpisode, '~/run_episode', self._run_episode,
                                             qos_profile=REQUEST_QOS)
+        self._busy = (f'busy: {self.get_fully_qualified_name()} is running an episode (ask '
+                      'again when it has answered)')
         self.transport = PlantTransport(self, self.plant, build_urdf(), key,
                                         self._answer_waiting)
         # In the service's (default) group: never beside an episode, which takes its own.
@@ -151,9 +153,7 @@ class PlantNode(ServingNode):
 
         The executor waits for the episode, so these are answered from its loop.
         """
-        busy = (f'busy: {self.get_fully_qualified_name()} is running an episode (ask again '
-                'when it has answered)')
-        refuse_waiting(self._service, busy)
+        refuse_waiting(self._service, self._busy)
         lifecycle = self.lifecycle_services
         answer_waiting(lifecycle['get_state'], lifecycle['get_state'].callback)
         answer_waiting(lifecycle['change_state'], self._refuse_transition)

@@ -2,10 +2,10 @@
 The motion capture stand-in over the real nodes: what a strike sees when a mocap is up.
 
 `whip up --mocap`'s four processes (the plant publishing whip_state at the stand-in's feed
-rate): the markers on `mocap/markers` are PointCloud2 as a lab's driver publishes them, and
-a strike over the nodes, seeing the throws through them and fitting the whip to them,
-throws and logs exactly what the in-process strike seeing the in-process plant through
-the same model throws and logs (lockstep, the same seed).
+rate, only at its camera's instants): the markers on `mocap/markers` are PointCloud2 as a
+lab's driver publishes them, and a strike over the nodes, seeing the throws through them
+and fitting the whip to them, throws and logs exactly what the in-process strike seeing
+the in-process plant through the same model throws and logs (lockstep, the same seed).
 """
 
 from helpers import one_movement_atlas, strike_over_the_nodes, untimed
@@ -16,13 +16,16 @@ from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
-from whip_mocap.capture import CaptureSettings, FEED_RATE
+from whip_mocap.capture import CaptureSettings, frame_stamps
+from whip_msgs.msg import WhipState
 from whip_search.evaluation_log import read_log
 from whip_strike.simulator import SimulatedPlant, whip_of
 from whip_strike.strike import Strike
 from whip_tools.launcher import MOCAP, NODES
+from whip_tools.launcher import node_parameters as setup_of
 
 PERIOD = 0.001            # s: 1 kHz keeps the episodes short
+FEED_NS = 1_000_000       # ns between the states of the stand-in's 1 kHz stream
 DURATION = 1.2            # s: Table 1's target 3 strike passes its target before
 FACTORS = {'link_length': 1.04, 'node_mass': 1.1}    # the plant's whip, not the model
 TARGET = (1.05, 0.92, 1.42)
@@ -31,10 +34,9 @@ STARTED_NODES = NODES + (MOCAP,)
 
 
 def node_parameters(output_dir):
-    whip = whip_of(FACTORS)
-    return {'whip_plant': {'control_period': PERIOD, 'episode_duration': DURATION,
-                           'viewing_rate': FEED_RATE, 'whip_node_mass': whip.node_mass,
-                           'whip_link_length': whip.link_length}}
+    parameters = setup_of(control_period=PERIOD, whip=whip_of(FACTORS), mocap=True)
+    parameters['whip_plant']['episode_duration'] = DURATION
+    return parameters
 
 
 @pytest.fixture(scope='module')
@@ -45,13 +47,20 @@ def atlas(output_dir):
 
 
 def test_the_markers_are_point_clouds_of_the_marker_nodes(nodes, client):
-    clouds = []
+    clouds, states = [], []
     client.create_subscription(PointCloud2, '/mocap/markers', clouds.append, 1000)
+    client.create_subscription(WhipState, '/whip_state', states.append, 10_000)
     assert wait_until(lambda: client.count_publishers('/mocap/markers') == 1, 10.0)
     from whip_optimizer.node_episodes import NodeEpisodes
     NodeEpisodes(client, control_period=PERIOD).run(Movement.from_params(TABLE1[3]),
                                                     target_position(3))
     assert wait_until(lambda: len(clouds) > 100, 10.0), len(clouds)
+    # The plant sends only the states the camera takes of a 1 kHz stream (its camera_rate):
+    # one frame each.
+    assert wait_until(lambda: len(clouds) == len(states), 10.0), (len(clouds), len(states))
+    sent = [s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in states]
+    stream = range(FEED_NS, sent[-1] + 1, FEED_NS)
+    assert sent == frame_stamps(stream, CaptureSettings().rate) and len(sent) < len(stream) / 4
     cloud = clouds[50]
     assert [f.name for f in cloud.fields] == ['x', 'y', 'z', 'id']
     points = np.frombuffer(bytes(cloud.data), [('x', '<f4'), ('y', '<f4'), ('z', '<f4'),

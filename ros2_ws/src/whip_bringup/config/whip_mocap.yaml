@@ -4,7 +4,7 @@
   ros__parameters:
     # the whip nodes (1: at the hand, 25: the tip) that carry a marker; applies from the next throw
     marker_nodes: [1, 5, 9, 13, 17, 21, 25]
-    # camera frames per second of plant time (the plant publishes whip_state at 1 kHz for them); applies from the next throw
+    # camera frames per second of plant time, of the plant's whip_state at 1 kHz (the plant sends only the states they take at its camera_rate, which whip up --mocap sets to this default); applies from the next throw
     rate: 240.0
     # standard deviation of each coordinate (m); applies from the next throw
     noise_m: 0.001

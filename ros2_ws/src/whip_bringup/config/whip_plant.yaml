@@ -12,6 +12,8 @@
     start_timeout: 10.0
     # whip_state and whip_markers rate in simulation time (Hz); 0: off
     viewing_rate: 60.0
+    # with a motion capture reading whip_state: only the states a camera at this rate takes of the viewing_rate stream go out (whip_common.timing.Shutter), whip_markers with them; whip up --mocap sets the stand-in's rate; 0: every view
+    camera_rate: 0.0
     # /clock rate in simulation time (Hz); 0: off
     clock_rate: 1000.0
     # frame of the shoulder (origin)

@@ -10,7 +10,7 @@ again (launch_ros's respawn) and the optimiser waits for it (its restart_timeout
 ending its search. robot_state_publisher publishes the arm's TF from joint_states and the
 URDF of whip_description, for RViz and Foxglove. With mocap:=true the motion capture
 stand-in (whip_mocap, an optional entry of the table) starts too, and the plant publishes
-whip_state at the rate it samples.
+whip_state at the rate it samples, at its camera's instants (as `whip up --mocap` does).
 """
 from pathlib import Path
 
@@ -26,7 +26,7 @@ from launch_ros.event_handlers import OnStateTransition
 from launch_ros.events.lifecycle import ChangeState
 import lifecycle_msgs.msg
 from whip_common.study import VIEWING_RATE
-from whip_mocap.capture import FEED_RATE
+from whip_mocap.capture import DEFAULT_RATE, FEED_RATE
 import yaml
 
 
@@ -57,7 +57,9 @@ def generate_launch_description():
     overrides = {'whip_plant': {'control_period': LaunchConfiguration('control_period'),
                                 'viewing_rate': PythonExpression(
                                     [f"{FEED_RATE} if '", mocap,
-                                     f"' == 'true' else {VIEWING_RATE}"])},
+                                     f"' == 'true' else {VIEWING_RATE}"]),
+                                'camera_rate': PythonExpression(
+                                    [f"{DEFAULT_RATE} if '", mocap, "' == 'true' else 0.0"])},
                  'whip_optimizer': {'restart_timeout': PythonExpression(
                      [f"{system['respawn']['restart_timeout']} if '", respawn,
                       "' == 'true' else 0.0"])}}

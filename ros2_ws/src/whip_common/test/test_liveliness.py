@@ -6,7 +6,7 @@ publishers in the graph) or ('announce', process); the recorded ones come from w
 plant killed with SIGKILL and restarted (times in s from the watch's start).
 """
 import pytest
-from whip_common.liveliness import CONFIRM_S, LEASE_S, Lifelines
+from whip_common.liveliness import CONFIRM_S, LEASE_S, Lifelines, SHARED_CONFIRM_S
 
 PEER = 'whip_plant'
 
@@ -118,3 +118,32 @@ def test_changes_report_each_death_and_return():
     lifelines.writer_changed(PEER, 1, 0, 2, 4.0)
     lifelines.announced(PEER, 'B', 4.1)
     assert lifelines.changes(5.0) == [(PEER, True)]
+
+
+def shared_lapse(returned_at=None):
+    """Lifelines of two peers lapsing together; the second back at `returned_at`, if given."""
+    lifelines = Lifelines(['whip_plant', 'whip_optimizer'])
+    for name in ('whip_plant', 'whip_optimizer'):
+        lifelines.announced(name, name, 0.0)
+    lifelines.writer_changed('whip_plant', -1, 1, 1, 5.0)
+    lifelines.writer_changed('whip_optimizer', -1, 1, 1, 5.1)
+    if returned_at is not None:
+        lifelines.writer_changed('whip_optimizer', 1, -1, 1, returned_at)
+    return lifelines
+
+
+def test_peers_lapsing_together_are_a_stall_until_one_comes_back():
+    # A node killed holding a shared-memory port's lock stalls every sender: live peers lapse
+    # with it. The one still lapsed when the others are back is the dead one.
+    assert shared_lapse().deaths(5.1 + CONFIRM_S * 1.5) == {'whip_plant': 0,
+                                                            'whip_optimizer': 0}
+    back = shared_lapse(returned_at=5.1 + CONFIRM_S * 1.5)
+    assert back.deaths(5.1 + CONFIRM_S * 1.5) == {'whip_plant': 1, 'whip_optimizer': 0}
+    assert back.alive('whip_optimizer') and not back.alive('whip_plant')
+
+
+def test_peers_that_stay_lapsed_together_are_dead_after_the_shared_confirmation():
+    lifelines = shared_lapse()
+    assert lifelines.deaths(5.1 + SHARED_CONFIRM_S * 0.99) == {'whip_plant': 1,
+                                                               'whip_optimizer': 0}
+    assert lifelines.deaths(5.1 + SHARED_CONFIRM_S) == {'whip_plant': 1, 'whip_optimizer': 1}

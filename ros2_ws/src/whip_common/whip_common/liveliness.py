@@ -8,9 +8,13 @@ process runs, so a killed node's writer lapses after at most LEASE_S (the partic
 lease, which decides when the graph forgets it, is 20 s by default). A PeerWatch hears the
 lapses as liveliness events and the incarnations as messages. A death is either:
 
-- a lapse that has lasted CONFIRM_S: a node that is alive can lapse for a moment and
-  come back (on a loaded machine; or while a peer dies holding the lock of a shared-memory
-  port the watch's participant listens on: see README, Faults); a killed one does not;
+- a lapse that has lasted CONFIRM_S with no other peer lapsed: a node that is alive can
+  lapse for a moment and come back (on a loaded machine; or while a peer dies holding the
+  lock of a shared-memory port, when every sender to the watch's participant stalls for
+  a second per try and live peers lapse together with the dead one: docs/faults.md); a
+  killed one does not. While peers are lapsed together, the one that stays lapsed once
+  the others are back is the dead one; a shared lapse counts once it has lasted
+  SHARED_CONFIRM_S (the whole system killed);
 - a new incarnation: a node respawned faster than the lease never lapses (its new writer
   comes before the old one lapses), but it announces another process.
 """
@@ -30,6 +34,10 @@ from .services import resolve
 LEASE_S = 1.0
 CONFIRM_S = 1.0            # s a lapse must last to count as a death (0.4 was too short)
 CONFIRMED_WITHIN = LEASE_S + CONFIRM_S     # s from a death to its confirmation, at most
+# s a lapse shared with another peer's must last to count whatever the others do: a stall
+# of the shared-memory transport after a kill kept live peers lapsed until 2.4 s after it
+SHARED_CONFIRM_S = 3.0
+CONFIRMED_IN_ANY_CASE = LEASE_S + SHARED_CONFIRM_S   # s from a death to its confirmation
 ALIVE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL,
                        liveliness=LivelinessPolicy.AUTOMATIC,
@@ -106,9 +114,15 @@ class Lifelines:
         peer.counted, peer.alive, peer.lapsed_at = False, True, None
 
     def _confirm(self, now) -> None:
-        """Count the lapses that have lasted CONFIRM_S as deaths (once each)."""
-        for peer in self._peers.values():
-            if peer.lapsed_at is not None and now - peer.lapsed_at >= CONFIRM_S:
+        """
+        Count the lapses that have lasted long enough as deaths (once each).
+
+        CONFIRM_S for a lapse of its own, SHARED_CONFIRM_S while other peers are lapsed.
+        """
+        lapsed = [peer for peer in self._peers.values() if peer.lapsed_at is not None]
+        needed = CONFIRM_S if len(lapsed) == 1 else SHARED_CONFIRM_S
+        for peer in lapsed:
+            if now - peer.lapsed_at >= needed:
                 peer.deaths += 1
                 peer.counted, peer.lapsed_at = True, None
 

@@ -113,6 +113,35 @@ class TickSchedule:
         return bool(every) and following % every == 0 and following < self.count
 
 
+class Shutter:
+    """
+    When a camera takes a frame of a stream of states: the first at or after each k / rate.
+
+    The one rule of the motion capture model (whip_mocap.capture) and of the plant's
+    whip_state when it feeds one (its `camera_rate`): the states the plant sends are then
+    exactly those the camera takes. `unseen` counts the frame instants after the first frame
+    that passed with no state of their own (a stream sparser than the camera).
+    """
+
+    def __init__(self, rate: float):
+        """Open at time 0, then every 1 / rate s of plant time."""
+        self._period_ns, self._next_ns = 1e9 / rate, 0.0
+        self.unseen, self._frames = 0, 0
+
+    def takes(self, stamp_ns: int) -> bool:
+        """Whether the state at `stamp_ns` (states come in time order) gives a frame."""
+        if stamp_ns < self._next_ns:
+            return False
+        instants = 0
+        while self._next_ns <= stamp_ns:
+            self._next_ns += self._period_ns
+            instants += 1
+        if self._frames:
+            self.unseen += instants - 1
+        self._frames += 1
+        return True
+
+
 class StageTimes:
     """
     Wall time per stage of a loop (take, law, publish ...): means and 99th percentiles.

@@ -1,7 +1,8 @@
 """The motion capture model: rate, markers, noise, dropouts, blur, seeded draws."""
 import numpy as np
 import pytest
-from whip_mocap.capture import CaptureSettings, MarkerFrames, MotionCapture
+from whip_common.timing import Shutter
+from whip_mocap.capture import Capture, CaptureSettings, MarkerFrames, MotionCapture
 
 FEED_NS = 1_000_000          # whip states at 1 kHz of plant time
 
@@ -14,11 +15,32 @@ def states(count: int, speed: float = 0.0):
     return stamps, nodes
 
 
-def test_frames_come_at_the_camera_rate_from_the_latest_state_at_or_before():
+def test_frames_come_at_the_camera_rate_from_the_first_state_at_or_after_each_instant():
     frames = MotionCapture(CaptureSettings(rate=240.0)).frames(*states(1000))
     gaps = np.diff(frames.stamps_ns)
     assert len(frames.stamps_ns) == 241 and set(gaps) <= {4_000_000, 5_000_000}   # 0..1 s
     assert frames.positions.shape == (241, 7, 3)          # the default 7 markers
+
+
+@pytest.mark.parametrize('rate', [240.0, 100.0, 1000.0])
+def test_a_feed_of_only_the_states_the_camera_takes_gives_the_same_frames(rate):
+    # the plant's camera_rate: it sends the states a Shutter at the camera's rate takes
+    stamps, nodes = states(2000, speed=3.0)
+    shutter = Shutter(rate)
+    taken = [k for k, stamp in enumerate(stamps) if shutter.takes(stamp)]
+    camera = MotionCapture(CaptureSettings(rate=rate))
+    whole = camera.frames(stamps, nodes)
+    fed = camera.frames([stamps[k] for k in taken], [nodes[k] for k in taken])
+    assert fed.stamps_ns == whole.stamps_ns and shutter.unseen == 0
+    np.testing.assert_array_equal(fed.positions, whole.positions)
+
+
+def test_a_feed_sparser_than_the_camera_leaves_frame_instants_unseen():
+    capture = Capture(MotionCapture(CaptureSettings(rate=240.0)))
+    for stamp, state in zip(*states(100)):
+        if stamp % 10_000_000 == 0:                       # 100 Hz
+            capture.add(stamp, state)
+    assert capture.unseen > 0
 
 
 def test_noise_dropouts_and_blur_are_those_asked_for():

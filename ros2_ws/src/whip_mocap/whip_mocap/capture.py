@@ -5,9 +5,10 @@ What a system such as Vicon, OptiTrack or Qualisys gives through its ROS driver,
 PointCloud2 frames of marker positions, rather than the simulator's state:
 
 - markers on chosen whip nodes (`marker_nodes`, 1 the node at the hand, 25 the tip);
-- frames at `rate` of plant time: each shows the whip as it was at the latest state at or
-  before the frame's instant (the plant's whip_state at 1 kHz, or the in-process plant's
-  at the same ticks), stamped with that state's time;
+- frames at `rate` of plant time: each shows the whip at the first state at or after the
+  frame's instant (whip_common.timing.Shutter) of a 1 kHz stream (the plant's whip_state,
+  which then sends only those states: its `camera_rate`; or the in-process plant's at the
+  same ticks), stamped with that state's time;
 - Gaussian noise of `noise_m` per coordinate, positions rounded to float32 (the
   PointCloud2's x, y, z);
 - each marker lost in a frame with probability `dropout`, and whenever it moved faster
@@ -26,6 +27,7 @@ from dataclasses import dataclass
 import zlib
 
 import numpy as np
+from whip_common.timing import Shutter
 
 WHIP_NODES = 25
 DEFAULT_MARKERS = (1, 5, 9, 13, 17, 21, 25)   # the hand, every fourth node, the tip
@@ -117,22 +119,6 @@ class MotionCapture:
         return capture.frames()
 
 
-class Shutter:
-    """When the camera takes a frame: at the first state at or after each k / rate."""
-
-    def __init__(self, rate: float):
-        """Open at time 0, then every 1 / rate s of plant time."""
-        self._period_ns, self._next_ns = 1e9 / rate, 0.0
-
-    def takes(self, stamp_ns: int) -> bool:
-        """Whether the state at `stamp_ns` (states come in time order) gives a frame."""
-        if stamp_ns < self._next_ns:
-            return False
-        while self._next_ns <= stamp_ns:
-            self._next_ns += self._period_ns
-        return True
-
-
 def frame_stamps(state_stamps, rate: float) -> list:
     """Return the stamps of the frames a camera at `rate` takes of states at these stamps."""
     shutter = Shutter(rate)
@@ -148,13 +134,20 @@ class Capture:
         self._shutter, self._last = Shutter(camera.settings.rate), None
         self.stamps, self.positions = [], []
 
+    @property
+    def unseen(self) -> int:
+        """Return the frame instants so far that had no state of their own (a sparse feed)."""
+        return self._shutter.unseen
+
     def add(self, stamp_ns: int, state) -> list:
         """Take one whip state; return the frames it gives ([] or [(stamp, positions)])."""
-        settings, state = self.camera.settings, np.asarray(state, float)
+        settings = self.camera.settings
         if self._rng is None:
-            self._rng = np.random.default_rng([settings.seed, zlib.crc32(state.tobytes())])
+            first = np.asarray(state, float)
+            self._rng = np.random.default_rng([settings.seed, zlib.crc32(first.tobytes())])
         if not self._shutter.takes(stamp_ns):
             return []
+        state = np.asarray(state, float)
         true = state[self.camera._index]
         seen = (true + self._rng.normal(0.0, settings.noise_m, true.shape)).astype(np.float32)
         lost = self._rng.random(len(true)) < settings.dropout

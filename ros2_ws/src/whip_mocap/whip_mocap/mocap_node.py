@@ -1,7 +1,8 @@
 """
 whip_mocap: a motion capture stand-in, as a lab's driver publishes one.
 
-Samples the plant's whip_state (1 kHz of plant time when `whip up --mocap` starts it) with
+Samples the plant's whip_state (a 1 kHz stream of plant time when `whip up --mocap`
+starts it, of which the plant sends only the states the camera takes: its camera_rate) with
 the model of capture.py and publishes what the cameras see on `mocap/markers`:
 sensor_msgs/PointCloud2, one point per marker seen (fields x, y, z: float32, m, in the
 whip_state's frame; id: uint32, the whip node the marker is on), stamped with the time of
@@ -19,6 +20,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import PointCloud2, PointField
 from whip_common.inbox import all_finite, Drops
 from whip_common.liveliness import announce
+from whip_common.lockstep import DirectSubscription
 from whip_common.node_main import run_node
 from whip_common.parameters import (
     accept,
@@ -46,12 +48,16 @@ FIELDS = [PointField(name='x', offset=0, datatype=PointField.FLOAT32, count=1),
 QOS = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST,
                  reliability=ReliabilityPolicy.RELIABLE)
 DEFAULTS = CaptureSettings()
+# s a wait for whip_state lasts, to notice stop()
+WAKE_EVERY = 0.05
 
 PARAMETERS = (
     Spec('marker_nodes', list(DEFAULTS.marker_nodes), 'the whip nodes (1: at the hand, 25: '
          'the tip) that carry a marker; applies from the next throw'),
-    Spec('rate', DEFAULTS.rate, 'camera frames per second of plant time (the plant publishes '
-         'whip_state at 1 kHz for them); applies from the next throw', (1.0, 1000.0)),
+    Spec('rate', DEFAULTS.rate, "camera frames per second of plant time, of the plant's "
+         'whip_state at 1 kHz (the plant sends only the states they take at its camera_rate, '
+         'which whip up --mocap sets to this default); applies from the next throw',
+         (1.0, 1000.0)),
     Spec('noise_m', DEFAULTS.noise_m, 'standard deviation of each coordinate (m); applies '
          'from the next throw', (0.0, 0.1)),
     Spec('latency_s', DEFAULTS.latency_s, 'wall time (s) a frame is delivered after the state '
@@ -75,10 +81,16 @@ def settings_of(given: dict) -> CaptureSettings:
 
 
 class MocapNode(Node):
-    """whip_state in, the cameras' marker frames out, late by the latency."""
+    """
+    whip_state in, the cameras' marker frames out, late by the latency.
+
+    whip_state is read by take in a thread of its own, not by the executor's callbacks:
+    at 1 kHz beside a real-time plant and controller on two cores, a callback's executor
+    round (its wait set rebuilt for every message) cost the loop a share of its deadlines.
+    """
 
     def __init__(self, **node_options):
-        """Declare the parameters; subscribe to whip_state; start the delivery thread."""
+        """Declare the parameters; subscribe to whip_state; start the reading and delivery."""
         super().__init__('whip_mocap', **node_options)
         declare_all(self, PARAMETERS)
         self.add_on_set_parameters_callback(self._check)
@@ -90,7 +102,9 @@ class MocapNode(Node):
         self._stop = threading.Event()
         self._delivery = threading.Thread(target=self._deliver, name='delivery', daemon=True)
         self._delivery.start()
-        self.create_subscription(WhipState, 'whip_state', self._on_state, QOS)
+        self._states = DirectSubscription(self, WhipState, 'whip_state', QOS)
+        self._reader = threading.Thread(target=self._read, name='reader', daemon=True)
+        self._reader.start()
         self._alive = announce(self)
 
     def _check(self, parameters):
@@ -102,6 +116,11 @@ class MocapNode(Node):
             return refuse(str(error))
         return accept()
 
+    def _read(self) -> None:
+        while not self._stop.is_set():
+            self._states.wait(WAKE_EVERY)
+            self._states.take_all(lambda _, message: self._on_state(message))
+
     def _on_state(self, message) -> None:
         stamp = to_nanoseconds(message.header.stamp)
         state = [(p.x, p.y, p.z) for p in message.nodes]
@@ -112,8 +131,14 @@ class MocapNode(Node):
             camera = MotionCapture(settings_of(values(self, names(PARAMETERS))))
             self._capture = Capture(camera)
         self._last_ns = stamp
-        latency = self._capture.camera.settings.latency_s
-        for frame_stamp, positions in self._capture.add(stamp, state):
+        capture, unseen = self._capture, self._capture.unseen
+        latency = capture.camera.settings.latency_s
+        frames = capture.add(stamp, state)
+        if capture.unseen and not unseen:           # said once a throw
+            self.get_logger().warning(
+                f'whip_state is sparser than the camera at {capture.camera.settings.rate:g} '
+                "Hz: frames are missing; set the plant's camera_rate to this rate, or 0")
+        for frame_stamp, positions in frames:
             cloud = self._cloud(message.header.frame_id, frame_stamp, positions)
             with self._ready:
                 self._due.append((time.monotonic() + latency, cloud))
@@ -148,11 +173,13 @@ class MocapNode(Node):
             self._publisher.publish(cloud)
 
     def stop(self) -> None:
-        """End the delivery thread (frames still due are dropped)."""
+        """End the reading and delivery (frames still due are dropped)."""
         self._stop.set()
         with self._ready:
             self._ready.notify()
+        self._reader.join(timeout=1.0)
         self._delivery.join(timeout=1.0)
+        self._states.destroy()
 
 
 def main(args=None):

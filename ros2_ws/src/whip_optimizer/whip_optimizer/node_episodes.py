@@ -13,7 +13,7 @@ from rcl_interfaces.srv import GetParameters
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.parameter import parameter_value_to_python
 from whip_common.episodes import EpisodeFailed, GUARD_TRIPPED, GuardTripped, PLANT_KEYS
-from whip_common.liveliness import CONFIRMED_WITHIN, PeerWatch
+from whip_common.liveliness import CONFIRMED_IN_ANY_CASE, PeerWatch
 from whip_common.movement import Movement
 from whip_common.movement_message import to_message
 from whip_common.services import call, lifecycle_state, resolve, ServiceFailed
@@ -122,7 +122,7 @@ class NodeEpisodes:
                     raise
                 # The plant's command timeout can end the episode before the dead
                 # controller's liveliness lapse is confirmed: wait for it that long.
-                dead = self._watch.wait_for_death(self._deaths, CONFIRMED_WITHIN + 0.5)
+                dead = self._watch.wait_for_death(self._deaths, CONFIRMED_IN_ANY_CASE + 0.5)
                 if not dead:
                     raise
                 self._report(f'{", ".join(dead)} stopped during an episode ({failure}); '

@@ -83,6 +83,10 @@ PARAMETERS = (
          (0.1, 600.0)),
     Spec('viewing_rate', study.VIEWING_RATE, 'whip_state and whip_markers rate in simulation '
          'time (Hz); 0: off', (0.0, 10000.0)),
+    Spec('camera_rate', 0.0, 'with a motion capture reading whip_state: only the states a '
+         'camera at this rate takes of the viewing_rate stream go out (whip_common.timing.'
+         "Shutter), whip_markers with them; whip up --mocap sets the stand-in's rate; 0: "
+         'every view', (0.0, 10000.0)),
     Spec('clock_rate', study.CLOCK_RATE, '/clock rate in simulation time (Hz); 0: off',
          (0.0, 10000.0)),
     Spec('frame_id', 'world', 'frame of the shoulder (origin)'),
@@ -181,7 +185,7 @@ class PlantNode(ServingNode):
                     period_steps(parameter.value, study.TIMESTEP)
                 elif parameter.name == 'realtime_factor' and parameter.value != 0.0:
                     check_realtime_factor(parameter.value)
-                elif parameter.name in ('viewing_rate', 'clock_rate'):
+                elif parameter.name in ('viewing_rate', 'camera_rate', 'clock_rate'):
                     check_rate(parameter.value, parameter.name)
             except ValueError as error:
                 return refuse(str(error))

@@ -18,7 +18,7 @@ from whip_common import study
 from whip_common.episodes import EpisodeFailed
 from whip_common.inbox import MAX_ELEMENTS
 from whip_common.lockstep import DirectSubscriptions, LOCKSTEP_QOS, set_stamp
-from whip_common.timing import to_nanoseconds
+from whip_common.timing import Shutter, to_nanoseconds
 from whip_msgs.msg import TorqueCommand, WhipState
 
 from .command_sources import Command
@@ -226,6 +226,8 @@ class PlantTransport:
         self._state.header.frame_id = settings['frame_id']
         self._view.frame_id = settings['frame_id']
         self._view_every = schedule.ticks_per(settings['viewing_rate'])
+        camera_rate = settings['camera_rate']
+        self._camera = Shutter(camera_rate) if camera_rate > 0 else None
         self._clock_every = schedule.ticks_per(settings['clock_rate'])
         if self._clock_every:
             self._publish_clock(0)
@@ -236,8 +238,7 @@ class PlantTransport:
         if schedule.clock_due(tick, self._clock_every):
             self._later('clock', self._publish_clock, schedule.stamp_ns(tick + 1))
         if schedule.view_due(tick, self._view_every):
-            self._later('view', self._publish_view, schedule.end_stamp_ns(tick),
-                        self._view.capture())
+            self._show(schedule.end_stamp_ns(tick))
         if tick % REFUSE_EVERY == 0 and self._refuse_waiting is not None:
             self._later('refuse', self._refuse_waiting)
 
@@ -253,7 +254,7 @@ class PlantTransport:
         self._pending.clear()
         last = ticks - 1
         if self._schedule.last_view_due(last, self._view_every):
-            self._publish_view(self._schedule.end_stamp_ns(last), self._view.capture())
+            self._show(self._schedule.end_stamp_ns(last), now=True)
 
     def destroy(self) -> None:
         """Destroy the publishers and subscriptions."""
@@ -269,6 +270,15 @@ class PlantTransport:
             self._pending.append((kind, lambda: function(*arguments)))
         else:
             function(*arguments)
+
+    def _show(self, stamp_ns: int, now: bool = False) -> None:
+        """Publish the view at `stamp_ns` (now, or as _later does), if the camera takes it."""
+        if self._camera is not None and not self._camera.takes(stamp_ns):
+            return
+        if now:
+            self._publish_view(stamp_ns, self._view.capture())
+        else:
+            self._later('view', self._publish_view, stamp_ns, self._view.capture())
 
     def _publish_clock(self, stamp_ns: int) -> None:
         set_stamp(self._clock.clock, stamp_ns)

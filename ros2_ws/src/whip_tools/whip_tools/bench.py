@@ -207,8 +207,8 @@ def realtime(repeats: int = 1, setups=SETUPS, report=print) -> dict:
     For each setup (plain; a driver's: plant and controller on CPUs of their own, each
     polling for the other's message, the plant at SCHED_FIFO, locked memory, a frozen
     collector: whip up --realtime's; the same with the motion capture stand-in up beside
-    them, sampling whip_state at 1 kHz: whip up --realtime --mocap's four processes on the
-    machine's CPUs) and command delay (0, 1): the system's real-time
+    them, fed its camera's states of a 1 kHz whip_state: whip up --realtime --mocap's four
+    processes on the machine's CPUs) and command delay (0, 1): the system's real-time
     episodes over the six Table 1 movements, then the floor (whip_tools.floor: a bare rclpy
     ping-pong with the same messages, scheduling, polling, deadline and miss accounting, the
     plant burning the physics time the system measured) for as many ticks. Prints one row

@@ -134,7 +134,9 @@ def node_parameters(control_period: float = None, realtime: float = None,
     Parameter overrides per node for the options of `whip up` and `whip demo`.
 
     `mocap` (the motion capture stand-in is up) has the plant publish whip_state at the
-    rate the stand-in samples (FEED_RATE of plant time).
+    rate the stand-in samples (FEED_RATE of plant time), only at the instants its camera
+    takes at its default rate (the plant's camera_rate): a quarter of the messages at
+    240 Hz, which the real-time loop beside the stand-in needs.
 
     `realtime` (a factor) also turns on the real-time setup of plant and controller, each
     on a CPU of its own where there are two; `respawn` makes the optimiser wait for a
@@ -146,8 +148,8 @@ def node_parameters(control_period: float = None, realtime: float = None,
     if control_period:
         plant['control_period'] = control_period
     if mocap:
-        from whip_mocap.capture import FEED_RATE
-        plant['viewing_rate'] = FEED_RATE
+        from whip_mocap.capture import DEFAULT_RATE, FEED_RATE
+        plant.update(viewing_rate=FEED_RATE, camera_rate=DEFAULT_RATE)
     if command_delay is not None:
         plant['command_delay_ticks'] = command_delay
     if whip is not None:

@@ -38,8 +38,9 @@ def add_arguments(parser) -> None:
     parser.add_argument('--mocap', action='store_true',
                         help='also start the motion capture stand-in (whip_mocap: markers on '
                         "the whip as PointCloud2 on mocap/markers, as a lab's driver "
-                        'publishes them), with the plant publishing whip_state at 1 kHz for '
-                        'it; strikes then see the throws through it')
+                        'publishes them), with the plant publishing whip_state for it (the '
+                        "camera's instants of a 1 kHz stream); strikes then see the throws "
+                        'through it')
     parser.add_argument('--respawn', action='store_true',
                         help='start a node that died again and bring it back to active (as '
                         "launch_ros's respawn): a search waits for it and goes on")

@@ -48,8 +48,9 @@ FIELDS = [PointField(name='x', offset=0, datatype=PointField.FLOAT32, count=1),
 QOS = QoSProfile(depth=10_000, history=HistoryPolicy.KEEP_LAST,
                  reliability=ReliabilityPolicy.RELIABLE)
 DEFAULTS = CaptureSettings()
-# s a wait for whip_state lasts, to notice stop()
+# s a wait for whip_state lasts, to notice stop(); the reader ends within a few of them
 WAKE_EVERY = 0.05
+THREADS_END_WITHIN = 5.0
 
 PARAMETERS = (
     Spec('marker_nodes', list(DEFAULTS.marker_nodes), 'the whip nodes (1: at the hand, 25: '
@@ -119,7 +120,10 @@ class MocapNode(Node):
     def _read(self) -> None:
         while not self._stop.is_set():
             self._states.wait(WAKE_EVERY)
-            self._states.take_all(lambda _, message: self._on_state(message))
+            message = self._states.take_now()
+            while message is not None and not self._stop.is_set():
+                self._on_state(message)
+                message = self._states.take_now()
 
     def _on_state(self, message) -> None:
         stamp = to_nanoseconds(message.header.stamp)
@@ -173,15 +177,22 @@ class MocapNode(Node):
             self._publisher.publish(cloud)
 
     def stop(self) -> None:
-        """End the reading and delivery (frames still due are dropped)."""
+        """End the reading and delivery (frames still due are dropped); once."""
+        if self._stop.is_set():
+            return
         self._stop.set()
         with self._ready:
             self._ready.notify()
-        self._reader.join(timeout=1.0)
         self._delivery.join(timeout=1.0)
+        self._reader.join(timeout=THREADS_END_WITHIN)
         self._states.destroy()
+
+    def destroy_node(self):
+        """Stop first: a reader waiting on the subscription as it is destroyed crashes."""
+        self.stop()
+        return super().destroy_node()
 
 
 def main(args=None):
     """Run the motion capture stand-in until Ctrl-C or SIGTERM."""
-    return run_node(MocapNode, args, stop=MocapNode.stop)
+    return run_node(MocapNode, args)

@@ -85,9 +85,16 @@ def episodes(client):
     return episodes
 
 
+# Files run first: the longest (make demo's full search, ~200-290 s), so that the other
+# worker runs the rest beside it instead of idling at the end of `make test`'s parallel part.
+FIRST = ('test_demo.py',)
+# Files run last: the container test, whose image .ci/run builds in the background meanwhile.
+LAST = ('test_docker.py',)
+
+
 def pytest_collection_modifyitems(items):
-    """Run the container test last: .ci/run builds its image in the background meanwhile."""
-    items.sort(key=lambda item: item.path.name == 'test_docker.py')
+    """Order the files: FIRST, then the others as collected, then LAST."""
+    items.sort(key=lambda item: (item.path.name not in FIRST) + (item.path.name in LAST))
 
 
 @pytest.hookimpl(hookwrapper=True)

@@ -1,4 +1,4 @@
-"""run_node with real rclpy, in a process of its own: a signal while the node starts."""
+"""run_node with real rclpy, in a process of its own: a signal while the node starts or runs."""
 import os
 import subprocess
 import sys
@@ -33,4 +33,42 @@ def test_a_signal_while_the_node_starts_is_held_and_its_stop_runs(name):
                          capture_output=True, text=True, timeout=30, env=env)
     assert run.returncode == 0, run.stderr
     assert run.stdout.split() == ['constructed', 'stopped'], run.stderr
+    assert 'Traceback' not in run.stderr
+
+
+# A node whose callback takes the KeyboardInterrupt a signal raises, as a pybind11 cast in
+# rclpy does (it comes out as a RuntimeError the plant's episode service answers): the node
+# must still end, and its stop run.
+INTERRUPT_SWALLOWED = """
+import os, signal, sys, time
+from rclpy.node import Node
+from whip_common.node_main import run_node
+
+class Swallowing(Node):
+    def __init__(self):
+        super().__init__('whip_test_swallowing')
+        self.create_timer(0.1, self.tick)
+
+    def tick(self):
+        try:
+            os.kill(os.getpid(), signal.{signal})
+            time.sleep(1.0)
+        except KeyboardInterrupt:
+            print('swallowed', flush=True)
+
+def stop(node):
+    print('stopped', flush=True)
+
+sys.exit(run_node(Swallowing, stop=stop))
+"""
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize('name', ['SIGINT', 'SIGTERM'])
+def test_a_signal_a_callback_swallowed_still_ends_the_node(name):
+    env = {**os.environ, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+    run = subprocess.run([sys.executable, '-c', INTERRUPT_SWALLOWED.format(signal=name)],
+                         capture_output=True, text=True, timeout=30, env=env)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ['swallowed', 'stopped'], run.stderr
     assert 'Traceback' not in run.stderr

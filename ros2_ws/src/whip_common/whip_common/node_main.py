@@ -9,6 +9,11 @@ the executor is spun in slices of WAKE_EVERY (Python runs a signal's handler whe
 thread leaves the executor's wait), and on Ctrl-C, SIGTERM (held while the node starts) or
 a failure the node's own `stop` runs (a search ended, a bag closed), then the executor is
 shut down, the node destroyed, and only then the context.
+
+A signal is also recorded, not only raised: a KeyboardInterrupt raised inside rclpy's C++
+(a pybind11 cast calling back into Python) comes out as a RuntimeError ("Unable to convert
+call argument"), which a callback answering its caller whatever went wrong takes. A plant
+signalled mid-episode went on serving until it was killed.
 """
 from contextlib import contextmanager
 import signal
@@ -57,6 +62,7 @@ def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -
             executor.shutdown()
             node.destroy_node()
             rclpy.try_shutdown()
+            _on_signals(signal.default_int_handler)
     return getattr(node, 'exit_status', 0)
 
 
@@ -67,16 +73,26 @@ def _held_signals():
 
     Raised in the middle of a node's constructor, KeyboardInterrupt would leave work it had
     started (a recorder's thread, an open bag) with no `stop`: a recorder signalled while
-    still starting, on a loaded machine, exited without closing its bag.
+    still starting, on a loaded machine, exited without closing its bag. Once it has
+    started, a signal interrupts the node and is still recorded in the list.
     """
     came = []
-    for number in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(number, lambda signum, _: came.append(signum))
+    _on_signals(lambda signum, _: came.append(signum))
     try:
         yield came
     finally:
-        for number in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(number, signal.default_int_handler)
+        _on_signals(lambda signum, _: _interrupt(came, signum))
+
+
+def _interrupt(came, signum):
+    """Record the signal for the spin loop, then interrupt what the main thread runs."""
+    came.append(signum)
+    raise KeyboardInterrupt
+
+
+def _on_signals(handler):
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, handler)
 
 
 def _ended(node) -> bool:

@@ -10,12 +10,23 @@ if [ ! -x "$VENV/bin/python" ]; then
     echo "setup: creating $VENV"
     "$PYTHON" -m venv "$VENV"
 fi
+# uv installs the pins: the same wheels as pip, fetched and unpacked in parallel (about a
+# tenth of pip's minute here). pip installs uv itself, so pip's own settings reach it; uv
+# is given pip's index and CA bundle where they are set. Files are copied, not hard-linked
+# from uv's cache: the CMake patch below rewrites files of the venv in place.
+UV_VERSION=0.13.15
 stamp="$VENV/.requirements.sha256"
 want=$(sha256sum requirements.txt | cut -d' ' -f1)
 if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
     echo "setup: installing pinned dependencies (requirements.txt)"
-    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -r requirements.txt 2>&1 \
+    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "uv==$UV_VERSION" 2>&1 \
         | { grep -v "is ignored: it is neither a file nor a directory" || true; }
+    index=$("$VENV/bin/python" -m pip config get global.index-url 2>/dev/null || true)
+    index=${PIP_INDEX_URL:-$index}
+    cert=${PIP_CERT:-$("$VENV/bin/python" -m pip config get global.cert 2>/dev/null || true)}
+    [ -z "$cert" ] || export SSL_CERT_FILE="$cert"
+    UV_LINK_MODE=copy "$VENV/bin/uv" pip install --quiet --python "$VENV/bin/python" \
+        ${index:+--index-url "$index"} -r requirements.txt
     echo "$want" > "$stamp"
 fi
 

@@ -1,5 +1,7 @@
+from collections import defaultdict
 import os
 import random
+import resource
 
 import pytest
 
@@ -99,9 +101,15 @@ def pytest_collection_modifyitems(items):
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
-    """Name where the nodes' logs are in the report of a failed test of a module with nodes."""
+    """
+    Name where the nodes' logs are in the report of a failed test of a module with nodes.
+
+    A teardown's report carries the test's CPU seconds (xdist sends it to the controller).
+    """
     outcome = yield
     report = outcome.get_result()
+    if call.when == 'teardown':
+        report.user_properties.append(('cpu_s', _cpu_seconds() - item.cpu_at_start))
     logs = getattr(item.module, 'NODE_LOGS', None)
     if report.failed and logs is not None:
         tails = [f"the nodes' output, one log per node: {logs}"]
@@ -109,3 +117,40 @@ def pytest_runtest_makereport(item, call):
             tails += [f'--- {log.name}, its last lines:',
                       *log.read_text(errors='replace').splitlines()[-12:]]
         report.sections.append(('node logs', '\n'.join(tails)))
+
+
+# The files whose tests (and the processes they started and waited for) took the most CPU:
+# the suite is CPU-bound on 2 cores, so these are what its length is made of.
+CPU_FILES_SHOWN = 15
+_cpu_by_file = defaultdict(float)
+
+
+def _cpu_seconds() -> float:
+    """CPU time of this process and of the children it has waited for, user and system."""
+    used = 0.0
+    for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN):
+        usage = resource.getrusage(who)
+        used += usage.ru_utime + usage.ru_stime
+    return used
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item):
+    item.cpu_at_start = _cpu_seconds()
+    yield
+
+
+def pytest_runtest_logreport(report):
+    for key, value in report.user_properties:
+        if key == 'cpu_s':
+            _cpu_by_file[report.fspath] += value
+
+
+def pytest_terminal_summary(terminalreporter):
+    if not _cpu_by_file:
+        return
+    total = sum(_cpu_by_file.values())
+    terminalreporter.section(f'CPU seconds by file (tests and the processes they waited for; '
+                             f'{total:.0f} s in all)')
+    for path, used in sorted(_cpu_by_file.items(), key=lambda kv: -kv[1])[:CPU_FILES_SHOWN]:
+        terminalreporter.write_line(f'{used:8.1f}s  {path}')

@@ -2,9 +2,10 @@
 README's `whip bench episode | nodes | realtime | atlas | checks`, each benchmark run once.
 
 A benchmark's figures are the machine's, not the code's: this checks that each runs on the
-built workspace and prints the ratios and tables it promises (`--repeats 1`), not what they
-come to. The real-time benchmark runs with nothing beside it (marked alone): its loop keeps
-the wall clock, and a loaded machine could trip its guard.
+built workspace and prints the ratios and tables it promises (`--repeats 1`; the nodes
+benchmark at 1 ms only, its 0.1 ms episodes ten times as many round trips on the same
+code), not what they come to. The real-time benchmark runs with nothing beside it (marked
+alone): its loop keeps the wall clock, and a loaded machine could trip its guard.
 """
 import re
 import subprocess
@@ -38,9 +39,12 @@ def test_the_line_names_every_benchmark_checked_here():
     assert benchmarks() == list(PRINTS)
 
 
+OPTIONS = {'nodes': ('--control-period', '0.001')}
+
+
 @pytest.mark.parametrize('name', [n for n in PRINTS if n != 'realtime'])
 def test_a_benchmark_prints_its_figures(isolated_ros_domain, name):
-    printed = bench(name)
+    printed = bench(name, *OPTIONS.get(name, ()))
     assert re.search(PRINTS[name], printed), printed[-3000:]
 
 
@@ -52,8 +56,10 @@ def test_the_real_time_benchmark_prints_its_table(isolated_ros_domain):
     assert 'real-time setup |' not in printed and '| plain |' not in printed
 
 
-def test_a_setup_is_refused_for_another_benchmark():
-    done = subprocess.run(['whip', 'bench', 'checks', '--setup', 'mocap'],
+@pytest.mark.parametrize('option, value, benchmark', [('--setup', 'mocap', 'realtime'),
+                                                      ('--control-period', '0.001', 'nodes')])
+def test_an_option_is_refused_for_another_benchmark(option, value, benchmark):
+    done = subprocess.run(['whip', 'bench', 'checks', option, value],
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and done.stderr.strip() == \
-        'whip bench: --setup is for the realtime benchmark, not checks', done.stderr
+        f'whip bench: {option} is for the {benchmark} benchmark, not checks', done.stderr

@@ -51,9 +51,13 @@ def episode_vs_bare(repeats: int = 5, target: int = 6, report=print) -> float:
     return median
 
 
-def nodes_vs_inprocess(repeats: int = 3, target: int = 6, report=print) -> dict:
+NODES_PERIODS = (1e-4, 1e-3)      # s: the study's period and a robot's
+
+
+def nodes_vs_inprocess(repeats: int = 3, target: int = 6, report=print,
+                       periods=NODES_PERIODS) -> dict:
     """
-    Distributed episode wall time (client side) / in-process, at 0.1 ms and 1 ms.
+    Distributed episode wall time (client side) / in-process, at each of `periods`.
 
     With plant and controller free to run on any CPU, and pinned to one CPU.
 
@@ -67,11 +71,11 @@ def nodes_vs_inprocess(repeats: int = 3, target: int = 6, report=print) -> dict:
     import os
     ratios = {}
     for cpu in (None, (os.cpu_count() or 1) - 1):
-        ratios[cpu] = _nodes_vs_inprocess(repeats, target, report, cpu)
+        ratios[cpu] = _nodes_vs_inprocess(repeats, target, report, cpu, periods)
     return ratios
 
 
-def _nodes_vs_inprocess(repeats, target, report, cpu) -> dict:
+def _nodes_vs_inprocess(repeats, target, report, cpu, periods) -> dict:
     from whip_optimizer.node_episodes import NodeEpisodes
 
     from .launcher import LOCKSTEP_PAIR, NodeProcesses
@@ -81,7 +85,7 @@ def _nodes_vs_inprocess(repeats, target, report, cpu) -> dict:
     ratios = {}
     placement = 'any CPU' if cpu is None else f'both on CPU {cpu}'
     with NodeProcesses(nodes=LOCKSTEP_PAIR, lockstep_cpu=cpu), ros_node('whip_bench') as node:
-        for period in (1e-4, 1e-3):
+        for period in periods:
             local = EpisodeRunner(control_period=period)
             remote = NodeEpisodes(node, control_period=period)
             remote.run(movement, xyz)                      # warm up (discovery, caches)

@@ -32,6 +32,9 @@ def add_arguments(parser) -> None:
                         help='realtime only: a setup to run (repeatable; default all three): '
                         "plain; driver (a driver's setup: CPUs, SCHED_FIFO, locked memory); "
                         "mocap (the driver's setup with the motion capture beside it)")
+    parser.add_argument('--control-period', type=arguments.control_period, action='append',
+                        help='nodes only: a control period (s) to compare at (repeatable; '
+                        'default 0.0001 and 0.001)')
 
 
 def main(args) -> int:
@@ -39,6 +42,9 @@ def main(args) -> int:
     from .. import bench
     if args.setup and args.what != 'realtime':
         raise arguments.UsageError(f'--setup is for the realtime benchmark, not {args.what}')
+    if args.control_period and args.what != 'nodes':
+        raise arguments.UsageError('--control-period is for the nodes benchmark, not '
+                                   f'{args.what}')
     if args.what == 'episode':
         bench.episode_vs_bare(repeats=args.repeats)
     elif args.what == 'workers':
@@ -55,5 +61,6 @@ def main(args) -> int:
     elif args.what == 'checks':
         bench.checks_cost()
     else:
-        bench.nodes_vs_inprocess(repeats=args.repeats)
+        bench.nodes_vs_inprocess(repeats=args.repeats,
+                                 periods=tuple(args.control_period or bench.NODES_PERIODS))
     return 0

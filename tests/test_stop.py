@@ -7,6 +7,7 @@ node destroyed before the context shuts down. A busy CPU beside the nodes (a sta
 context down under it.
 """
 import multiprocessing
+import os
 import signal
 import subprocess
 
@@ -21,13 +22,14 @@ ROUNDS = 5
 
 
 def burn(stop):
+    os.nice(19)           # it takes what the tests beside leave: `make test` runs two workers
     while not stop.is_set():
         pass
 
 
 @pytest.fixture
 def busy_cpu():
-    """Keep a CPU busy with a spinning process for the test's length."""
+    """Keep a CPU busy with a spinning process for the test's length, at the lowest priority."""
     stop = multiprocessing.Event()
     burner = multiprocessing.Process(target=burn, args=(stop,), daemon=True)
     burner.start()

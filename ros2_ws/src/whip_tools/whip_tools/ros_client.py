@@ -9,6 +9,7 @@ import rclpy
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 from whip_common.liveliness import PeerWatch
 from whip_common.lockstep import wait_until
 from whip_common.services import ask_parameters, call, RESEND_EVERY, ServiceFailed
@@ -41,13 +42,18 @@ def ros_node(name: str = 'whip_cli'):
     node = rclpy.create_node(f'{name}_{os.getpid()}', context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
+    # The spin ends when `done` is: shut down from this thread while the spinner ran, the
+    # executor's guard condition was destroyed under a callback ending (InvalidHandle).
+    done = Future()
+    spinner = threading.Thread(target=executor.spin_until_future_complete, args=(done,),
+                               daemon=True)
     spinner.start()
     try:
         yield node
     finally:
-        executor.shutdown()
+        done.set_result(None)
         spinner.join(timeout=5.0)
+        executor.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=context)
 

@@ -25,12 +25,17 @@ sys.exit(run_node(Starting, stop=stop))
 """
 
 
+def run_script(script: str) -> subprocess.CompletedProcess:
+    """Run `script` in a Python process of its own (a hang fails at 30 s)."""
+    env = {**os.environ, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+    return subprocess.run([sys.executable, '-c', script], capture_output=True, text=True,
+                          timeout=30, env=env)
+
+
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize('name', ['SIGINT', 'SIGTERM'])
 def test_a_signal_while_the_node_starts_is_held_and_its_stop_runs(name):
-    env = {**os.environ, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
-    run = subprocess.run([sys.executable, '-c', SIGNALLED_WHILE_STARTING.format(signal=name)],
-                         capture_output=True, text=True, timeout=30, env=env)
+    run = run_script(SIGNALLED_WHILE_STARTING.format(signal=name))
     assert run.returncode == 0, run.stderr
     assert run.stdout.split() == ['constructed', 'stopped'], run.stderr
     assert 'Traceback' not in run.stderr
@@ -66,9 +71,7 @@ sys.exit(run_node(Swallowing, stop=stop))
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize('name', ['SIGINT', 'SIGTERM'])
 def test_a_signal_a_callback_swallowed_still_ends_the_node(name):
-    env = {**os.environ, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
-    run = subprocess.run([sys.executable, '-c', INTERRUPT_SWALLOWED.format(signal=name)],
-                         capture_output=True, text=True, timeout=30, env=env)
+    run = run_script(INTERRUPT_SWALLOWED.format(signal=name))
     assert run.returncode == 0, run.stderr
     assert run.stdout.split() == ['swallowed', 'stopped'], run.stderr
     assert 'Traceback' not in run.stderr

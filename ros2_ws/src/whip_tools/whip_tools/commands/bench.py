@@ -21,6 +21,9 @@ BENCHMARKS = {
              'on 2 worker processes, beside a bare mj_step loop',
 }
 
+# The options that belong to one benchmark (argparse's dest: that benchmark).
+OPTION_OF = {'setup': 'realtime', 'control_period': 'nodes'}
+
 
 def add_arguments(parser) -> None:
     """Return the benchmark to run."""
@@ -40,11 +43,10 @@ def add_arguments(parser) -> None:
 def main(args) -> int:
     """Run the benchmark."""
     from .. import bench
-    if args.setup and args.what != 'realtime':
-        raise arguments.UsageError(f'--setup is for the realtime benchmark, not {args.what}')
-    if args.control_period and args.what != 'nodes':
-        raise arguments.UsageError('--control-period is for the nodes benchmark, not '
-                                   f'{args.what}')
+    for option, benchmark in OPTION_OF.items():
+        if getattr(args, option) and args.what != benchmark:
+            raise arguments.UsageError(f"--{option.replace('_', '-')} is for the {benchmark} "
+                                       f'benchmark, not {args.what}')
     if args.what == 'episode':
         bench.episode_vs_bare(repeats=args.repeats)
     elif args.what == 'workers':

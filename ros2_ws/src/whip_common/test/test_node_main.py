@@ -41,37 +41,40 @@ def test_a_signal_while_the_node_starts_is_held_and_its_stop_runs(name):
     assert 'Traceback' not in run.stderr
 
 
-# A node whose callback takes the KeyboardInterrupt a signal raises, as a pybind11 cast in
-# rclpy does (it comes out as a RuntimeError the plant's episode service answers): the node
-# must still end, and its stop run.
-INTERRUPT_SWALLOWED = """
+# A node whose callback runs long (as the plant's episode does) and is signalled in it: the
+# signal is not raised in the callback (raised, it came out of rclpy's C++ as a RuntimeError
+# or a SystemError), the callback sees `signalled()` and ends, the node ends with status 0,
+# and its stop runs whole though a second signal comes while it runs.
+SIGNALLED_IN_A_LONG_CALLBACK = """
 import os, signal, sys, time
 from rclpy.node import Node
-from whip_common.node_main import run_node
+from whip_common.node_main import run_node, signalled
 
-class Swallowing(Node):
+class Long(Node):
     def __init__(self):
-        super().__init__('whip_test_swallowing')
+        super().__init__('whip_test_long')
         self.create_timer(0.1, self.tick)
 
     def tick(self):
-        try:
-            os.kill(os.getpid(), signal.{signal})
-            time.sleep(1.0)
-        except KeyboardInterrupt:
-            print('swallowed', flush=True)
+        os.kill(os.getpid(), signal.{signal})
+        ends = time.monotonic() + 10.0
+        while not signalled() and time.monotonic() < ends:
+            time.sleep(0.01)
+        print('noticed' if signalled() else 'unnoticed', flush=True)
 
 def stop(node):
+    os.kill(os.getpid(), signal.{signal})
+    time.sleep(0.2)
     print('stopped', flush=True)
 
-sys.exit(run_node(Swallowing, stop=stop))
+sys.exit(run_node(Long, stop=stop))
 """
 
 
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize('name', ['SIGINT', 'SIGTERM'])
-def test_a_signal_a_callback_swallowed_still_ends_the_node(name):
-    run = run_script(INTERRUPT_SWALLOWED.format(signal=name))
+def test_a_signal_in_a_long_callback_is_noticed_not_raised_and_the_stop_runs_whole(name):
+    run = run_script(SIGNALLED_IN_A_LONG_CALLBACK.format(signal=name))
     assert run.returncode == 0, run.stderr
-    assert run.stdout.split() == ['swallowed', 'stopped'], run.stderr
+    assert run.stdout.split() == ['noticed', 'stopped'], run.stderr
     assert 'Traceback' not in run.stderr

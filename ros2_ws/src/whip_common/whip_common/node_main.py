@@ -6,16 +6,19 @@ shuts the context down first, under a running callback, and destroying a service
 that crashed a process now and then on a loaded machine (a segmentation fault). The node
 is made from its parameters (`make_node`: a refused value ends the start with status 2),
 the executor is spun in slices of WAKE_EVERY (Python runs a signal's handler when the main
-thread leaves the executor's wait), and on Ctrl-C, SIGTERM (held while the node starts) or
-a failure the node's own `stop` runs (a search ended, a bag closed), then the executor is
-shut down, the node destroyed, and only then the context.
+thread leaves the executor's wait), and on Ctrl-C, SIGTERM or a failure the node's own
+`stop` runs (a search ended, a bag closed), then the executor is shut down, the node
+destroyed, and only then the context.
 
-A signal is also recorded, not only raised: a KeyboardInterrupt raised inside rclpy's C++
-(a pybind11 cast calling back into Python) comes out as a RuntimeError ("Unable to convert
-call argument"), which a callback answering its caller whatever went wrong takes. A plant
-signalled mid-episode went on serving until it was killed.
+A signal is recorded, never raised: the spin loop ends on it, and a callback that runs long
+(the plant's episode) asks `signalled()` and ends. Raised as KeyboardInterrupt it came
+wherever the main thread was, often inside rclpy, and came out as something else: through a
+pybind11 cast a RuntimeError, which the plant's episode service answered as a failed episode
+(the plant went on serving until it was killed); out of a C function a SystemError (a
+controller's traceback and status 1); in a Task's constructor a half-made Task (an
+optimiser's traceback). Recorded, a signal cannot cut a node's constructor short (a recorder
+that had opened its bag would exit without closing it), nor its `stop`.
 """
-from contextlib import contextmanager
 import signal
 import time
 
@@ -28,6 +31,7 @@ from .parameters import make_node
 # s: how soon a node spun in slices, without rclpy's signal handler, sees a signal
 WAKE_EVERY = 0.2
 SHUT_DOWN_STATUS = 3            # the exit status of a node ended by its lifecycle's shutdown
+_came = []                      # the signals that came: one process, one node's main
 
 
 def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -> int:
@@ -41,18 +45,18 @@ def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -
     until then.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    with _held_signals() as came:       # a node that exists is always stopped by its `stop`
-        node = make_node(make)
-        if node is not None:
-            executor = make_executor()
-            executor.add_node(node)
+    _came.clear()
+    _on_signals(lambda signum, _: _came.append(signum))
+    node = make_node(make)
     if node is None:
         rclpy.try_shutdown()
         return 2
+    executor = make_executor()
+    executor.add_node(node)
     try:
-        while not came and rclpy.ok(context=node.context) and not _ended(node):
+        while not _came and rclpy.ok(context=node.context) and not _ended(node):
             executor.spin_once(timeout_sec=WAKE_EVERY)       # a failure shuts the context down
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         try:
@@ -66,28 +70,9 @@ def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -
     return getattr(node, 'exit_status', 0)
 
 
-@contextmanager
-def _held_signals():
-    """
-    Hold Ctrl-C and SIGTERM while a node starts; yield the list of those that came.
-
-    Raised in the middle of a node's constructor, KeyboardInterrupt would leave work it had
-    started (a recorder's thread, an open bag) with no `stop`: a recorder signalled while
-    still starting, on a loaded machine, exited without closing its bag. Once it has
-    started, a signal interrupts the node and is still recorded in the list.
-    """
-    came = []
-    _on_signals(lambda signum, _: came.append(signum))
-    try:
-        yield came
-    finally:
-        _on_signals(lambda signum, _: _interrupt(came, signum))
-
-
-def _interrupt(came, signum):
-    """Record the signal for the spin loop, then interrupt what the main thread runs."""
-    came.append(signum)
-    raise KeyboardInterrupt
+def signalled() -> bool:
+    """Whether Ctrl-C or SIGTERM came since `run_node` started: a long callback's cue to end."""
+    return bool(_came)
 
 
 def _on_signals(handler):

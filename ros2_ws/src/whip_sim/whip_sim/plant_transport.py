@@ -18,6 +18,7 @@ from whip_common import study
 from whip_common.episodes import EpisodeFailed
 from whip_common.inbox import MAX_ELEMENTS
 from whip_common.lockstep import DirectSubscriptions, LOCKSTEP_QOS, set_stamp
+from whip_common.node_main import signalled
 from whip_common.timing import Shutter, to_nanoseconds
 from whip_msgs.msg import TorqueCommand, WhipState
 
@@ -92,8 +93,11 @@ class PlantTransport:
 
         A TorqueCommand carries the stamp of the state it answers; a Float64MultiArray
         (forward command, real time only) does not: it answers the latest state. Lockstep
-        needs stamped commands, so it neither waits on nor takes forward ones.
+        needs stamped commands, so it neither waits on nor takes forward ones. A signal to
+        the node ends the episode here, with an answer to its caller.
         """
+        if signalled():
+            raise EpisodeFailed('stopped: the plant was signalled (Ctrl-C or SIGTERM)')
         found = self._commands.take_any(timeout_s, poll_s,
                                         among=None if self._realtime else STAMPED_ONLY)
         if found is None:

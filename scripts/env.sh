@@ -7,6 +7,7 @@ if [ -f "$_whip_root/ros2_ws/install/setup.sh" ]; then
 fi
 # runs/ (logs, bags) under WHIP_ROOT: a caller's is kept (the image's /home/whip, a test's)
 export WHIP_ROOT="${WHIP_ROOT:-$_whip_root}"
-# MuJoCo's offscreen renderer (whip report --video) without a display: OSMesa.
-export MUJOCO_GL="${MUJOCO_GL:-osmesa}" PYOPENGL_PLATFORM="${PYOPENGL_PLATFORM:-osmesa}"
+# No OpenGL backend loaded when MuJoCo is imported (0.3 s in every node and `whip` command):
+# whip report --video makes its own OSMesa context (whip_analysis.video).
+export MUJOCO_GL="${MUJOCO_GL:-disable}"
 unset _whip_root

@@ -119,10 +119,12 @@ def pytest_runtest_makereport(item, call):
         report.sections.append(('node logs', '\n'.join(tails)))
 
 
-# The files whose tests (and the processes they started and waited for) took the most CPU:
-# the suite is CPU-bound on 2 cores, so these are what its length is made of.
+# The files whose tests (and the processes they started and waited for) took the most CPU,
+# with their wall time: on 2 cores the CPU is what the suite's length is made of, and a file
+# whose wall time is well above its CPU time waits.
 CPU_FILES_SHOWN = 15
 _cpu_by_file = defaultdict(float)
+_wall_by_file = defaultdict(float)
 
 
 def _cpu_seconds() -> float:
@@ -141,6 +143,7 @@ def pytest_runtest_protocol(item):
 
 
 def pytest_runtest_logreport(report):
+    _wall_by_file[report.fspath] += report.duration
     for key, value in report.user_properties:
         if key == 'cpu_s':
             _cpu_by_file[report.fspath] += value
@@ -151,6 +154,6 @@ def pytest_terminal_summary(terminalreporter):
         return
     total = sum(_cpu_by_file.values())
     terminalreporter.section(f'CPU seconds by file (tests and the processes they waited for; '
-                             f'{total:.0f} s in all)')
+                             f'{total:.0f} s in all), and wall seconds')
     for path, used in sorted(_cpu_by_file.items(), key=lambda kv: -kv[1])[:CPU_FILES_SHOWN]:
-        terminalreporter.write_line(f'{used:8.1f}s  {path}')
+        terminalreporter.write_line(f'{used:8.1f}s CPU {_wall_by_file[path]:8.1f}s wall  {path}')

@@ -16,6 +16,7 @@ from whip_common.lockstep import wait_until
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_common.targets import target_position
+from whip_common.timing import to_nanoseconds
 from whip_mocap.capture import CaptureSettings, frame_stamps
 from whip_msgs.msg import WhipState
 from whip_search.evaluation_log import read_log
@@ -52,13 +53,22 @@ def test_the_markers_are_point_clouds_of_the_marker_nodes(nodes, client):
     client.create_subscription(WhipState, '/whip_state', states.append, 10_000)
     assert wait_until(lambda: client.count_publishers('/mocap/markers') == 1, 10.0)
     from whip_optimizer.node_episodes import NodeEpisodes
-    NodeEpisodes(client, control_period=PERIOD).run(Movement.from_params(TABLE1[3]),
-                                                    target_position(3))
+    episodes = NodeEpisodes(client, control_period=PERIOD)
+    # A first episode until its last frame arrives: a writer that has not yet found this
+    # client's new reader sends it nothing (a clean-clone run on a loaded machine had 3 of
+    # the stand-in's 289 frames missing), and frames come in order.
+    episodes.run(Movement.from_params(TABLE1[3]), target_position(3))
+    assert wait_until(lambda: clouds and states and
+                      to_nanoseconds(clouds[-1].header.stamp) ==
+                      to_nanoseconds(states[-1].header.stamp), 10.0), len(clouds)
+    clouds.clear()
+    states.clear()
+    episodes.run(Movement.from_params(TABLE1[3]), target_position(3))
     assert wait_until(lambda: len(clouds) > 100, 10.0), len(clouds)
     # The plant sends only the states the camera takes of a 1 kHz stream (its camera_rate):
     # one frame each.
     assert wait_until(lambda: len(clouds) == len(states), 10.0), (len(clouds), len(states))
-    sent = [s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in states]
+    sent = [to_nanoseconds(s.header.stamp) for s in states]
     stream = range(FEED_NS, sent[-1] + 1, FEED_NS)
     assert sent == frame_stamps(stream, CaptureSettings().rate) and len(sent) < len(stream) / 4
     cloud = clouds[50]
@@ -66,7 +76,7 @@ def test_the_markers_are_point_clouds_of_the_marker_nodes(nodes, client):
     points = np.frombuffer(bytes(cloud.data), [('x', '<f4'), ('y', '<f4'), ('z', '<f4'),
                                                ('id', '<u4')])
     assert set(points['id']) <= set(CaptureSettings().marker_nodes) and len(points) >= 4
-    stamps = [c.header.stamp.sec * 10**9 + c.header.stamp.nanosec for c in clouds[:60]]
+    stamps = [to_nanoseconds(c.header.stamp) for c in clouds[:60]]
     assert set(np.diff(stamps)) <= {4_000_000, 5_000_000}          # 240 Hz in plant time
 
 

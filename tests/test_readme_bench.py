@@ -4,8 +4,9 @@ README's `whip bench episode | nodes | realtime | atlas | checks`, each benchmar
 A benchmark's figures are the machine's, not the code's: this checks that each runs on the
 built workspace and prints the ratios and tables it promises (`--repeats 1`; the nodes
 benchmark at 1 ms only, its 0.1 ms episodes ten times as many round trips on the same
-code), not what they come to. The real-time benchmark runs with nothing beside it (marked
-alone): its loop keeps the wall clock, and a loaded machine could trip its guard.
+code; the real-time benchmark on one movement), not what they come to. The real-time
+benchmark runs with nothing beside it (marked alone): its loop keeps the wall clock, and a
+loaded machine could trip its guard.
 """
 import re
 import subprocess
@@ -50,13 +51,15 @@ def test_a_benchmark_prints_its_figures(isolated_ros_domain, name):
 
 @pytest.mark.alone
 def test_the_real_time_benchmark_prints_its_table(isolated_ros_domain):
-    """The setup with the motion capture alone (the three take about 150 s)."""
-    printed = bench('realtime', '--setup', 'mocap')
+    """The setup with the motion capture alone, on Table 1's movement 3 (all: about 150 s)."""
+    printed = bench('realtime', '--setup', 'mocap', '--target', '3')
     assert re.search(PRINTS['realtime'], printed), printed[-3000:]
     assert 'real-time setup |' not in printed and '| plain |' not in printed
+    assert re.findall(r'^\| (\d) \| [01] \| \d+ \|', printed, re.M) == ['3', '3'], printed
 
 
 @pytest.mark.parametrize('option, value, benchmark', [('--setup', 'mocap', 'realtime'),
+                                                      ('--target', '3', 'realtime'),
                                                       ('--control-period', '0.001', 'nodes')])
 def test_an_option_is_refused_for_another_benchmark(option, value, benchmark):
     done = subprocess.run(['whip', 'bench', 'checks', option, value],

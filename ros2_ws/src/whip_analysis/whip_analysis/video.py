@@ -4,10 +4,13 @@ Rendered video of a recorded throw: MuJoCo's own renderer, offscreen, to MP4.
 The bag holds the arm's joint angles (every control tick) and the whip's node centres (at
 the viewing rate), not the whip's joint angles, so each frame poses the arm from the
 joint states and draws the whip from its recorded node centres as spheres and links.
-Rendering is headless through OSMesa (Debian's libosmesa6; MUJOCO_GL=osmesa and
-PYOPENGL_PLATFORM=osmesa, set by scripts/env.sh before MuJoCo is imported); frames are
-written with imageio-ffmpeg. No ROS.
+Rendering is headless through OSMesa (Debian's libosmesa6), with MuJoCo's own render
+context on a GL context made here: `mujoco.Renderer` needs the GL backend chosen when MuJoCo
+is imported (MUJOCO_GL), which costs every process that imports MuJoCo (each node, each
+`whip` command) about 0.3 s, and scripts/env.sh sets MUJOCO_GL=disable. Frames are written
+with imageio-ffmpeg. No ROS.
 """
+from contextlib import contextmanager
 from pathlib import Path
 
 import imageio_ffmpeg
@@ -17,6 +20,7 @@ from whip_common.study import N_JOINTS
 from whip_sim.model import build_mjcf
 
 WIDTH, HEIGHT = 640, 480
+MAX_GEOMS = 10_000           # the scene's room: the model's geoms and the whip's drawn ones
 FLOOR_Z = -2.45              # m: just below the hanging whip's tip (-2.385)
 SLOW_FACTOR = 4              # the slowed-down video plays at 1/4 of real time
 WHIP_RGBA = np.array([0.55, 0.2, 0.8, 1.0], dtype=np.float32)
@@ -93,24 +97,41 @@ def render_frames(episode, last: int = None):
         model.geom_pos[target] = episode.target
     radius = float(model.geom_size[whip[1]][0])
     hand = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, 'hand')
-    try:
-        renderer = mujoco.Renderer(model, HEIGHT, WIDTH)
-    except Exception as error:                      # no GL context: say how to get one
-        raise RenderError(f'MuJoCo cannot render offscreen here ({error}): install '
-                          'libosmesa6 (make setup does) and set MUJOCO_GL=osmesa '
-                          'PYOPENGL_PLATFORM=osmesa (scripts/env.sh does)') from None
     camera = _camera(episode)
-    try:
+    scene, option = mujoco.MjvScene(model, maxgeom=MAX_GEOMS), mujoco.MjvOption()
+    viewport = mujoco.MjrRect(0, 0, WIDTH, HEIGHT)
+    pixels = np.empty((HEIGHT, WIDTH, 3), np.uint8)
+    with _offscreen(model) as context:
         for index in range(len(episode.frame_times) if last is None else last + 1):
             t = episode.frame_times[index]
             data.qpos[:N_JOINTS] = [np.interp(t, episode.joint_times, episode.joints[:, j])
                                     for j in range(N_JOINTS)]
             mujoco.mj_kinematics(model, data)
-            renderer.update_scene(data, camera)
-            _add_whip(renderer.scene, episode.nodes[index], data.site_xpos[hand], radius)
-            yield renderer.render()
+            mujoco.mjv_updateScene(model, data, option, None, camera,
+                                   mujoco.mjtCatBit.mjCAT_ALL, scene)
+            _add_whip(scene, episode.nodes[index], data.site_xpos[hand], radius)
+            mujoco.mjr_render(viewport, scene, context)
+            mujoco.mjr_readPixels(pixels, None, viewport, context)
+            yield np.flipud(pixels).copy()            # OpenGL's rows run bottom to top
+
+
+@contextmanager
+def _offscreen(model):
+    """Yield MuJoCo's render context for `model`, drawing offscreen on an OSMesa GL context."""
+    try:
+        from mujoco.osmesa import GLContext
+        gl = GLContext(WIDTH, HEIGHT)
+        gl.make_current()
+        context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+    except Exception as error:                      # no OSMesa: say how to get it
+        raise RenderError(f'MuJoCo cannot render offscreen here ({error}): install '
+                          'libosmesa6 (make setup does)') from None
+    try:
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, context)
+        yield context
     finally:
-        renderer.close()
+        context.free()
+        gl.free()
 
 
 def write_videos(episode, out_dir, stem: str) -> list:

@@ -204,7 +204,7 @@ SETUP_NAMES = dict(zip(('plain', 'driver', 'mocap'), SETUPS))    # whip bench --
 MOCAP_SETUP = SETUPS[2]       # the four processes of whip up --realtime --mocap
 
 
-def realtime(repeats: int = 1, setups=SETUPS, report=print) -> dict:
+def realtime(repeats: int = 1, setups=SETUPS, targets=tuple(TABLE1), report=print) -> dict:
     """
     Return the real-time loop beside its floor, at 1 kHz and factor 1, in one sitting.
 
@@ -213,9 +213,10 @@ def realtime(repeats: int = 1, setups=SETUPS, report=print) -> dict:
     collector: whip up --realtime's; the same with the motion capture stand-in up beside
     them, fed its camera's states of a 1 kHz whip_state: whip up --realtime --mocap's four
     processes on the machine's CPUs) and command delay (0, 1): the system's real-time
-    episodes over the six Table 1 movements, then the floor (whip_tools.floor: a bare rclpy
-    ping-pong with the same messages, scheduling, polling, deadline and miss accounting, the
-    plant burning the physics time the system measured) for as many ticks. Prints one row
+    episodes over the Table 1 movements `targets` (all six by default), then the floor
+    (whip_tools.floor: a bare rclpy ping-pong with the same messages, scheduling, polling,
+    deadline and miss accounting, the plant burning the physics time the system measured)
+    for as many ticks. Prints one row
     per setup, delay and path, then L* per movement (the first of `setups` with a driver's
     setup, else the first) against lockstep; returns the rows.
     """
@@ -223,7 +224,7 @@ def realtime(repeats: int = 1, setups=SETUPS, report=print) -> dict:
     for _ in range(repeats):
         for setup in setups:
             for delay in (0, 1):
-                system, episodes = _system_realtime(setup, delay)
+                system, episodes = _system_realtime(setup, delay, targets)
                 floor = _floor_realtime(setup, delay, system)
                 for path, row in (('system', system), ('floor', floor)):
                     rows.setdefault((setup, delay, path), []).append(row)
@@ -267,8 +268,8 @@ def _realtime_row(setup, delay, path, runs) -> str:
             f'{controller} |')
 
 
-def _system_realtime(setup, delay):
-    """Return the six Table 1 movements in real time: a summary row and the episode results."""
+def _system_realtime(setup, delay, targets):
+    """Return Table 1's movements `targets` in real time: a summary row and the episodes."""
     from whip_optimizer.node_episodes import NodeEpisodes
 
     from .launcher import LOCKSTEP_PAIR, MOCAP, node_parameters, NodeProcesses
@@ -285,7 +286,7 @@ def _system_realtime(setup, delay):
                                 command_delay_ticks=delay)
         episodes.run(Movement.from_params(TABLE1[3]), target_position(3))     # warm up
         times = []
-        for target in range(1, 7):
+        for target in targets:
             results[target] = episodes.run(Movement.from_params(TABLE1[target]),
                                            target_position(target))
             diagnostics.clear()

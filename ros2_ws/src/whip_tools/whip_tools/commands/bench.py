@@ -22,7 +22,7 @@ BENCHMARKS = {
 }
 
 # The options that belong to one benchmark (argparse's dest: that benchmark).
-OPTION_OF = {'setup': 'realtime', 'control_period': 'nodes'}
+OPTION_OF = {'setup': 'realtime', 'target': 'realtime', 'control_period': 'nodes'}
 
 
 def add_arguments(parser) -> None:
@@ -35,6 +35,9 @@ def add_arguments(parser) -> None:
                         help='realtime only: a setup to run (repeatable; default all three): '
                         "plain; driver (a driver's setup: CPUs, SCHED_FIFO, locked memory); "
                         "mocap (the driver's setup with the motion capture beside it)")
+    parser.add_argument('--target', type=arguments.study_target, action='append',
+                        help='realtime only: a Table 1 movement to run (repeatable; default '
+                        'all six, 1-6)')
     parser.add_argument('--control-period', type=arguments.control_period, action='append',
                         help='nodes only: a control period (s) to compare at (repeatable; '
                         'default 0.0001 and 0.001)')
@@ -55,7 +58,8 @@ def main(args) -> int:
         names = args.setup or list(bench.SETUP_NAMES)
         bench.realtime(repeats=args.repeats,
                        setups=tuple(bench.SETUP_NAMES[name] for name in bench.SETUP_NAMES
-                                    if name in names))
+                                    if name in names),
+                       targets=tuple(sorted(set(args.target or bench.TABLE1))))
     elif args.what == 'cma':
         bench.cma_es_speedup()
     elif args.what == 'atlas':

@@ -19,7 +19,6 @@ a real whip that is not of that form is fitted by the nearest of that form.
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 from whip_common.study import EPISODE_DURATION
 from whip_mocap.capture import MarkerFrames
 from whip_sim.model import WhipParams
@@ -85,6 +84,8 @@ def identify(throws, control_period: float, duration: float = EPISODE_DURATION,
         return np.concatenate([difference(frames, seen)
                                for frames, (_, seen) in zip(simulated, throws)])
 
+    # Imported here: at the top of the module it cost every optimiser's start 0.5 s.
+    from scipy.optimize import least_squares
     fit = least_squares(residuals, x0, bounds=(np.log(FACTOR_BOUNDS[0]),
                                                np.log(FACTOR_BOUNDS[1])),
                         method='trf', diff_step=1e-3, xtol=X_TOLERANCE, ftol=1e-10,

@@ -17,11 +17,12 @@ def test_the_floor_keeps_to_its_namespace_beside_a_running_system(isolated_ros_d
         node.create_subscription(JointState, 'joint_states', heard.append, 10)
         node.create_subscription(JointState, f'/{FLOOR_NAMESPACE}/joint_states',
                                  floors.append, 10)
-        # A floor run lasts about a second: on a busy machine it can end before it has
-        # discovered this node, so run it again until this node hears it (at most 5 runs).
-        for _ in range(5):
-            run = lockstep_floor(1e-3)
-            assert run['ticks'] == 2100
+        # A 2.1 s floor run at 1 ms took about a second: on a busy machine its new
+        # processes ended five runs in a row before they had discovered this node. A 10 s
+        # run gives discovery a few seconds; run it again until this node hears it.
+        for _ in range(3):
+            run = lockstep_floor(1e-3, duration=10.0)
+            assert run['ticks'] == 10_000
             if floors:
                 break
     assert floors, 'no run of the floor was heard on its own topic'

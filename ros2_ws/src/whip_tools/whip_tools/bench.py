@@ -337,3 +337,77 @@ FLOOR_OPTIONS = {'realtime_priority': '--priority', 'cpu': '--cpu', 'poll_window
 def _floor_setup(node_parameters: dict) -> list:
     return [word for name, option in FLOOR_OPTIONS.items() if name in node_parameters
             for word in (option, str(node_parameters[name]))]
+
+
+def checks_cost(calls: int = 20000, report=print) -> dict:
+    """
+    Return the per-message checks' cost a lockstep tick (us), each measured over `calls`.
+
+    A tick's checks: the controller's of the joint state (names, lengths, finiteness), the
+    command's tag (whip_common.system_key: made by the controller, checked by the plant),
+    the plant's of the torque command (length, finiteness) and its writer count (the
+    command subscription's matched publishers, asked each tick; the joint states' are
+    asked every WRITERS_EVERY ticks), on the system's own messages and a live node.
+    """
+    import timeit
+
+    from sensor_msgs.msg import JointState
+    from whip_common.inbox import effort_problem, joint_state_problem
+    from whip_common.study import JOINT_NAMES
+    from whip_common.system_key import command_tag, system_key
+    from whip_msgs.msg import TorqueCommand
+
+    from .ros_client import ros_node
+    names = list(JOINT_NAMES)
+    state = JointState(name=names, position=[0.1] * 4, velocity=[0.2] * 4, effort=[0.0] * 4)
+    command = TorqueCommand(name=names, effort=[0.3] * 4)
+
+    def per_call(function) -> float:
+        return min(timeit.repeat(function, number=calls, repeat=3)) / calls * 1e6
+    costs = {
+        'joint state (controller)': per_call(lambda: joint_state_problem(
+            state.name, state.position, state.velocity, names)),
+        'torque command (plant)': per_call(lambda: effort_problem(command.effort, 4)),
+    }
+    key = system_key()
+    costs['command tag (controller, plant)'] = 2 * per_call(
+        lambda: command_tag(key, 123_400_000, 1, command.effort))
+    with ros_node('whip_bench_checks') as node:
+        subscription = node.create_subscription(TorqueCommand, 'torque_command',
+                                                lambda message: None, 10)
+        costs['command writers (plant)'] = per_call(subscription.get_publisher_count)
+    costs['a tick, all of them'] = sum(costs.values())
+    for name, cost in costs.items():
+        report(f'  {name:<32} {cost:6.2f} us')
+    return costs
+
+
+def atlas_throughput(workers: int = 2, movements: int = 16, report=print) -> dict:
+    """
+    Atlas building's simulated episodes per second per core, beside bare MuJoCo's.
+
+    In one run: a bare mj_step loop over one episode's steps (the floor, one core), an
+    atlas of `movements` built in this process, and the same built on a pool of `workers`
+    processes (its start-up included).
+    """
+    import tempfile
+
+    from whip_search.pool import Pool
+    from whip_strike.atlas_build import AtlasBuild
+    runner = EpisodeRunner()
+    movement = Movement.from_params(TABLE1[1])
+    bare = bare_physics_seconds(runner, movement, (1e3, 0.0, 0.0), runner.schedule.steps)
+    rates = {'bare MuJoCo (mj_step loop, 1 core)': 1.0 / bare}
+    with tempfile.TemporaryDirectory() as directory:
+        for label, count in (('atlas build, this process (1 core)', 1),
+                             (f'atlas build, {workers} worker processes', workers)):
+            start = time.perf_counter()
+            with Pool(count) as pool:
+                atlas = AtlasBuild(f'{directory}/{count}.npz', movements).run(pool.run)
+            wall = time.perf_counter() - start
+            rates[label] = atlas.size / wall / count
+    floor = rates['bare MuJoCo (mj_step loop, 1 core)']
+    report(f'simulated 2.1 s episodes per second per core ({movements} movements, one run):')
+    for label, rate in rates.items():
+        report(f'  {label:<40} {rate:6.3f}  ({rate / floor:.2f} of bare MuJoCo)')
+    return rates

@@ -27,7 +27,7 @@ from rclpy.executors import ExternalShutdownException
 from sensor_msgs.msg import JointState
 from whip_common.lockstep import DirectSubscription, LOCKSTEP_QOS, set_stamp, wait_until
 from whip_common.realtime import FrozenCollector, lock_memory, set_scheduling
-from whip_common.study import JOINT_NAMES, N_JOINTS
+from whip_common.study import EPISODE_DURATION, JOINT_NAMES, N_JOINTS
 from whip_common.system_key import command_tag, system_key
 from whip_common.timing import TickSchedule, to_nanoseconds
 from whip_msgs.msg import TorqueCommand
@@ -153,15 +153,17 @@ def run_floor(controller_args, plant_args) -> dict:
         controller.wait(timeout=10)
 
 
-def lockstep_floor(period: float, cpu=None, burn_us: float = 0.0) -> dict:
+def lockstep_floor(period: float, cpu=None, burn_us: float = 0.0,
+                   duration: float = EPISODE_DURATION) -> dict:
     """
-    Return the lockstep floor's episode at `period`, both processes on `cpu` if given.
+    Return the lockstep floor's episode of `duration` s at `period`, on `cpu` if given.
 
     The plant burns `burn_us` of CPU a tick (the system's physics) before each state, so
     that its peer waits as the system's controller does; `per_tick_us` is the rest.
     """
     common = ['--period', str(period)] + ([] if cpu is None else ['--cpu', str(cpu)])
-    return run_floor(common, ['--lockstep', '--burn-us', f'{burn_us:.1f}', *common])
+    return run_floor(common, ['--lockstep', '--burn-us', f'{burn_us:.1f}',
+                              '--duration', str(duration), *common])
 
 
 def main(argv=None) -> int:
@@ -169,7 +171,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog='python -m whip_tools.floor')
     parser.add_argument('role', choices=['plant', 'controller'])
     parser.add_argument('--period', type=float, default=1e-3)
-    parser.add_argument('--duration', type=float, default=2.1)
+    parser.add_argument('--duration', type=float, default=EPISODE_DURATION)
     parser.add_argument('--burn-us', type=float, default=300.0)
     parser.add_argument('--delay', type=int, default=0)
     parser.add_argument('--spin', type=float, default=2e-4)

@@ -216,9 +216,9 @@ def realtime(repeats: int = 1, setups=SETUPS, targets=tuple(TABLE1), report=prin
     episodes over the Table 1 movements `targets` (all six by default), then the floor
     (whip_tools.floor: a bare rclpy ping-pong with the same messages, scheduling, polling,
     deadline and miss accounting, the plant burning the physics time the system measured)
-    for as many ticks. Prints one row
-    per setup, delay and path, then L* per movement (the first of `setups` with a driver's
-    setup, else the first) against lockstep; returns the rows.
+    for as many ticks. Prints one row per setup, delay and path, then L* per movement (the
+    first of `setups` with a driver's setup, else the first) against lockstep; returns the
+    rows.
     """
     rows = {}
     for _ in range(repeats):
@@ -334,9 +334,10 @@ FLOOR_OPTIONS = {'realtime_priority': '--priority', 'cpu': '--cpu', 'poll_window
                  'realtime_spin': '--spin'}
 
 
-def _floor_setup(node_parameters: dict) -> list:
-    return [word for name, option in FLOOR_OPTIONS.items() if name in node_parameters
-            for word in (option, str(node_parameters[name]))]
+def _floor_setup(parameters: dict) -> list:
+    """Return the floor's options for one node's parameters."""
+    return [word for name, option in FLOOR_OPTIONS.items() if name in parameters
+            for word in (option, str(parameters[name]))]
 
 
 def checks_cost(calls: int = 20000, report=print) -> dict:

@@ -6,13 +6,13 @@ to it only once the writer's node has read the reader's announcement; under load
 comes later, and what the writer publishes meanwhile is lost to the reader. A node's
 readers are announced in the order they are made, over one reliable stream, so the answer
 of a service client made after the reader, from the writer's node, says the writer has
-matched it. whip_optimizer.node_throws reads the motion capture's (or the plant's)
-parameters after subscribing to its frames for that reason: a clean-clone run that asked
-first lost frames of a strike's first throw and fitted another whip.
+matched it: whip_common.services.heard_by_writers, which a strike calls before its first
+throw and a recording before its run (a clean-clone run whose strike did not lost frames
+of its first throw and fitted another whip).
 
-Here a peer publishes on `pong` as it answers `ping`: every reader made before the client
-gets that message. (With the client made first, beside four busy processes on two cores,
-21 of 300 readers missed it.)
+Here a peer publishes on `pong` as it answers `ping`, through a client made before any
+reader: every reader that heard_by_writers has waited for gets that message. (Without
+the wait, beside four busy processes on two cores, 12 of 150 readers missed it.)
 """
 import subprocess
 import sys
@@ -23,7 +23,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from whip_common.lockstep import wait_until
-from whip_common.services import call
+from whip_common.services import call, heard_by_writers
 from whip_tools.ros_client import ros_node
 
 READERS = 60
@@ -69,16 +69,14 @@ def peer(isolated_ros_domain):
 @pytest.mark.timeout(120)
 def test_a_reader_made_before_a_client_gets_what_the_writer_sends_as_it_answers(peer):
     with ros_node('whip_test_matching') as node:
+        ping = node.create_client(Trigger, 'ping')
         lost = []
         for reader in range(READERS):
             heard = threading.Event()
             subscription = node.create_subscription(String, 'pong', lambda _: heard.set(), QOS)
             assert wait_until(lambda: subscription.get_publisher_count() == 1, 20.0), reader
-            client = node.create_client(Trigger, 'ping')
-            try:
-                assert call(client, Trigger.Request(), 20.0).success
-            finally:
-                node.destroy_client(client)
+            assert heard_by_writers(node, ['/pong']) == []
+            assert call(ping, Trigger.Request(), 20.0).success
             if not heard.wait(5.0):
                 lost.append(reader)
             node.destroy_subscription(subscription)

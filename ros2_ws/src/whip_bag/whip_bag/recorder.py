@@ -16,6 +16,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from whip_common.lockstep import DirectSubscriptions, wait_until
+from whip_common.services import heard_by_writers
 from whip_common.timing import to_nanoseconds
 
 from .bag import BagWriter, SYSTEM_TOPICS
@@ -54,6 +55,7 @@ class Recorder:
 
     def __init__(self, node, path, topics: dict = None, use_sim_time: bool = None):
         """Start recording; `use_sim_time` defaults to the node's parameter."""
+        self._node = node
         self.topics = dict(topics or SYSTEM_TOPICS)
         self.writer = BagWriter(path, self.topics)
         self.path = self.writer.path
@@ -75,15 +77,19 @@ class Recorder:
 
     def wait_for_publishers(self, topics, timeout_s: float = 5.0) -> bool:
         """
-        Wait until the subscriptions of `topics` have matched a publisher each.
+        Wait until the subscriptions of `topics` have matched a publisher each, both ways.
 
-        Then a recording started just before a run misses none of its first messages.
+        Then a recording started just before a run misses none of its first messages. The
+        node must be spun in another thread (the writers' nodes are asked).
         """
         wanted = [sub for topic, sub in zip(self._subscriptions.topics,
                                             self._subscriptions.subscriptions)
                   if topic in topics]
-        return wait_until(lambda: all(sub.get_publisher_count() > 0 for sub in wanted),
-                          timeout_s)
+        if not wait_until(lambda: all(sub.get_publisher_count() > 0 for sub in wanted),
+                          timeout_s):
+            return False
+        heard_by_writers(self._node, [sub.topic_name for sub in wanted], timeout_s)
+        return True
 
     def wait_for_counts(self, counts: dict, timeout_s: float = 5.0) -> bool:
         """Wait until at least counts[topic] messages of each topic are recorded."""

@@ -14,11 +14,14 @@ from rcl_interfaces.srv import GetParameters
 from rclpy.expand_topic_name import expand_topic_name
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from .lockstep import wait_until
+
 # Requests queued per service of the nodes (episodes, movements, goals, cancels, results):
 # a burst of 500 of each gets an answer each, taken or refused (rclpy's default depth, 10,
 # left all but 10-15 of a burst unanswered). A client sending bursts needs it too, or it
 # loses answers before it takes them.
 REQUEST_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'   # what the graph says of a node not yet (or never) named
 
 
 def answer_waiting(service, answer) -> None:
@@ -47,6 +50,36 @@ def refuse_waiting(service, reason: str) -> None:
 
 class ServiceFailed(RuntimeError):
     """A service was not there, did not answer in time, or went away while answering."""
+
+
+def heard_by_writers(node, topics, timeout_s: float = 10.0) -> list:
+    """
+    Wait until the writers of `topics` send to this node's readers of them; return the silent.
+
+    A new reader sees a known writer at once, but the writer sends to it only once the
+    writer's node has read the reader's announcement (under load, after a throw's first
+    frames). A node announces its readers in the order it makes them, over one reliable
+    stream, so the answer of a client made now, from the writer's node, says its writer
+    sends to the readers made before (tests/test_matching.py). Returns the writers' nodes
+    that did not answer within `timeout_s` (no parameter services: a foreign writer's).
+    """
+    def writers():
+        return sorted({(info.node_namespace, info.node_name) for topic in topics
+                       for info in node.get_publishers_info_by_topic(topic)})
+
+    # A writer is seen before the graph names its node (`_NODE_NAME_UNKNOWN_` until then).
+    wait_until(lambda: not any(name == UNKNOWN_NODE for _, name in writers()), timeout_s)
+    silent = []
+    for namespace, name in writers():
+        full_name = f'{namespace.rstrip("/")}/{name}'
+        client = node.create_client(GetParameters, f'{full_name}/get_parameters')
+        try:
+            call(client, GetParameters.Request(), timeout_s, resend_every=1.0)
+        except ServiceFailed:
+            silent.append(full_name)
+        finally:
+            node.destroy_client(client)
+    return silent
 
 
 def resolve(name: str, namespace: str = '') -> str:

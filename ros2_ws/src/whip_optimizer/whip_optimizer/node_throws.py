@@ -21,7 +21,7 @@ from sensor_msgs.msg import PointCloud2
 from whip_common.episodes import EpisodeFailed, GuardTripped
 from whip_common.inbox import all_finite, Drops
 from whip_common.lockstep import wait_until
-from whip_common.services import call, resolve, ServiceFailed
+from whip_common.services import call, heard_by_writers, resolve, ServiceFailed
 from whip_common.study import TIMESTEP, WHIP_NODES
 from whip_common.timing import TickSchedule, to_nanoseconds
 from whip_mocap.capture import CaptureSettings, FEED_RATE, frame_stamps, MarkerFrames
@@ -58,35 +58,26 @@ class NodeThrows:
         """
         self._episodes = episodes
         node, namespace = episodes.node, episodes.namespace
+        self.duration = episodes.duration or episodes.plant_parameter('episode_duration')
+        self.clock = 'wall' if self._episodes.plant_parameter('realtime_factor') > 0 \
+            else 'lockstep'
         self.drops = Drops(lambda line: node.get_logger().warning(line))
         self._frames, self._lock = {}, threading.Lock()
         self._arrived = threading.Condition(self._lock)
-        self.mocap = None
-        markers = _resolved(node, MOCAP_TOPIC, namespace)
-        self.sensing = 'mocap' if wait_until(lambda: node.count_publishers(markers) > 0,
-                                             DISCOVERY_S) else 'whip_state'
-        topic = markers if self.sensing == 'mocap' else _resolved(node, 'whip_state', namespace)
+        self.mocap = self._mocap_settings(node, namespace)
+        self.sensing = 'whip_state' if self.mocap is None else 'mocap'
+        name = MOCAP_TOPIC if self.mocap else 'whip_state'
+        topic = resolve(name, namespace) if namespace else name
         self._subscription = node.create_subscription(
-            PointCloud2 if self.sensing == 'mocap' else WhipState, topic,
-            self._on_markers if self.sensing == 'mocap' else self._on_state, FRAMES_QOS,
-            callback_group=ReentrantCallbackGroup(), raw=self.sensing != 'mocap')
+            PointCloud2 if self.mocap else WhipState, topic,
+            self._on_markers if self.mocap else self._on_state, FRAMES_QOS,
+            callback_group=ReentrantCallbackGroup(), raw=not self.mocap)
+        # Matched, both ways, before the first throw, or its first frames go unseen (a
+        # clean-clone run lost some and fitted another whip).
         if not wait_until(lambda: self._subscription.get_publisher_count() > 0, MATCH_TIMEOUT):
             self.destroy()
             raise EpisodeFailed(f'no node publishes {topic} (the throws would go unseen)')
-        # The reader has matched its writer; the writer matches it once the writer's node has
-        # read this reader's announcement. A node's readers are announced in the order they
-        # are made, over one reliable stream, so the answer of a client made after this
-        # subscription, from the writer's node, says the writer sends to it: no frame of the
-        # first throw goes unseen (a clean-clone run lost some and fitted another whip).
-        try:
-            if self.sensing == 'mocap':
-                self.mocap = self._mocap_settings(node, namespace, topic)
-            self.duration = episodes.duration or episodes.plant_parameter('episode_duration')
-            self.clock = 'wall' if episodes.plant_parameter('realtime_factor') > 0 \
-                else 'lockstep'
-        except Exception:
-            self.destroy()
-            raise
+        heard_by_writers(node, [self._subscription.topic_name], MATCH_TIMEOUT)
 
     @property
     def control_period(self) -> float:
@@ -179,8 +170,6 @@ class NodeThrows:
         self._keep(to_nanoseconds(message.header.stamp), nodes)
 
     def _on_markers(self, message) -> None:
-        if self.mocap is None:                   # before this strike's first throw
-            return
         markers = list(self.mocap.marker_nodes)
         if message.point_step != POINT.itemsize or len(message.data) != \
                 message.point_step * message.width * max(message.height, 1):
@@ -207,8 +196,12 @@ class NodeThrows:
             self._arrived.notify_all()
 
     @staticmethod
-    def _mocap_settings(node, namespace: str, topic: str) -> CaptureSettings:
-        """Return the settings of the motion capture that publishes `topic`."""
+    def _mocap_settings(node, namespace: str):
+        """Return the motion capture's settings where one publishes markers, else None."""
+        topic = resolve(MOCAP_TOPIC, namespace) if namespace else node.resolve_topic_name(
+            MOCAP_TOPIC)
+        if not wait_until(lambda: node.count_publishers(topic) > 0, DISCOVERY_S):
+            return None
         name = resolve(MOCAP, namespace) if namespace else MOCAP
         client = node.create_client(GetParameters, f'{name}/get_parameters')
         fields = ('marker_nodes', 'rate', 'noise_m', 'latency_s', 'dropout',
@@ -223,11 +216,6 @@ class NodeThrows:
         given = dict(zip(fields, (parameter_value_to_python(v) for v in answer.values)))
         given['marker_nodes'] = tuple(int(n) for n in given['marker_nodes'])
         return CaptureSettings(**given).check()
-
-
-def _resolved(node, name: str, namespace: str) -> str:
-    """Return a topic's full name: in `namespace` (a pair's), else the node's."""
-    return resolve(name, namespace) if namespace else node.resolve_topic_name(name)
 
 
 def _check_spacing(stamps) -> None:

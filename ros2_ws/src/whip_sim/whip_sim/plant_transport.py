@@ -19,6 +19,7 @@ from whip_common.episodes import EpisodeFailed
 from whip_common.inbox import MAX_ELEMENTS
 from whip_common.lockstep import DirectSubscriptions, LOCKSTEP_QOS, set_stamp
 from whip_common.node_main import signalled
+from whip_common.services import UNKNOWN_NODE
 from whip_common.timing import Shutter, to_nanoseconds
 from whip_msgs.msg import TorqueCommand, WhipState
 
@@ -32,7 +33,6 @@ REFUSE_EVERY = 100           # ticks between refusals of the requests an episode
 # s for the graph to name a newly discovered writer's node: 1 s was too short on a
 # loaded 2-core host (the writer then named by its GID alone)
 NAMES_WITHIN = 3.0
-UNKNOWN = '_NODE_NAME_UNKNOWN_'   # what the graph says of a node not yet (or never) named
 DESCRIPTION_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                              reliability=ReliabilityPolicy.RELIABLE)
 # whip_state kept for a subscriber that falls behind (a motion capture sampling it at
@@ -212,8 +212,8 @@ class PlantTransport:
         """Return the names of the nodes that write a topic (an unnamed one by its GID)."""
         infos = self._node.get_publishers_info_by_topic(self._node.resolve_topic_name(topic))
         return [f'an unnamed node (gid {bytes(info.endpoint_gid)[:8].hex()})'
-                if UNKNOWN in info.node_name else _qualified(info.node_namespace, info.node_name)
-                for info in infos]
+                if UNKNOWN_NODE in info.node_name
+                else _qualified(info.node_namespace, info.node_name) for info in infos]
 
     def controller_name(self) -> str:
         """Return the node(s) publishing torque commands, as a reason names them."""

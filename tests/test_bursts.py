@@ -14,6 +14,7 @@ from whip_msgs.action import Strike as StrikeAction
 from whip_msgs.msg import OptimiseProgress
 from whip_msgs.srv import Optimise
 from whip_tools.launcher import NodeProcesses
+from whip_tools.ros_client import destroy_action_client
 
 pytestmark = pytest.mark.alone     # SIGINT ends every node within two seconds: timed
 
@@ -57,7 +58,7 @@ def test_a_burst_of_goals_calls_and_cancels_gets_an_answer_each(nodes, client):
         assert result.result().result.success and result.result().result.evaluations == 2
         burst_s = time.monotonic() - started
     finally:
-        action.destroy()
+        destroy_action_client(client, action)
         client.destroy_client(service)
     print(f'burst of {BURST} goals, {BURST} calls and {BURST} cancels answered, and the next '
           f'goal run, in {burst_s:.1f} s')

@@ -72,13 +72,10 @@ def heard_by_writers(node, topics, timeout_s: float = 10.0) -> list:
     silent = []
     for namespace, name in writers():
         full_name = f'{namespace.rstrip("/")}/{name}'
-        client = node.create_client(GetParameters, f'{full_name}/get_parameters')
         try:
-            call(client, GetParameters.Request(), timeout_s, resend_every=1.0)
+            ask_parameters(node, full_name, timeout_s, RESEND_EVERY)
         except ServiceFailed:
             silent.append(full_name)
-        finally:
-            node.destroy_client(client)
     return silent
 
 

@@ -28,6 +28,7 @@ PEERS_HEARD_WITHIN = 5.0
 # stall longer than the grace is not covered: once, the result came > 1.6 s late
 RESULT_GRACE_S = 0.3
 SAY_WAITING_AFTER = 2.0     # s of a wait before a command says what it waits for
+DESTROY_WITHIN = 5.0        # s for the executor's thread to destroy an action client
 GOAL_STATUS = {GoalStatus.STATUS_SUCCEEDED: 'succeeded', GoalStatus.STATUS_CANCELED: 'canceled',
                GoalStatus.STATUS_ABORTED: 'aborted'}
 
@@ -200,7 +201,26 @@ class ActionGoal:
     def destroy(self) -> None:
         """Destroy the action client."""
         self._watch.destroy()
-        self._client.destroy()
+        destroy_action_client(self._node, self._client)
+
+
+def destroy_action_client(node, client: ActionClient) -> None:
+    """
+    Destroy an action client of `node` in its executor's thread, or here if that is gone.
+
+    rclpy's ActionClient.destroy frees the client before taking it off the node: an
+    executor building its wait set in another thread meanwhile fails ("action client
+    pointer is invalid", rclpy issue 1385) and its thread ends, and the node hears
+    nothing more (a fuzzing test's every later call went unanswered).
+    """
+    executor = node.executor
+    if executor is None:
+        client.destroy()
+        return
+    done = threading.Event()
+    executor.create_task(client.destroy).add_done_callback(lambda _: done.set())
+    if not done.wait(DESTROY_WITHIN):
+        client.destroy()                 # the executor no longer spins
 
 
 class _Answer:

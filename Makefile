@@ -19,8 +19,7 @@ $(BUILD_STAMP): $(DEPS_STAMP) $(SOURCES) scripts/build_workspace.sh
 
 build: $(BUILD_STAMP)
 
-# Three workers, a module each at a time (tests/conftest.py gives each its own ROS domain;
-# with two, the parallel part's CPU stood idle a third of the time: tests wait on nodes),
+# Two workers, a module each at a time (tests/conftest.py gives each its own ROS domain),
 # in the order tests/conftest.py sets (the longest first: xdist's default would run the
 # files with the most tests first, and the one-test demo last, beside an idle worker);
 # then the tests that time themselves or load the machine (marked alone), with nothing
@@ -28,7 +27,7 @@ build: $(BUILD_STAMP)
 TESTS := tests ros2_ws/src/*/test
 test: setup
 	$(RUN) status=0; \
-	python -m pytest -n 3 --dist loadfile --no-loadscope-reorder -m 'not alone' $(TESTS) || status=$$?; \
+	python -m pytest -n 2 --dist loadfile --no-loadscope-reorder -m 'not alone' $(TESTS) || status=$$?; \
 	python -m pytest -m alone $(TESTS) || status=$$?; \
 	exit $$status
 

@@ -8,9 +8,8 @@ import pytest
 # Domain ids above 101 map to UDP ports that clash with Linux's ephemeral range.
 MAX_SAFE_DOMAIN_ID = 101
 # `make test`'s workers (pytest-xdist) run modules side by side, each worker on its own
-# domain this far from the last: for three workers, none of a worker's domains (its own and
-# those tests derive from it: +1, +11, +21, +31, +41) is another's.
-WORKER_DOMAIN_STEP = 34
+# domain this far from the last: clear of the domains tests derive from theirs (+1 to +41).
+WORKER_DOMAIN_STEP = 50
 
 
 def worker_domain(base: int, worker: str) -> int:

@@ -52,10 +52,11 @@ def compose_command() -> list:
 
 ENGINE_PROBLEM = engine_problem()
 # Where no engine answers, the module is skipped with the reason (pytest -rs prints it).
-# Last and alone: .ci/run builds its image meanwhile, and its restarts are timed.
-pytestmark = [pytest.mark.alone,
-              pytest.mark.skipif(ENGINE_PROBLEM is not None,
-                                 reason=f'no container engine: {ENGINE_PROBLEM}')]
+# Last of the parallel part (tests/conftest.py): .ci/run builds its image meanwhile. Its
+# report of a death is timed as test_faults' are, beside the other worker; alone, its
+# waits for containers cost the suite 80 s with the CPU idle.
+pytestmark = pytest.mark.skipif(ENGINE_PROBLEM is not None,
+                                reason=f'no container engine: {ENGINE_PROBLEM}')
 
 
 def compose_line(text: str, **variables) -> subprocess.CompletedProcess:

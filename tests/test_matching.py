@@ -7,8 +7,8 @@ comes later, and what the writer publishes meanwhile is lost to the reader. A no
 readers are announced in the order they are made, over one reliable stream, so the answer
 of a service client made after the reader, from the writer's node, says the writer has
 matched it: whip_common.services.heard_by_writers, which a strike calls before its first
-throw and a recording before its run (a clean-clone run whose strike did not lost frames
-of its first throw and fitted another whip).
+throw and a recording before its run (a clean-clone run whose strike did not wait lost
+frames of its first throw and fitted another whip).
 
 Here a peer publishes on `pong` as it answers `ping`, through a client made before any
 reader: every reader that heard_by_writers has waited for gets that message. (Without

@@ -72,6 +72,9 @@ def heard_by_writers(node, topics, timeout_s: float = 10.0) -> list:
     silent = []
     for namespace, name in writers():
         full_name = f'{namespace.rstrip("/")}/{name}'
+        if name == UNKNOWN_NODE:        # still unnamed: no service to ask
+            silent.append(full_name)
+            continue
         try:
             ask_parameters(node, full_name, timeout_s, RESEND_EVERY)
         except ServiceFailed:

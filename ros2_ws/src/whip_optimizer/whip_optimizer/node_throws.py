@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 from rcl_interfaces.srv import GetParameters
-from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
@@ -68,10 +68,12 @@ class NodeThrows:
         self.sensing = 'whip_state' if self.mocap is None else 'mocap'
         name = MOCAP_TOPIC if self.mocap else 'whip_state'
         topic = resolve(name, namespace) if namespace else name
+        # One frame at a time, in the order they came: under the optimiser's threads a
+        # later frame kept before an earlier one ended the wait for the last with one missing.
         self._subscription = node.create_subscription(
             PointCloud2 if self.mocap else WhipState, topic,
             self._on_markers if self.mocap else self._on_state, FRAMES_QOS,
-            callback_group=ReentrantCallbackGroup(), raw=not self.mocap)
+            callback_group=MutuallyExclusiveCallbackGroup(), raw=not self.mocap)
         # Matched, both ways, before the first throw, or its first frames go unseen (a
         # clean-clone run lost some and fitted another whip).
         if not wait_until(lambda: self._subscription.get_publisher_count() > 0, MATCH_TIMEOUT):

@@ -64,3 +64,45 @@ def test_sigint_mid_search_under_load_ends_every_node_with_status_0(isolated_ros
             finally:
                 search.kill()
                 search.wait(10)
+
+
+# (package, executable) of every node: a signal while it still imports rclpy and its own
+# modules (most of a second) ends it with status 0 and no traceback.
+EXECUTABLES = [('whip_sim', 'plant_node'), ('whip_controller', 'impedance_controller'),
+               ('whip_optimizer', 'optimiser_node'), ('whip_mocap', 'mocap_node'),
+               ('whip_bag', 'recorder')]
+SIGTERM_BIT = 1 << (signal.SIGTERM - 1)
+
+
+def _catches_sigterm(pid: int) -> bool:
+    """Whether the process has a handler for SIGTERM (/proc's SigCgt mask)."""
+    with open(f'/proc/{pid}/status') as status:
+        caught = next(line for line in status if line.startswith('SigCgt:'))
+    return bool(int(caught.split()[1], 16) & SIGTERM_BIT)
+
+
+def _has_loaded(pid: int, library: str) -> bool:
+    with open(f'/proc/{pid}/maps') as maps:
+        return library in maps.read()
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize('package,name', EXECUTABLES)
+@pytest.mark.parametrize('number', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_while_a_node_imports_ends_it_with_status_0_and_no_traceback(
+        isolated_ros_domain, package, name, number):
+    from whip_tools.launcher import executable
+    process = subprocess.Popen([executable(package, name)], stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE, text=True)
+    try:
+        assert wait_until(lambda: _catches_sigterm(process.pid), 20.0, poll_s=0.001), \
+            'no SIGTERM handler'
+        # Recorded before rclpy is loaded: before the executable imports its node's module.
+        assert not _has_loaded(process.pid, '_rclpy_pybind11')
+        process.send_signal(number)
+        code = process.wait(20)
+        said = process.stderr.read()
+        assert code == 0 and 'Traceback' not in said, (code, said[-2000:])
+    finally:
+        process.kill()
+        process.wait(10)

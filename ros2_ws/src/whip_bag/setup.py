@@ -21,7 +21,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'recorder = whip_bag.recorder_node:main',
+            'recorder = whip_bag:main',
         ],
     },
 )

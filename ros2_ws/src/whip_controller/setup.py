@@ -21,7 +21,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'impedance_controller = whip_controller.controller_node:main',
+            'impedance_controller = whip_controller:main',
         ],
     },
 )

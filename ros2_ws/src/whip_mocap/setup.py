@@ -21,7 +21,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'mocap_node = whip_mocap.mocap_node:main',
+            'mocap_node = whip_mocap:main',
         ],
     },
 )

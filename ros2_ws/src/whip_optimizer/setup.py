@@ -21,7 +21,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'optimiser_node = whip_optimizer.optimiser_node:main',
+            'optimiser_node = whip_optimizer:main',
         ],
     },
 )

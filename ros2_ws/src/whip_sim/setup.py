@@ -18,7 +18,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'plant_node = whip_sim.plant_node:main',
+            'plant_node = whip_sim:main',
         ],
     },
 )

@@ -48,7 +48,8 @@ def test_a_signal_while_the_node_starts_is_held_and_its_stop_runs(name):
 SIGNALLED_IN_A_LONG_CALLBACK = """
 import os, signal, sys, time
 from rclpy.node import Node
-from whip_common.node_main import run_node, signalled
+from whip_common.node_main import run_node
+from whip_common.signals import signalled
 
 class Long(Node):
     def __init__(self):

@@ -10,7 +10,8 @@ thread leaves the executor's wait), and on Ctrl-C, SIGTERM or a failure the node
 `stop` runs (a search ended, a bag closed), then the executor is shut down, the node
 destroyed, and only then the context.
 
-A signal is recorded, never raised: the spin loop ends on it, and a callback that runs long
+A signal is recorded, never raised (whip_common.signals: each node package's executable
+records them before its imports): the spin loop ends on it, and a callback that runs long
 (the plant's episode) asks `signalled()` and ends. Raised as KeyboardInterrupt it came
 wherever the main thread was, often inside rclpy, and came out as something else: through a
 pybind11 cast a RuntimeError, which the plant's episode service answered as a failed episode
@@ -19,7 +20,6 @@ controller's traceback and status 1); in a Task's constructor a half-made Task (
 optimiser's traceback). Recorded, a signal cannot cut a node's constructor short (a recorder
 that had opened its bag would exit without closing it), nor its `stop`.
 """
-import signal
 import time
 
 import rclpy
@@ -27,11 +27,11 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from .parameters import make_node
+from .signals import record, restore, signalled
 
 # s: how soon a node spun in slices, without rclpy's signal handler, sees a signal
 WAKE_EVERY = 0.2
 SHUT_DOWN_STATUS = 3            # the exit status of a node ended by its lifecycle's shutdown
-_came = []                      # the signals that came: one process, one node's main
 
 
 def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -> int:
@@ -45,8 +45,7 @@ def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -
     until then.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    _came.clear()
-    _on_signals(lambda signum, _: _came.append(signum))
+    record()            # already, by the executable: a signal since then ends the node now
     node = make_node(make)
     if node is None:
         rclpy.try_shutdown()
@@ -54,7 +53,7 @@ def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -
     executor = make_executor()
     executor.add_node(node)
     try:
-        while not _came and rclpy.ok(context=node.context) and not _ended(node):
+        while not signalled() and rclpy.ok(context=node.context) and not _ended(node):
             executor.spin_once(timeout_sec=WAKE_EVERY)       # a failure shuts the context down
     except ExternalShutdownException:
         pass
@@ -66,18 +65,8 @@ def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -
             executor.shutdown()
             node.destroy_node()
             rclpy.try_shutdown()
-            _on_signals(signal.default_int_handler)
+            restore()
     return getattr(node, 'exit_status', 0)
-
-
-def signalled() -> bool:
-    """Whether Ctrl-C or SIGTERM came since `run_node` started: a long callback's cue to end."""
-    return bool(_came)
-
-
-def _on_signals(handler):
-    for number in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(number, handler)
 
 
 def _ended(node) -> bool:

@@ -18,8 +18,8 @@ from whip_common import study
 from whip_common.episodes import EpisodeFailed
 from whip_common.inbox import MAX_ELEMENTS
 from whip_common.lockstep import DirectSubscriptions, LOCKSTEP_QOS, set_stamp
-from whip_common.node_main import signalled
 from whip_common.services import UNKNOWN_NODE
+from whip_common.signals import signalled
 from whip_common.timing import Shutter, to_nanoseconds
 from whip_msgs.msg import TorqueCommand, WhipState
 

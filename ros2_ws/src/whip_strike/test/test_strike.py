@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from whip_common.episodes import GuardTripped
 from whip_common.movement import Movement
 from whip_common.study import TABLE1
 from whip_strike.atlas import Atlas, CELL, cell_centre, GRID, PASS_RADIUS, summarise
@@ -155,6 +156,34 @@ def test_a_miss_the_throws_confirm_goes_on_about_the_best_throw_not_with_a_new_p
     (tmp_path / 'cut.jsonl').write_text(''.join(lines[:throws[1] + 2]))   # settings line
     assert strike('cut.jsonl', resume=True).run().replayed == 2
     assert _untimed(tmp_path / 'cut.jsonl') == _untimed(tmp_path / 'log.jsonl')
+
+
+class TripsTheFirstThrow(SimulatedPlant):
+    """A plant on the wall clock whose guard stops the first throw (a stalled loop)."""
+
+    clock = 'wall'
+
+    def throw(self, movement, xyz):
+        result, frames = super().throw(movement, xyz)
+        if not getattr(self, 'tripped', False):
+            self.tripped = True
+            error = GuardTripped('the real-time guard stopped the episode: 21 consecutive')
+            error.result, error.frames = result, frames.until(round(0.3 * 1e9))
+            raise error
+        return result, frames
+
+
+def test_a_throw_the_guard_stopped_is_thrown_again_and_not_identified_from(tmp_path):
+    atlas = Atlas({'primitive': 'single', 'control_period': PERIOD})
+    atlas.add(TABLE1[3], 0, summarise(Simulator(control_period=PERIOD, duration=SHORT).sweep(
+        Movement.from_params(TABLE1[3])).positions, False))
+    plant = TripsTheFirstThrow(whip_of({}), PERIOD, SHORT)
+    records = []
+    result = Strike(target=(1.05, 0.92, 1.42), plant=plant, atlas=atlas, max_throws=2,
+                    log_path=tmp_path / 'tripped.jsonl').run(
+        on_throw=lambda record, best: records.append(record))
+    assert [r['guard_tripped'] for r in records] == [True, False] and result.throws == 2
+    assert records[1]['params'] == records[0]['params']
 
 
 def _untimed(log_path) -> list:

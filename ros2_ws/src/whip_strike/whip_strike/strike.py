@@ -9,7 +9,8 @@ A strike at any target: planned in simulation, then adapted throw by throw on a 
 3. Throw on the plant. A hit ends the strike. A miss is seen: its L*, closest node and
    time, and what the plant's sensing saw of the whole throw: its whip_state (every node,
    exactly) or a motion capture's markers (a few nodes, noisy, with gaps). On the wall
-   clock a throw the plant's real-time guard stopped is kept as such and not fitted.
+   clock a throw the plant's real-time guard stopped is kept as such, not fitted, and
+   thrown again.
 4. Identify the whip from the throws (identify.py); a target the identified whip cannot
    reach ends the strike, out of reach. Else plan again on the identified whip from the
    last movement thrown (and the atlas's passes), and throw that; again until a hit or
@@ -125,7 +126,9 @@ class Strike:
             record, frames = self._throw(movement, self._whip)
             if record['hit'] or len(self._thrown) >= self.max_throws:
                 return
-            if len(frames.stamps_ns) < 2 and not record.get('guard_tripped'):
+            if record.get('guard_tripped'):
+                continue        # the robot stopped it: nothing learned, the same movement again
+            if len(frames.stamps_ns) < 2:
                 return self._search_without_frames(self._whip)
             logged = self._logged_plan()
             if logged is not None:

@@ -50,13 +50,19 @@ def compose_command() -> list:
     return ['docker', 'compose'] if v2.returncode == 0 else ['docker-compose']
 
 
-ENGINE_PROBLEM = engine_problem()
-# Where no engine answers, the module is skipped with the reason (pytest -rs prints it).
-# Last of the parallel part (tests/conftest.py): .ci/run builds its image meanwhile. Its
-# report of a death is timed as test_faults' are, beside the other worker; alone, its
-# waits for containers cost the suite 80 s with the CPU idle.
-pytestmark = pytest.mark.skipif(ENGINE_PROBLEM is not None,
-                                reason=f'no container engine: {ENGINE_PROBLEM}')
+@pytest.fixture(scope='module', autouse=True)
+def engine():
+    """
+    Skip the module, with the reason (pytest -rs prints it), where no engine answers.
+
+    Asked when the module runs, not when it is collected: .ci/run starts the engine in the
+    background while the suite sets up. Last of the parallel part (tests/conftest.py): its
+    report of a death is timed as test_faults' are, beside the other worker; alone, its
+    waits for containers cost the suite 80 s with the CPU idle.
+    """
+    problem = engine_problem()
+    if problem is not None:
+        pytest.skip(f'no container engine: {problem}')
 
 
 def compose_line(text: str, **variables) -> subprocess.CompletedProcess:

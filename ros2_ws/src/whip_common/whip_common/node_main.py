@@ -45,7 +45,7 @@ def run_node(make, args=None, make_executor=SingleThreadedExecutor, stop=None) -
     until then.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    record()            # already, by the executable: a signal since then ends the node now
+    record()    # the executable already has: a signal that came since ends the node at once
     node = make_node(make)
     if node is None:
         rclpy.try_shutdown()

@@ -50,19 +50,15 @@ def compose_command() -> list:
     return ['docker', 'compose'] if v2.returncode == 0 else ['docker-compose']
 
 
-@pytest.fixture(scope='module', autouse=True)
-def engine():
-    """
-    Skip the module, with the reason (pytest -rs prints it), where no engine answers.
-
-    Asked when the module runs, not when it is collected: .ci/run starts the engine in the
-    background while the suite sets up. Last of the parallel part (tests/conftest.py): its
-    report of a death is timed as test_faults' are, beside the other worker; alone, its
-    waits for containers cost the suite 80 s with the CPU idle.
-    """
-    problem = engine_problem()
-    if problem is not None:
-        pytest.skip(f'no container engine: {problem}')
+# Where no engine answers, the module is skipped (pytest -rs prints the reason). The
+# condition is a string, so that pytest evaluates it as each test starts, not when the
+# module is collected: .ci/run starts the engine in the background while the suite sets up.
+# Last of the parallel part (tests/conftest.py): its report of a death is timed as
+# test_faults' are, beside the other worker; alone, its waits for containers cost the suite
+# 80 s with the CPU idle.
+pytestmark = pytest.mark.skipif('engine_problem() is not None',
+                                reason='no container engine answers (`docker info` says why; '
+                                'scripts/docker-engine.sh start installs and starts one)')
 
 
 def compose_line(text: str, **variables) -> subprocess.CompletedProcess:

@@ -11,7 +11,6 @@ the throw must see every frame.
 import subprocess
 import sys
 import threading
-import time
 from types import SimpleNamespace
 
 import pytest
@@ -101,12 +100,15 @@ def node():
 @pytest.mark.timeout(120)
 def test_a_throw_sees_every_frame_when_some_are_read_slowly(peer, node, monkeypatch):
     read = node_throws.deserialize_message
-    count = [0]
+    reads, begun = [0], threading.Condition()
 
     def slowly_now_and_then(data, kind):
-        count[0] += 1
-        if count[0] % SLOW_EVERY == 0:
-            time.sleep(SLOW_S)
+        with begun:
+            reads[0] += 1
+            mine = reads[0]
+            begun.notify_all()
+            if mine % SLOW_EVERY == 0:        # later frames' reads may overtake this one
+                begun.wait_for(lambda: reads[0] >= mine + SLOW_EVERY, timeout=SLOW_S)
         return read(data, kind)
 
     monkeypatch.setattr(node_throws, 'deserialize_message', slowly_now_and_then)

@@ -8,7 +8,9 @@ and fitting the whip to them, throws and logs exactly what the in-process strike
 the in-process plant through the same model throws and logs (lockstep, the same seed).
 """
 
-from helpers import one_movement_atlas, strike_over_the_nodes, untimed
+import os
+
+from helpers import one_movement_atlas, set_parameter, strike_over_the_nodes, untimed
 import numpy as np
 import pytest
 from sensor_msgs.msg import PointCloud2
@@ -97,3 +99,35 @@ def test_a_strike_over_the_nodes_sees_what_the_in_process_one_sees(nodes, client
     assert untimed(records_there) == untimed(records_here)    # markers, fits, provenance
     fitted = [r for r in records_there if r['kind'] == 'throw'][-1]['planned_on']
     assert fitted['link_length'] == pytest.approx(1.04, rel=0.02)      # from the markers
+
+
+def test_the_real_time_setup_keeps_the_stand_in_off_the_plants_cpu():
+    cpus = sorted(os.sched_getaffinity(0))
+    setup = setup_of(realtime=1.0, mocap=True)
+    assert setup['whip_mocap']['cpu'] != setup['whip_plant']['cpu'] or len(cpus) == 1
+    assert 'whip_mocap' not in setup_of(realtime=1.0) and 'whip_mocap' not in setup_of(mocap=True)
+
+
+def test_the_stand_in_moves_to_the_cpu_it_is_given_and_refuses_one_it_may_not_use(nodes,
+                                                                                   client):
+    pid = nodes.processes['whip_mocap'].pid
+
+    def placement():
+        found = set()
+        for thread in os.listdir(f'/proc/{pid}/task'):
+            try:
+                found.add(frozenset(os.sched_getaffinity(int(thread))))
+            except ProcessLookupError:
+                pass                                # a thread that ended meanwhile
+        return found
+    started = placement()
+    try:
+        for cpu in sorted(os.sched_getaffinity(0)):   # from one CPU to the next: each applied
+            assert set_parameter(client, 'whip_mocap', 'cpu', cpu).successful
+            assert placement() == {frozenset({cpu})}
+        refused = set_parameter(client, 'whip_mocap', 'cpu', 1023)
+        assert not refused.successful and 'CPU 1023 is not available' in refused.reason
+        assert placement() == {frozenset({cpu})}                    # unchanged
+    finally:
+        assert set_parameter(client, 'whip_mocap', 'cpu', -1).successful
+    assert placement() == started

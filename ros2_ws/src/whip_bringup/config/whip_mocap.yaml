@@ -16,3 +16,5 @@
     max_marker_speed: 15.0
     # the draws' seed (noise, dropouts); applies from the next throw
     seed: 1
+    # the CPU the stand-in's threads run on (-1: the CPUs it started on); applies at once; whip up --realtime keeps it off the plant's CPU (what runs there between the plant's ticks slows the next tick's physics)
+    cpu: -1

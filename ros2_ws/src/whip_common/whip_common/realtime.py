@@ -48,12 +48,14 @@ def set_scheduling(priority: int = 0, cpu: int = -1, all_threads: bool = True) -
     warnings = []
     threads = _threads() if all_threads else [0]
     if cpu >= 0:
-        if cpu not in os.sched_getaffinity(0):
-            warnings.append(f'CPU {cpu} is not available to this process '
-                            f'({sorted(os.sched_getaffinity(0))}): affinity unchanged')
+        allowed = sorted(os.sched_getaffinity(0))
+        try:            # the calling thread first: the kernel says whether the CPU may be used
+            os.sched_setaffinity(0, {cpu})
+        except OSError:
+            warnings.append(f'CPU {cpu} is not available to this process ({allowed}): '
+                            'affinity unchanged')
         else:
-            for tid in threads:
-                _quietly(os.sched_setaffinity, tid, {cpu})
+            place_threads({cpu}, threads)
     if priority > 0:
         try:
             for tid in threads:
@@ -65,6 +67,12 @@ def set_scheduling(priority: int = 0, cpu: int = -1, all_threads: bool = True) -
             warnings.append(f'SCHED_FIFO priority {priority} refused ({error.strerror}): '
                             'normal scheduling')
     return warnings
+
+
+def place_threads(cpus, threads=None) -> None:
+    """Run the process's threads (every one, or `threads`) on the CPUs `cpus`."""
+    for tid in _threads() if threads is None else threads:
+        _quietly(os.sched_setaffinity, tid, cpus)
 
 
 def lock_memory() -> list:

@@ -11,6 +11,7 @@ motion_capture_tracking or vicon_stream publish markers. A throw (an episode: th
 time starts again) is seen with the settings as they were when it began.
 """
 from collections import deque
+import os
 import threading
 import time
 
@@ -31,6 +32,7 @@ from whip_common.parameters import (
     Spec,
     values,
 )
+from whip_common.realtime import place_threads, set_scheduling
 from whip_common.study import WHIP_NODES
 from whip_common.timing import to_nanoseconds
 from whip_msgs.msg import WhipState
@@ -69,6 +71,9 @@ PARAMETERS = (
          'blurs and is lost; applies from the next throw', (0.01, 1000.0)),
     Spec('seed', DEFAULTS.seed, "the draws' seed (noise, dropouts); applies from the next "
          'throw', (1, 2**31 - 1)),
+    Spec('cpu', -1, "the CPU the stand-in's threads run on (-1: the CPUs it started on); "
+         "applies at once; whip up --realtime keeps it off the plant's CPU (what runs there "
+         "between the plant's ticks slows the next tick's physics)", (-1, 1023)),
 )
 
 
@@ -96,6 +101,8 @@ class MocapNode(Node):
         declare_all(self, PARAMETERS)
         self.add_on_set_parameters_callback(self._check)
         check_declared(self, self._check)
+        self._started_on = os.sched_getaffinity(0)
+        self._place(self.get_parameter('cpu').value)
         self._publisher = self.create_publisher(PointCloud2, TOPIC, QOS)
         self._drops = Drops(lambda line: self.get_logger().warning(line))
         self._capture, self._last_ns = None, None
@@ -115,7 +122,22 @@ class MocapNode(Node):
             settings_of(given)
         except ValueError as error:
             return refuse(str(error))
+        cpu = next((p.value for p in parameters if p.name == 'cpu'), None)
+        if cpu is not None and cpu != self.get_parameter('cpu').value:
+            problem = self._place(cpu)
+            if problem:
+                return refuse(problem)
         return accept()
+
+    def _place(self, cpu: int):
+        """Run every thread on `cpu` (-1: the CPUs the process started on); a problem."""
+        if cpu < 0:
+            place_threads(self._started_on)
+            return None
+        problems = set_scheduling(0, cpu)
+        for problem in problems:
+            self.get_logger().warning(problem)
+        return problems[0] if problems else None
 
     def _read(self) -> None:
         while not self._stop.is_set():

@@ -139,10 +139,11 @@ def node_parameters(control_period: float = None, realtime: float = None,
     240 Hz, which the real-time loop beside the stand-in needs.
 
     `realtime` (a factor) also turns on the real-time setup of plant and controller, each
-    on a CPU of its own where there are two; `respawn` makes the optimiser wait for a
-    restarted plant or controller (RESTART_TIMEOUT) instead of ending its search.
+    on a CPU of its own where there are two, and keeps the stand-in off the plant's CPU;
+    `respawn` makes the optimiser wait for a restarted plant or controller
+    (RESTART_TIMEOUT) instead of ending its search.
     """
-    plant, controller, optimiser = {}, {}, {}
+    plant, controller, optimiser, capture = {}, {}, {}, {}
     if respawn:
         optimiser['restart_timeout'] = system_table()['respawn']['restart_timeout']
     if control_period:
@@ -167,9 +168,11 @@ def node_parameters(control_period: float = None, realtime: float = None,
                      realtime_spin=REALTIME_SPIN)
         controller.update(realtime_priority=0, cpu=cpus[0], lock_memory=True, freeze_gc=True,
                           poll_window=CONTROLLER_POLL)
+        if mocap:       # off the plant's CPU: beside the controller where there are two
+            capture['cpu'] = cpus[max(len(cpus) - 2, 0)]
     return {name: values for name, values in
             (('whip_plant', plant), ('impedance_controller', controller),
-             ('whip_optimizer', optimiser)) if values}
+             ('whip_optimizer', optimiser), ('whip_mocap', capture)) if values}
 
 
 REALTIME_PRIORITY = 50        # SCHED_FIFO priority, ros2_control's default

@@ -48,12 +48,11 @@ def set_scheduling(priority: int = 0, cpu: int = -1, all_threads: bool = True) -
     warnings = []
     threads = _threads() if all_threads else [0]
     if cpu >= 0:
-        allowed = sorted(os.sched_getaffinity(0))
         try:            # the calling thread first: the kernel says whether the CPU may be used
             os.sched_setaffinity(0, {cpu})
         except OSError:
-            warnings.append(f'CPU {cpu} is not available to this process ({allowed}): '
-                            'affinity unchanged')
+            warnings.append(f'CPU {cpu} is not available to this process '
+                            f'({sorted(os.sched_getaffinity(0))}): affinity unchanged')
         else:
             place_threads({cpu}, threads)
     if priority > 0:

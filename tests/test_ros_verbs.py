@@ -54,14 +54,14 @@ def test_readmes_node_by_node_block_runs_here_as_written(isolated_ros_domain, tm
     commands = readme_block()
     assert [c.split()[:3] for c in commands if c.startswith('whip ros run')] == [
         ['whip', 'ros', 'run']] * 3
-    started = []
+    started, logs = [], []
     env = {**os.environ, 'WHIP_ROOT': str(tmp_path)}          # the optimiser's runs/ here
     try:
         for command in commands:
             words = shlex.split(command.rstrip('&').strip())
             if command.endswith('&'):                 # a node, in the background
-                started.append(subprocess.Popen(words, cwd=ROOT, env=env,
-                                                stdout=subprocess.DEVNULL,
+                logs.append((tmp_path / f'{words[4]}.log').open('w'))
+                started.append(subprocess.Popen(words, cwd=ROOT, env=env, stdout=logs[-1],
                                                 stderr=subprocess.STDOUT))
                 continue
             run = subprocess.run(words, cwd=ROOT, env=env, capture_output=True, text=True,
@@ -82,6 +82,10 @@ def test_readmes_node_by_node_block_runs_here_as_written(isolated_ros_domain, tm
     finally:
         for process in started:
             process.send_signal(signal.SIGINT)
+        for log in logs:                  # shown by pytest when the test fails
+            log.close()
+            lines = Path(log.name).read_text().splitlines()[-15:]
+            print(f'--- {Path(log.name).name}, last lines:', *lines, sep='\n')
         for process in started:
             try:
                 assert process.wait(5) == 0

@@ -28,6 +28,9 @@ PEERS_HEARD_WITHIN = 5.0
 # stall longer than the grace is not covered: once, the result came > 1.6 s late
 RESULT_GRACE_S = 0.3
 SAY_WAITING_AFTER = 2.0     # s of a wait before a command says what it waits for
+# s a command waits for a service or action server to appear: a node just started in the
+# background may still be importing (over 10 s on a loaded 2-core machine)
+SERVER_WAIT = 30.0
 DESTROY_WITHIN = 5.0        # s for the executor's thread to destroy an action client
 GOAL_STATUS = {GoalStatus.STATUS_SUCCEEDED: 'succeeded', GoalStatus.STATUS_CANCELED: 'canceled',
                GoalStatus.STATUS_ABORTED: 'aborted'}
@@ -101,7 +104,7 @@ class ActionGoal:
     """
 
     def __init__(self, node, action_type, name: str, goal, on_feedback=None,
-                 server_timeout_s: float = 30.0, report=None):
+                 server_timeout_s: float = SERVER_WAIT, report=None):
         """Return a goal for the action server `name` of `node`'s namespace."""
         self._client = ActionClient(node, action_type, name)
         self._node, self._name = node, name
@@ -247,7 +250,7 @@ class OptimiseGoal(ActionGoal):
     """One goal of the `optimise` action; feedback as whip_search.search.Evaluation."""
 
     def __init__(self, node, goal: OptimiseAction.Goal, on_feedback=None,
-                 server_timeout_s: float = 30.0, report=None):
+                 server_timeout_s: float = SERVER_WAIT, report=None):
         """Return a goal for the action server `optimise` of `node`'s namespace."""
         def evaluation(f):
             on_feedback(Evaluation(f.evaluation, list(f.params), f.l_star, f.hit, f.elapsed_s))

@@ -2,7 +2,8 @@
 whip ros service call SERVICE TYPE [REQUEST_YAML]: call a service, print the response.
 
 As `ros2 service call /optimise whip_msgs/srv/Optimise "{target: 3, max_evaluations: 39}"`:
-prints the request it makes, waits for the response (--timeout) and prints it as YAML. A
+waits for the service to appear (up to 30 s, saying so after 2), prints the request it makes,
+waits for the response (--timeout) and prints it as YAML. A
 malformed request, or an unknown field, ends in one line naming it.
 """
 from ..arguments import UsageError
@@ -24,7 +25,7 @@ def main(args) -> int:
     """Make the call."""
     from whip_common.services import call, ServiceFailed
 
-    from ..ros_client import ros_node
+    from ..ros_client import ros_node, saying_what_it_waits_for, SERVER_WAIT
     from ..ros_messages import MessageError, to_yaml, typed_request
     try:
         kind, request = typed_request(args.type, 'srv', args.request)
@@ -32,9 +33,12 @@ def main(args) -> int:
         raise UsageError(error) from None
     with ros_node('whip_ros_service') as node:
         client = node.create_client(kind, args.service)
-        if not client.wait_for_service(timeout_sec=10.0):
-            raise RuntimeError(f'service {args.service} is not available (start the system '
-                               'with whip up)')
+        with saying_what_it_waits_for(f'service {args.service} to become available',
+                                      lambda line: print(line, flush=True)):
+            available = client.wait_for_service(timeout_sec=SERVER_WAIT)
+        if not available:
+            raise RuntimeError(f'service {args.service} is not available after {SERVER_WAIT:g} '
+                               's (start the system with whip up)')
         print(f'requester: making request: {to_yaml(request)}\n', flush=True)
         try:
             response = call(client, request, args.timeout)

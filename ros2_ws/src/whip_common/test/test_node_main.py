@@ -1,5 +1,6 @@
 """run_node with real rclpy, in a process of its own: a signal while the node starts or runs."""
 import os
+import signal
 import subprocess
 import sys
 
@@ -79,3 +80,21 @@ def test_a_signal_in_a_long_callback_is_noticed_not_raised_and_the_stop_runs_who
     assert run.returncode == 0, run.stderr
     assert run.stdout.split() == ['noticed', 'stopped'], run.stderr
     assert 'Traceback' not in run.stderr
+
+
+# A node's main that crashes in C, as rclpy did now and then when a service was destroyed
+# after the context: its process must not die silent.
+CRASHES_IN_C = """
+import ctypes, sys, types
+sys.modules['crashing_node'] = types.SimpleNamespace(main=lambda: ctypes.string_at(0))
+from whip_common.signals import run_main
+sys.exit(run_main('crashing_node'))
+"""
+
+
+@pytest.mark.timeout(60)
+def test_a_node_that_crashes_in_c_leaves_its_python_traceback():
+    run = run_script(CRASHES_IN_C)
+    assert run.returncode == -signal.SIGSEGV, (run.returncode, run.stderr)
+    assert 'Fatal Python error: Segmentation fault' in run.stderr, run.stderr
+    assert 'in <lambda>' in run.stderr and 'run_main' in run.stderr, run.stderr

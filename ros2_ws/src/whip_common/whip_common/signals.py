@@ -7,6 +7,7 @@ process quietly with status 0 rather than with a KeyboardInterrupt's traceback;
 whip_common.node_main.run_node then spins until `signalled()`. No rclpy here: this module
 is what the executable imports first.
 """
+import faulthandler
 import importlib
 import signal
 
@@ -29,7 +30,13 @@ def signalled() -> bool:
 
 
 def run_main(module: str) -> int:
-    """Import a node's `module`, the signals recorded; its `main()`, or 0 if one came."""
+    """
+    Import a node's `module`, the signals recorded; its `main()`, or 0 if one came.
+
+    A crash in C (a segmentation fault in rclpy or MuJoCo) prints every thread's Python
+    traceback to stderr, the node's log, before the process dies: otherwise it dies silent.
+    """
+    faulthandler.enable()
     record()
     main = importlib.import_module(module).main
     return 0 if _came else main()

@@ -126,6 +126,27 @@ def test_real_time_ticks_start_on_the_wall_clock_and_answers_in_time_are_no_miss
     assert stats.percentile_us(0.5) == pytest.approx(400, abs=5)
 
 
+class LateMatchingController(FakeController):
+    """Loses the first `lost` states: its subscription had not matched the plant's yet."""
+
+    lost = 3
+
+    def publish_state(self, stamp_ns, q, dq, effort):
+        if self.lost:
+            self.lost -= 1
+            self.published.append((self.clock.now, stamp_ns))
+            return
+        super().publish_state(stamp_ns, q, dq, effort)
+
+
+def test_the_first_state_is_sent_again_until_a_controller_that_matched_late_answers_it():
+    source, transport = realtime(lambda tick: 0.4 * PERIOD,
+                                 transport_type=LateMatchingController)
+    assert run(source) == list(range(SCHEDULE.count))
+    assert [stamp for _, stamp in transport.published[:4]] == [0, 0, 0, 0]
+    assert source.stats.misses == 0 and source.drops.total == 0
+
+
 def test_a_plant_behind_the_wall_clock_still_yields_the_cpu_every_tick():
     """At SCHED_FIFO, a loop that never blocks starves the middleware's threads of its rank."""
     yields = []

@@ -28,7 +28,9 @@ from whip_common.inbox import Drops, effort_problem
 from whip_common.study import N_JOINTS
 from whip_common.system_key import command_tag
 
-RESEND_AFTER = 0.1     # s of wall time: a lockstep state unanswered this long is sent again
+# s of wall time: a lockstep state (or a real-time episode's first) unanswered this long is
+# sent again
+RESEND_AFTER = 0.1
 
 
 class Command(NamedTuple):
@@ -230,7 +232,8 @@ class RealtimeCommands:
     """
     A driver's loop: tick k starts at its wall time, start + k period / factor.
 
-    Tick 0 is a lockstep handshake (the episode starts when the controller first answers).
+    Tick 0 is a lockstep handshake (the episode starts when the controller first answers;
+    its state is sent again until then, as lockstep's are).
     Delay 0: tick k publishes its state and waits for the answer until tick k + 1 is due.
     Delay 1: tick k applies the answer to tick k - 1's state if it came before tick k was
     due, and publishes its state without waiting. A tick whose answer is late holds the
@@ -301,10 +304,20 @@ class RealtimeCommands:
         return self._effort
 
     def _handshake(self, stamp_ns, q, dq):
+        """
+        Tick 0 in lockstep: its state sent every RESEND_AFTER until the answer comes.
+
+        A state sent before the controller's subscription matched the plant's publisher is
+        lost (seen under load: the episode failed at start_timeout, the controller idle).
+        """
         self._answers.drop_queued()
         self._answers.sending(stamp_ns)
-        self._transport.publish_state(stamp_ns, q, dq, self._effort)
-        effort = self._answers.wait_for(stamp_ns, self._start_timeout, clock=self._clock)
+        give_up = self._clock() + self._start_timeout
+        effort = None
+        while effort is None and self._clock() < give_up:
+            self._transport.publish_state(stamp_ns, q, dq, self._effort)
+            wait = min(RESEND_AFTER, give_up - self._clock())
+            effort = self._answers.wait_for(stamp_ns, max(wait, 0.0), clock=self._clock)
         if effort is None:
             raise EpisodeFailed(f'no torque command answered the first joint state within '
                                 f'{self._start_timeout} s: is {self._controller} running and '

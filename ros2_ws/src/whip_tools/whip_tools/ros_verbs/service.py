@@ -2,9 +2,9 @@
 whip ros service call SERVICE TYPE [REQUEST_YAML]: call a service, print the response.
 
 As `ros2 service call /optimise whip_msgs/srv/Optimise "{target: 3, max_evaluations: 39}"`:
-waits for the service to appear (up to 30 s, saying so after 2), prints the request it makes,
-waits for the response (--timeout) and prints it as YAML. A
-malformed request, or an unknown field, ends in one line naming it.
+waits for the service to appear (up to 30 s, saying so after 2), prints the request it
+makes, waits for the response (--timeout) and prints it as YAML. A malformed request, or an
+unknown field, ends in one line naming it.
 """
 from ..arguments import UsageError
 

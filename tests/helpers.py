@@ -140,7 +140,9 @@ class Peer:
                                         stdout=subprocess.PIPE, text=True)
 
     def __enter__(self):
-        assert self.process.stdout.readline().strip() == 'ready'
+        said = self.process.stdout.readline().strip()
+        # A peer that died before `ready` says how (its status; a crash's traceback above).
+        assert said == 'ready', f'the peer said {said!r}; exit status {self.process.poll()}'
         return self
 
     def finish(self, timeout=60) -> int:

@@ -24,6 +24,7 @@ Modes (each publishes as fast as it can for `seconds`, or `count` messages):
 Prints `ready` once its publishers exist and `sent N` at the end; `--rate` paces it.
 """
 import argparse
+import faulthandler
 from functools import lru_cache
 import math
 import random
@@ -205,6 +206,7 @@ CALLS = {'forged-movements': forged_movements, 'huge-movements': huge_movements}
 
 
 def main() -> int:
+    faulthandler.enable()                # a crash in C says where, as the nodes' do
     parser = argparse.ArgumentParser()
     parser.add_argument('mode', choices=[*MODES, *CALLS])
     parser.add_argument('--movement-id', type=int, default=0)
